@@ -3,11 +3,92 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
-use gfmswing_relay::SchemeKind;
+use clap::{Parser, Subcommand, ValueEnum};
+use gfmswing::commands;
+use gfmswing::progress::{progress_default, Bar};
+use gfmswing::Error;
+use gfmswing_relay::{SchemeKind, ZoneId};
+use gfmswing_report::heatmap as map;
+use gfmswing_store::sweep_dir;
+use gfmswing_study::margin::{self as study_margin, Criterion};
 use gfmswing_study::scenario::{parse_sets, Scenario};
-use gfmswing_study::{heatmap as study_map, margin as study_margin, sweep as study_sweep};
-use gfmswing_study::{run as study_run, theory_report, StudyError};
+use gfmswing_study::sweep as study_sweep;
+use gfmswing_study::theory::TheoryInputs;
+use gfmswing_study::Fidelity;
+
+/// `--fidelity` of `run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FidelityArg {
+    /// Quasi-static phasor model.
+    Phasor,
+    /// Averaged EMT model.
+    Emt,
+}
+
+impl From<FidelityArg> for Fidelity {
+    fn from(f: FidelityArg) -> Fidelity {
+        match f {
+            FidelityArg::Phasor => Fidelity::Phasor,
+            FidelityArg::Emt => Fidelity::Emt,
+        }
+    }
+}
+
+/// `--fidelity` of `reproduce`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum FidelitiesArg {
+    Phasor,
+    Emt,
+    /// Both models.
+    Both,
+}
+
+/// `--scheme` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+enum SchemeArg {
+    /// The paper's three-step blinders with ΔT_PSB timing.
+    ThreeStep,
+    /// Two-blinder concentric timing with a pole-slip counter.
+    Concentric,
+    /// Continuous impedance-trajectory supervision.
+    Continuous,
+    /// Swing-centre-voltage rate.
+    Scv,
+    /// Every scheme.
+    All,
+}
+
+impl SchemeArg {
+    fn kinds(self) -> Vec<SchemeKind> {
+        match self {
+            SchemeArg::ThreeStep => vec![SchemeKind::ThreeStep],
+            SchemeArg::Concentric => vec![SchemeKind::Concentric],
+            SchemeArg::Continuous => vec![SchemeKind::Continuous],
+            SchemeArg::Scv => vec![SchemeKind::Scv],
+            SchemeArg::All => SchemeKind::ALL.to_vec(),
+        }
+    }
+}
+
+/// `--criterion` of `margin`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+enum CriterionArg {
+    /// No pole slip and settled by the end of the run.
+    Stable,
+    /// Synchronism kept, however slowly it settles.
+    NoPoleSlip,
+}
+
+impl From<CriterionArg> for Criterion {
+    fn from(c: CriterionArg) -> Criterion {
+        match c {
+            CriterionArg::Stable => Criterion::Stable,
+            CriterionArg::NoPoleSlip => Criterion::NoPoleSlip,
+        }
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -22,7 +103,6 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Closed-form trajectories, critical angles and P-δ curves (paper §III) with figures.
     /// Re-run the paper's Section V (every case in cases/paper, both fidelities, the margins)
     /// and write a self-contained HTML report judging each of its claims.
     Reproduce {
@@ -30,8 +110,8 @@ enum Command {
         #[arg(long, default_value = "out/report")]
         out: PathBuf,
         /// Which models to run.
-        #[arg(long, default_value = "both", value_parser = ["phasor", "emt", "both"])]
-        fidelity: String,
+        #[arg(long, value_enum, default_value = "both")]
+        fidelity: FidelitiesArg,
         /// Folder of case files.
         #[arg(long, default_value = "cases/paper")]
         cases: PathBuf,
@@ -48,6 +128,7 @@ enum Command {
         #[arg(long, num_args = 0..=1, default_missing_value = "sweeps")]
         maps: Option<PathBuf>,
     },
+    /// Closed-form trajectories, critical angles and P-δ curves (paper §III) with figures.
     Theory {
         /// Output folder.
         #[arg(long, default_value = "out/theory")]
@@ -70,8 +151,8 @@ enum Command {
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
         /// Simulation fidelity (overrides the scenario's `fidelity`).
-        #[arg(long, value_parser = ["phasor", "emt"])]
-        fidelity: Option<String>,
+        #[arg(long, value_enum)]
+        fidelity: Option<FidelityArg>,
         /// Also write a COMTRADE record, comtrade.cfg + comtrade.dat (sets outputs.comtrade;
         /// format, rate and bases from the scenario's outputs.comtrade_* and comtrade.*).
         #[arg(long)]
@@ -79,9 +160,8 @@ enum Command {
         /// Power-swing schemes to judge, the first being the relay's own (repeatable or
         /// comma-separated: three_step, concentric, continuous, scv, or all). With several,
         /// each scheme's log goes to events_<scheme>.csv and summary.json lists them all.
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',',
-              value_parser = scheme_parser())]
-        schemes: Vec<String>,
+        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        schemes: Vec<SchemeArg>,
     },
     /// Replay a COMTRADE record (1991/1999/2013; ASCII, BINARY, BINARY32, FLOAT32; .cfg or
     /// .cff) through the relay's sampled front end and logic (docs/comtrade.md).
@@ -100,9 +180,8 @@ enum Command {
         /// Power-swing schemes to judge, the first being the relay's own (repeatable or
         /// comma-separated: three_step, concentric, continuous, scv, or all). With several,
         /// each scheme's log goes to events_<scheme>.csv and summary.json lists them all.
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',',
-              value_parser = scheme_parser())]
-        schemes: Vec<String>,
+        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        schemes: Vec<SchemeArg>,
     },
     /// Run a parameter sweep (docs/sweeps.md): every point in parallel, one row per point in
     /// OUT/results.parquet and OUT/results.csv.
@@ -126,9 +205,8 @@ enum Command {
         /// `all` for every scheme): adds the columns verdict.<scheme>, psb.<scheme>,
         /// ost.<scheme>, zone_trip.<scheme> (map them with `gfmswing map --color
         /// verdict.<scheme>`).
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',',
-              value_parser = scheme_parser())]
-        schemes: Vec<String>,
+        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        schemes: Vec<SchemeArg>,
     },
     /// Join the outputs of the N `sweep --shard K/N` runs (the result equals an unsharded run's).
     Merge {
@@ -181,8 +259,8 @@ enum Command {
         tol: Option<f64>,
         /// What counts as stable: `stable` (no pole slip and settled by the end of the run)
         /// or `no_pole_slip`.
-        #[arg(long, default_value = "stable", value_parser = ["stable", "no_pole_slip"])]
-        criterion: String,
+        #[arg(long, value_enum, default_value = "stable")]
+        criterion: CriterionArg,
         /// Override any scenario field first.
         #[arg(long = "set", value_name = "PATH=VALUE")]
         sets: Vec<String>,
@@ -192,7 +270,11 @@ enum Command {
     },
 }
 
-fn run(cli: Cli) -> Result<(), StudyError> {
+fn zones(z: &[ZoneId]) -> String {
+    z.iter().map(|z| z.name()).collect::<Vec<_>>().join(", ")
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Reproduce {
             out,
@@ -202,29 +284,32 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             case_plots,
             maps,
         } => {
-            let fidelities: Vec<String> = match fidelity.as_str() {
-                "both" => vec!["phasor".into(), "emt".into()],
-                f => vec![f.to_string()],
-            };
+            let fidelities = commands::fidelities(match fidelity {
+                FidelitiesArg::Phasor => Some(Fidelity::Phasor),
+                FidelitiesArg::Emt => Some(Fidelity::Emt),
+                FidelitiesArg::Both => None,
+            });
             let opts = gfmswing_study::reproduce::Options {
                 cases_dir: cases,
-                out: out.clone(),
-                fidelities: fidelities.clone(),
+                fidelities,
                 margins: !no_margins,
-                case_plots,
                 maps_dir: maps,
-                progress: study_sweep::progress_default(),
             };
             let t0 = std::time::Instant::now();
-            let rep = gfmswing_study::reproduce::reproduce(&opts)?;
-            gfmswing_study::report::write_report(&rep, &fidelities, &out)?;
+            let rep = commands::reproduce_and_write(
+                &opts,
+                commands::ReproduceOutputs { case_plots },
+                &out,
+                &Bar::new(progress_default()),
+            )?;
             for c in &rep.claims {
                 let v: Vec<String> = c
                     .verdicts
                     .iter()
                     .map(|(f, ok, _)| {
                         format!(
-                            "{f}: {}",
+                            "{}: {}",
+                            f.name(),
                             match ok {
                                 Some(true) => "reproduced",
                                 Some(false) => "NOT reproduced",
@@ -245,8 +330,8 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             Ok(())
         }
         Command::Theory { out, system, relay } => {
-            let inp = theory_report::TheoryInputs::load(system.as_deref(), relay.as_deref())?;
-            let o = theory_report::write(&inp, &out)?;
+            let inp = TheoryInputs::load(system.as_deref(), relay.as_deref())?;
+            let o = commands::theory_and_write(&inp, &out)?;
             let c = &o.critical;
             println!(
                 "theory: δ_th = {:.2}°, δ_lim = {:.2}°, k_VI = {:.4}, |Z_Σ| = {:.4} pu, φ = {:.2}°",
@@ -268,7 +353,7 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             schemes,
         } => {
             if let Some(f) = fidelity {
-                sets.push(format!("fidelity={f}"));
+                sets.push(format!("fidelity={}", Fidelity::from(f).name()));
             }
             if comtrade {
                 sets.push("outputs.comtrade=true".into());
@@ -277,7 +362,7 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             if !schemes.is_empty() {
                 sc.set_schemes(&scheme_kinds(&schemes));
             }
-            let r = study_run::run_and_write(&sc, &out)?;
+            let r = commands::run_and_write(&sc, &out)?;
             let a = &r.analysis;
             println!(
                 "{}: {} ({} pole slip{}), δ max {:.2}°, final {:.2}°, I max {:.3} pu",
@@ -290,12 +375,12 @@ fn run(cli: Cli) -> Result<(), StudyError> {
                 a.max_i_pu
             );
             println!(
-                "relay: PSB {}, OST {}, zone trips [{}], verdict {} (ground truth: {:?})",
+                "relay: PSB {}, OST {}, zone trips [{}], verdict {} (ground truth: {})",
                 r.relay.psb,
                 r.relay.ost,
-                r.relay.zone_trips.join(", "),
+                zones(&r.relay.zone_trips),
                 r.verdict.as_str(),
-                r.truth
+                r.truth.label()
             );
             if r.schemes.len() > 1 {
                 for s in &r.schemes {
@@ -304,7 +389,7 @@ fn run(cli: Cli) -> Result<(), StudyError> {
                         s.scheme.name(),
                         s.relay.psb,
                         s.relay.ost,
-                        s.relay.zone_trips.join(", "),
+                        zones(&s.relay.zone_trips),
                         s.verdict.as_str()
                     );
                 }
@@ -326,14 +411,14 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             out,
             schemes,
         } => {
-            let r = gfmswing_study::comtrade_io::replay_and_write(
+            let r = commands::replay_and_write(
                 &record,
                 relay.as_deref(),
                 channels.as_deref(),
                 &out,
                 &scheme_kinds(&schemes),
             )?;
-            println!("{}", gfmswing_study::comtrade_io::describe(&r));
+            println!("{}", gfmswing_store::comtrade_io::describe(&r));
             if r.by_scheme.len() > 1 {
                 for (k, o) in &r.by_scheme {
                     println!(
@@ -342,7 +427,7 @@ fn run(cli: Cli) -> Result<(), StudyError> {
                         o.psb,
                         o.ost,
                         o.ost_count,
-                        o.zone_trips.join(", ")
+                        zones(&o.zone_trips)
                     );
                 }
             }
@@ -368,7 +453,7 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             &scheme_kinds(&schemes),
         ),
         Command::Merge { dirs, out } => {
-            let o = study_sweep::merge(&dirs, &out)?;
+            let o = sweep_dir::merge(&dirs, &out)?;
             println!(
                 "merged {} shard folders: {} points ({} failed); wrote {}/{{results.parquet, results.csv, sweep.json}}",
                 dirs.len(),
@@ -387,14 +472,14 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             filters,
             title,
         } => {
-            let req = study_map::MapRequest {
+            let req = map::MapRequest {
                 x,
                 y,
                 color,
-                filters: study_map::parse_filters(&filters)?,
+                filters: map::parse_filters(&filters).map_err(gfmswing_report::ReportError::from)?,
                 title,
             };
-            let (_, svg, png) = study_map::map_file(&results, &req, &out)?;
+            let (_, svg, png) = map::map_file(&results, &req, &out)?;
             println!("wrote {} and {}", svg.display(), png.display());
             Ok(())
         }
@@ -411,12 +496,10 @@ fn run(cli: Cli) -> Result<(), StudyError> {
             let sc = Scenario::load(&scenario, &parse_sets(&sets)?)?;
             let (lo, hi) = study_margin::default_bounds(&sc, &param, lo, hi)?;
             let tol = tol.unwrap_or_else(|| study_margin::default_tol(lo, hi));
-            let criterion = study_margin::Criterion::parse(&criterion)
-                .ok_or_else(|| StudyError::Usage(format!("--criterion {criterion}")))?;
-            let m = study_margin::margin_with(&sc, &param, lo, hi, tol, criterion)?;
+            let m = study_margin::margin_with(&sc, &param, lo, hi, tol, criterion.into())?;
             println!("{}", study_margin::describe(&m));
             if let Some(p) = out {
-                gfmswing_study::output::write_json(&p, &m.to_json())?;
+                gfmswing_store::write_json(&p, &m.to_json())?;
                 println!("wrote {}", p.display());
             }
             Ok(())
@@ -431,19 +514,18 @@ fn cmd_sweep(
     resume: bool,
     threads: Option<usize>,
     schemes: &[SchemeKind],
-) -> Result<(), StudyError> {
+) -> Result<(), Error> {
     let mut sw = study_sweep::Sweep::load(file)?;
     sw.schemes = schemes.to_vec();
-    let opts = study_sweep::SweepOptions {
+    let opts = sweep_dir::SweepOptions {
         shard: shard
             .map(study_sweep::Shard::parse)
             .transpose()?
             .unwrap_or(study_sweep::Shard::WHOLE),
         resume,
         threads: threads.filter(|&n| n > 0),
-        progress: study_sweep::progress_default(),
     };
-    let o = study_sweep::run_to_dir(&sw, out, &opts)?;
+    let o = sweep_dir::run_to_dir(&sw, out, &opts, &Bar::new(progress_default()))?;
     println!(
         "sweep {} (shard {}/{}): {} points, {} run now, {} from an earlier run, {} failed (see the error column)",
         sw.name,
@@ -461,24 +543,12 @@ fn cmd_sweep(
     Ok(())
 }
 
-/// `--scheme` values: the relay's scheme names, and `all`.
-fn scheme_parser() -> clap::builder::PossibleValuesParser {
-    clap::builder::PossibleValuesParser::new(SchemeKind::NAMES.iter().copied().chain(["all"]))
-}
-
-/// The schemes named on the command line (`all` expands to every scheme), in order.
-fn scheme_kinds(names: &[String]) -> Vec<SchemeKind> {
+/// The schemes named on the command line (`all` expands to every scheme), in order, once each.
+fn scheme_kinds(names: &[SchemeArg]) -> Vec<SchemeKind> {
     let mut v: Vec<SchemeKind> = Vec::new();
-    for n in names {
-        let add: Vec<SchemeKind> = if n == "all" {
-            SchemeKind::ALL.to_vec()
-        } else {
-            SchemeKind::parse(n).into_iter().collect()
-        };
-        for k in add {
-            if !v.contains(&k) {
-                v.push(k);
-            }
+    for k in names.iter().flat_map(|n| n.kinds()) {
+        if !v.contains(&k) {
+            v.push(k);
         }
     }
     v

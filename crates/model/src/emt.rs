@@ -421,7 +421,7 @@ mod tests {
 
     #[test]
     fn initial_state_is_an_equilibrium() {
-        for &kind in crate::system::LIMITER_KINDS {
+        for kind in crate::LimiterKind::NAMES {
             for src in ["gfm", "sg"] {
                 let text = format!(
                     "limiter.kind = '{kind}'\nsource.kind = '{src}'\ncontrols.p0_pu = 0.7\n"

@@ -12,6 +12,6 @@ pub mod system;
 
 pub use apcl::{Apcl, ClassicalSg, SwingRates, SwingState};
 pub use events::{conditions_at, Conditions, Event, Fault, FaultSite};
-pub use limiter::{k_vi, vi_impedance, AdaptivePi, CurrentLimiter, QsPoint};
+pub use limiter::{k_vi, vi_impedance, AdaptivePi, CurrentLimiter, LimiterKind, QsPoint, Strategy};
 pub use network::{polar_deg, LineReading, Network, Thevenin};
-pub use system::{LimiterSettings, Prepared, Source, System, LIMITER_KINDS};
+pub use system::{LimiterSettings, Prepared, Source, System};

@@ -52,6 +52,111 @@ pub enum CurrentLimiter {
     },
 }
 
+/// The kind of a current limiter (`limiter.kind`): the one name of each strategy that model,
+/// theory, study and every output file share.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum LimiterKind {
+    None,
+    Variable,
+    Adaptive,
+    SatCircular,
+    SatD,
+    SatQ,
+    Hybrid,
+}
+
+impl LimiterKind {
+    /// Every kind, the paper's three first.
+    pub const ALL: [LimiterKind; 7] = [
+        LimiterKind::None,
+        LimiterKind::Variable,
+        LimiterKind::Adaptive,
+        LimiterKind::SatCircular,
+        LimiterKind::SatD,
+        LimiterKind::SatQ,
+        LimiterKind::Hybrid,
+    ];
+    /// The paper's strategies (no limitation, variable VI, adaptive VI).
+    pub const PAPER: [LimiterKind; 3] = [
+        LimiterKind::None,
+        LimiterKind::Variable,
+        LimiterKind::Adaptive,
+    ];
+    /// The names a file may choose, in [`LimiterKind::ALL`] order.
+    pub const NAMES: &'static [&'static str] = &[
+        "none",
+        "variable",
+        "adaptive",
+        "sat_circular",
+        "sat_d",
+        "sat_q",
+        "hybrid",
+    ];
+
+    /// The name in files (`sat_circular`).
+    pub fn name(self) -> &'static str {
+        Self::NAMES[self as usize]
+    }
+
+    pub fn parse(s: &str) -> Option<LimiterKind> {
+        LimiterKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+
+    /// As a person reads it (`circular current-reference saturation`).
+    pub fn label(self) -> &'static str {
+        match self {
+            LimiterKind::None => "no limitation",
+            LimiterKind::Variable => "variable VI",
+            LimiterKind::Adaptive => "adaptive VI",
+            LimiterKind::SatCircular => "circular saturation",
+            LimiterKind::SatD => "d-priority saturation",
+            LimiterKind::SatQ => "q-priority saturation",
+            LimiterKind::Hybrid => "hybrid VI + saturation",
+        }
+    }
+}
+
+/// What drives the swing: a GFM inverter under a current limiter, or the classical
+/// synchronous generator of the paper's baseline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Strategy {
+    Gfm(LimiterKind),
+    Sg,
+}
+
+impl Strategy {
+    /// The paper's four columns: no limitation, variable VI, adaptive VI, SG.
+    pub const PAPER: [Strategy; 4] = [
+        Strategy::Gfm(LimiterKind::None),
+        Strategy::Gfm(LimiterKind::Variable),
+        Strategy::Gfm(LimiterKind::Adaptive),
+        Strategy::Sg,
+    ];
+
+    /// The name in files (`none` … `hybrid`, `sg`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Gfm(k) => k.name(),
+            Strategy::Sg => "sg",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Strategy> {
+        match s {
+            "sg" => Some(Strategy::Sg),
+            _ => LimiterKind::parse(s).map(Strategy::Gfm),
+        }
+    }
+
+    /// As a person reads it (`adaptive VI`, `synchronous generator`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Strategy::Gfm(k) => k.label(),
+            Strategy::Sg => "synchronous generator",
+        }
+    }
+}
+
 /// Shape of a current-reference saturation (M40), in the GFM's dq frame (E_ref on d).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SatShape {
@@ -133,16 +238,20 @@ impl QsPoint {
 }
 
 impl CurrentLimiter {
-    pub fn name(&self) -> &'static str {
+    pub fn kind(&self) -> LimiterKind {
         match self {
-            CurrentLimiter::None => "none",
-            CurrentLimiter::VariableVi { .. } => "variable",
-            CurrentLimiter::AdaptiveVi { .. } => "adaptive",
-            CurrentLimiter::SatCircular { .. } => "sat_circular",
-            CurrentLimiter::SatD { .. } => "sat_d",
-            CurrentLimiter::SatQ { .. } => "sat_q",
-            CurrentLimiter::Hybrid { .. } => "hybrid",
+            CurrentLimiter::None => LimiterKind::None,
+            CurrentLimiter::VariableVi { .. } => LimiterKind::Variable,
+            CurrentLimiter::AdaptiveVi { .. } => LimiterKind::Adaptive,
+            CurrentLimiter::SatCircular { .. } => LimiterKind::SatCircular,
+            CurrentLimiter::SatD { .. } => LimiterKind::SatD,
+            CurrentLimiter::SatQ { .. } => LimiterKind::SatQ,
+            CurrentLimiter::Hybrid { .. } => LimiterKind::Hybrid,
         }
+    }
+    /// The kind's name in files.
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
     }
     /// The saturation applied to the current reference, `(shape, I_lim)`, if any.
     pub fn saturation(&self) -> Option<(SatShape, f64)> {

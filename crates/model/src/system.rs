@@ -6,7 +6,7 @@ use num_complex::Complex64;
 use crate::apcl::{Apcl, ClassicalSg};
 use crate::events::{Conditions, Fault, FaultSite};
 use crate::limiter::QsPoint;
-use crate::limiter::{k_vi, AdaptivePi, CurrentLimiter};
+use crate::limiter::{k_vi, AdaptivePi, CurrentLimiter, LimiterKind, Strategy};
 use crate::network::{polar_deg, LineReading, Network, Thevenin};
 
 /// What drives the PCC.
@@ -16,6 +16,16 @@ pub enum Source {
     Gfm { apcl: Apcl, limiter: CurrentLimiter },
     /// Classical synchronous machine (reference trajectory, paper Fig. 5).
     Sg(ClassicalSg),
+}
+
+impl Source {
+    /// The strategy this source follows.
+    pub fn strategy(&self) -> Strategy {
+        match self {
+            Source::Gfm { limiter, .. } => Strategy::Gfm(limiter.kind()),
+            Source::Sg(_) => Strategy::Sg,
+        }
+    }
 }
 
 /// Everything the equations need.
@@ -66,10 +76,6 @@ impl System {
             s.source = Source::Gfm { apcl, limiter };
         }
         s
-    }
-    /// The limiter for a strategy name, built from this system's thresholds and gains.
-    pub fn limiter_named(&self, name: &str, base: &LimiterSettings) -> Option<CurrentLimiter> {
-        base.build(name, self.network.z_sigma(), self.e_ref_pu)
     }
     /// Network seen from the source's internal EMF: the SG adds jX′_d in series.
     pub fn source_impedance(&self) -> Complex64 {
@@ -263,14 +269,13 @@ impl LimiterSettings {
     /// a source of `|E_ref| = e_ref` (the closed-form theory compares them side by side).
     pub fn vi_pair(&self, z_sigma: Complex64, e_ref: f64) -> [CurrentLimiter; 2] {
         [
-            self.build("variable", z_sigma, e_ref)
-                .expect("a known kind"),
-            self.build("adaptive", z_sigma, e_ref)
-                .expect("a known kind"),
+            self.build(LimiterKind::Variable, z_sigma, e_ref),
+            self.build(LimiterKind::Adaptive, z_sigma, e_ref),
         ]
     }
-    /// Build strategy `name` (one of [`LIMITER_KINDS`]).
-    pub fn build(&self, name: &str, z_sigma: Complex64, e_ref: f64) -> Option<CurrentLimiter> {
+    /// Build the limiter of `kind` for a network with `z_sigma` and a source of
+    /// `|E_ref| = e_ref`.
+    pub fn build(&self, kind: LimiterKind, z_sigma: Complex64, e_ref: f64) -> CurrentLimiter {
         let alpha = self.alpha_for(z_sigma);
         let k = k_vi(
             self.variable_dv.unwrap_or(e_ref),
@@ -278,45 +283,33 @@ impl LimiterSettings {
             self.i_th,
             alpha,
         );
-        Some(match name {
-            "none" => CurrentLimiter::None,
-            "variable" => CurrentLimiter::VariableVi {
+        match kind {
+            LimiterKind::None => CurrentLimiter::None,
+            LimiterKind::Variable => CurrentLimiter::VariableVi {
                 i_th: self.i_th,
                 i_max: self.i_max,
                 alpha,
                 k_vi: k,
             },
-            "sat_circular" => CurrentLimiter::SatCircular { i_max: self.i_max },
-            "sat_d" => CurrentLimiter::SatD { i_max: self.i_max },
-            "sat_q" => CurrentLimiter::SatQ { i_max: self.i_max },
-            "hybrid" => CurrentLimiter::Hybrid {
+            LimiterKind::SatCircular => CurrentLimiter::SatCircular { i_max: self.i_max },
+            LimiterKind::SatD => CurrentLimiter::SatD { i_max: self.i_max },
+            LimiterKind::SatQ => CurrentLimiter::SatQ { i_max: self.i_max },
+            LimiterKind::Hybrid => CurrentLimiter::Hybrid {
                 i_th: self.i_th,
                 i_max: self.i_max,
                 alpha,
                 k_vi: k,
                 i_sat: self.hybrid_i_sat.unwrap_or(self.i_max),
             },
-            "adaptive" => CurrentLimiter::AdaptiveVi {
+            LimiterKind::Adaptive => CurrentLimiter::AdaptiveVi {
                 i_th: self.i_th,
                 i_max: self.i_max,
                 alpha,
                 pi: self.pi,
             },
-            _ => return None,
-        })
+        }
     }
 }
-
-/// Names of the limiter strategies a file may choose.
-pub const LIMITER_KINDS: &[&str] = &[
-    "none",
-    "variable",
-    "adaptive",
-    "sat_circular",
-    "sat_d",
-    "sat_q",
-    "hybrid",
-];
 
 /// The system's fields (tables `system`, `limiter`, `controls`, `source`).
 pub fn params() -> Vec<Param> {
@@ -332,7 +325,7 @@ pub fn params() -> Vec<Param> {
         Param::new("system.v_grid_pu", Kind::positive(2.0), D::Float(1.0), "pu", "grid EMF magnitude |V_g|"),
         Param::new("system.e_ref_pu", Kind::positive(2.0), D::Float(1.0), "pu", "GFM voltage set-point |E_ref| (reactive loop neglected)"),
         Param::new("system.f_nominal_hz", Kind::float(10.0, 1000.0), D::Float(50.0), "Hz", "nominal frequency f_n"),
-        Param::new("limiter.kind", Kind::Choice(LIMITER_KINDS), D::Text("variable"), "-", "current-limiting strategy"),
+        Param::new("limiter.kind", Kind::Choice(LimiterKind::NAMES), D::Text("variable"), "-", "current-limiting strategy"),
         Param::new("limiter.i_th_pu", Kind::positive(10.0), D::Float(1.0), "pu", "I_th: VI activation threshold"),
         Param::new("limiter.i_max_pu", Kind::positive(10.0), D::Float(1.2), "pu", "I_max: current limit (must exceed I_th)"),
         Param::new("limiter.alpha_vi", Kind::float(0.0, 1000.0), D::Unset, "-", "α_VI = X_VI/R_VI (unset: tan φ, the angle of Z_Σ)"),
@@ -385,9 +378,8 @@ impl System {
         };
         let ls = limiter_settings(r)?;
         let e_ref_pu = r.f64("system.e_ref_pu");
-        let limiter = ls
-            .build(r.text("limiter.kind"), network.z_sigma(), e_ref_pu)
-            .expect("kind checked by schema");
+        let kind = LimiterKind::parse(r.text("limiter.kind")).expect("kind checked by schema");
+        let limiter = ls.build(kind, network.z_sigma(), e_ref_pu);
         let apcl = Apcl {
             h_s: r.f64("controls.h_s"),
             d_p: r.f64("controls.d_p"),

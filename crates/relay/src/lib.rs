@@ -12,6 +12,7 @@
 //!   paper's three-step blinders with ΔT_PSB timing, two-blinder concentric timing,
 //!   continuous impedance-trajectory supervision, swing-centre-voltage rate; PSB and OST.
 //! * zones (private) — directional mho zones with definite-time delays, blocked by PSB.
+//! * [`event`] — the typed event log ([`Element`], [`EventKind`], [`RelayEvent`]).
 //! * [`mod@relay`] — [`Relay`] steps scheme and zones and logs [`RelayEvent`]s;
 //!   [`run_phasors`] and [`run_samples`] drive it over a record.
 //! * [`mod@verdict`] — judge a [`RelayOutcome`] against the simulation's [`GroundTruth`].
@@ -28,12 +29,13 @@
 //! let (load, fault) = (Complex64::new(1.5, 0.3), Complex64::from_polar(0.3, 84.29f64.to_radians()));
 //! let v = [load, load, fault, fault];
 //! let out = run_phasors(&RelaySettings::default(), &t, &v, &i);
-//! assert_eq!(out.zone_trips, ["Z1"]);
+//! assert_eq!(out.zone_trips, [gfmswing_relay::ZoneId::Z1]);
 //! assert_eq!(out.first_trip_s, Some(0.1));
 //! assert!(!out.psb);
 //! ```
 
 pub mod characteristic;
+pub mod event;
 pub mod comtrade;
 pub mod frontend;
 pub mod relay;
@@ -47,7 +49,8 @@ pub use frontend::{
     impedance, phasors_to_samples, positive_sequence, FrontEnd, Measurement, PhasorEstimator,
     SampledRecord,
 };
-pub use relay::{events_csv, run_phasors, run_samples, Relay, RelayEvent, RelayOutcome};
+pub use event::{events_csv, Element, EventKind, Level, RelayEvent, ZoneId};
+pub use relay::{run_phasors, run_samples, Relay, RelayOutcome};
 pub use scheme::{
     Concentric, Continuous, Obs, Regions, SchemeOutput, ScvRate, SwingScheme, ThreeStepBlinder,
 };

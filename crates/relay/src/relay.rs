@@ -9,29 +9,11 @@
 use num_complex::Complex64;
 use serde::Serialize;
 
+use crate::event::{Element, EventKind, Level, RelayEvent, ZoneId};
 use crate::frontend::{impedance, sample_count, FrontEnd, SampledRecord};
 use crate::scheme::{Regions, SwingScheme};
 use crate::settings::RelaySettings;
 use crate::zones::Zone;
-
-/// One logged change of state.
-///
-/// `element`/`event` pairs: `OUT`/`MID`/`INN` × `entered`/`left`; `PSB` × `on`/`off`;
-/// `Z1`…`Z3` × `pickup`/`dropout`/`trip`; `OST` × `trip`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RelayEvent {
-    pub t_s: f64,
-    pub element: String,
-    pub event: String,
-}
-
-pub(crate) fn log(events: &mut Vec<RelayEvent>, t_s: f64, element: &str, event: &str) {
-    events.push(RelayEvent {
-        t_s,
-        element: element.to_string(),
-        event: event.to_string(),
-    });
-}
 
 /// The relay's behaviour over one record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -45,8 +27,8 @@ pub struct RelayOutcome {
     pub psb: bool,
     /// OST ever tripped.
     pub ost: bool,
-    /// Zones that tripped, in order of their trip ("Z1", …).
-    pub zone_trips: Vec<String>,
+    /// Zones that tripped, in order of their trip (`Z1`, …).
+    pub zone_trips: Vec<ZoneId>,
     /// First trip of any element (zone or OST).
     pub first_trip_s: Option<f64>,
     /// Pole slips detected by the OST element (one OST trip each).
@@ -58,10 +40,8 @@ pub struct RelayOutcome {
     pub estimated: Vec<(f64, Complex64)>,
 }
 
-fn has(events: &[RelayEvent], element: &str, event: &str) -> bool {
-    events
-        .iter()
-        .any(|e| e.element == element && e.event == event)
+fn has(events: &[RelayEvent], element: Element, event: EventKind) -> bool {
+    events.iter().any(|e| e.is(element, event))
 }
 
 impl RelayOutcome {
@@ -70,23 +50,20 @@ impl RelayOutcome {
         events: Vec<RelayEvent>,
         estimated: Vec<(f64, Complex64)>,
     ) -> RelayOutcome {
-        let zone_trips = events
-            .iter()
-            .filter(|e| e.event == "trip" && e.element != "OST")
-            .map(|e| e.element.clone())
-            .collect();
+        let zone_trips = events.iter().filter_map(RelayEvent::zone_trip).collect();
         let ost_count = events
             .iter()
-            .filter(|e| e.element == "OST" && e.event == "trip")
+            .filter(|e| e.is(Element::Ost, EventKind::Trip))
             .count() as u32;
+        let entered = |l: Level| has(&events, Element::Region(l), EventKind::Entered);
         RelayOutcome {
-            entered_outer: has(&events, "OUT", "entered"),
-            entered_middle: has(&events, "MID", "entered"),
-            entered_inner: has(&events, "INN", "entered"),
-            psb: has(&events, "PSB", "on"),
+            entered_outer: entered(Level::Outer),
+            entered_middle: entered(Level::Middle),
+            entered_inner: entered(Level::Inner),
+            psb: has(&events, Element::Psb, EventKind::On),
             ost: ost_count > 0,
             zone_trips,
-            first_trip_s: events.iter().find(|e| e.event == "trip").map(|e| e.t_s),
+            first_trip_s: events.iter().find(|e| e.is_trip()).map(|e| e.t_s),
             ost_count,
             events,
             estimated,
@@ -248,58 +225,14 @@ fn resample(rec: &SampledRecord, dt: f64) -> SampledRecord {
     out
 }
 
-/// The event log as CSV, header `t_s,element,event`; times in seconds to the nanosecond,
-/// trailing zeros trimmed.
-pub fn events_csv(events: &[RelayEvent]) -> String {
-    let mut s = String::from("t_s,element,event\n");
-    for e in events {
-        let t = format!("{:.9}", e.t_s);
-        let t = if t.contains('.') {
-            t.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &t
-        };
-        s.push_str(t);
-        s.push(',');
-        s.push_str(&e.element);
-        s.push(',');
-        s.push_str(&e.event);
-        s.push('\n');
-    }
-    s
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn csv_header_and_rows() {
-        let ev = vec![
-            RelayEvent {
-                t_s: 0.12000000000000001,
-                element: "OUT".into(),
-                event: "entered".into(),
-            },
-            RelayEvent {
-                t_s: 1.0,
-                element: "Z2".into(),
-                event: "trip".into(),
-            },
-        ];
-        assert_eq!(
-            events_csv(&ev),
-            "t_s,element,event\n0.12,OUT,entered\n1,Z2,trip\n"
-        );
-        assert_eq!(events_csv(&[]), "t_s,element,event\n");
-    }
-
-    #[test]
     fn outcome_summarises_events() {
-        let e = |t: f64, el: &str, ev: &str| RelayEvent {
-            t_s: t,
-            element: el.into(),
-            event: ev.into(),
+        let e = |t: f64, el: &str, ev: &str| {
+            RelayEvent::new(t, Element::parse(el).unwrap(), EventKind::parse(ev).unwrap())
         };
         let o = RelayOutcome::from_events(
             vec![
@@ -315,7 +248,7 @@ mod tests {
         );
         assert!(o.entered_outer && o.entered_middle && o.entered_inner && o.psb && o.ost);
         assert_eq!(o.ost_count, 2);
-        assert_eq!(o.zone_trips, vec!["Z3".to_string()]);
+        assert_eq!(o.zone_trips, vec![ZoneId::Z3]);
         assert_eq!(o.first_trip_s, Some(0.4));
         let json = serde_json::to_value(&o).unwrap();
         assert!(json.get("estimated").is_none());

@@ -5,11 +5,12 @@ use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
 use serde::Serialize;
 
 use crate::characteristic::{Characteristic, ReachReading};
+use crate::event::ZoneId;
 
 /// One distance zone (directional mho).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ZoneSettings {
-    pub name: String,
+    pub zone: ZoneId,
     pub enabled: bool,
     pub reach_pu: f64,
     pub angle_deg: f64,
@@ -178,10 +179,11 @@ pub struct RelaySettings {
     pub processing_interval_samples: u32,
 }
 
-const ZONES: [(&str, f64, f64); 3] = [
-    ("zone1", 0.48, 0.0),
-    ("zone2", 0.72, 0.5),
-    ("zone3", 1.20, 1.0),
+/// Table I: reach (pu) and delay (s) of each zone.
+const ZONES: [(ZoneId, f64, f64); 3] = [
+    (ZoneId::Z1, 0.48, 0.0),
+    (ZoneId::Z2, 0.72, 0.5),
+    (ZoneId::Z3, 1.20, 1.0),
 ];
 const BLINDERS: [(&str, f64, f64, f64); 3] = [
     ("outer", 0.84, 1.88, -0.56),
@@ -198,7 +200,8 @@ pub fn params() -> Vec<Param> {
         "Hz",
         "nominal frequency: sets the cycle for ΔT_PSB and the DFT window",
     )];
-    for (name, reach, delay) in ZONES {
+    for (zone, reach, delay) in ZONES {
+        let name = zone.table();
         v.push(Param::new(
             format!("{name}.enabled"),
             Kind::Bool,
@@ -426,8 +429,9 @@ impl RelaySettings {
         };
         let zones = ZONES
             .iter()
-            .map(|(name, ..)| ZoneSettings {
-                name: (*name).to_string(),
+            .map(|&(zone, ..)| (zone, zone.table()))
+            .map(|(zone, name)| ZoneSettings {
+                zone,
                 enabled: r.bool(&p(&format!("{name}.enabled"))),
                 reach_pu: r.f64(&p(&format!("{name}.reach_pu"))),
                 angle_deg: r.f64(&p(&format!("{name}.angle_deg"))),

@@ -38,6 +38,7 @@
 
 use serde::Serialize;
 
+use crate::event::{Element, EventKind};
 use crate::relay::RelayOutcome;
 
 /// What the simulation says happened.
@@ -48,6 +49,39 @@ pub enum GroundTruth {
     PoleSlip,
     Fault,
     NoSwing,
+}
+
+impl GroundTruth {
+    pub const ALL: [GroundTruth; 4] = [
+        GroundTruth::StableSwing,
+        GroundTruth::PoleSlip,
+        GroundTruth::Fault,
+        GroundTruth::NoSwing,
+    ];
+
+    /// The serialised name (`stable_swing`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GroundTruth::StableSwing => "stable_swing",
+            GroundTruth::PoleSlip => "pole_slip",
+            GroundTruth::Fault => "fault",
+            GroundTruth::NoSwing => "no_swing",
+        }
+    }
+
+    /// As a person reads it (`pole slip`).
+    pub fn label(self) -> &'static str {
+        match self {
+            GroundTruth::StableSwing => "stable swing",
+            GroundTruth::PoleSlip => "pole slip",
+            GroundTruth::Fault => "fault",
+            GroundTruth::NoSwing => "no swing",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<GroundTruth> {
+        GroundTruth::ALL.into_iter().find(|g| g.as_str() == s)
+    }
 }
 
 /// The judgement of the relay's behaviour.
@@ -64,6 +98,46 @@ pub enum Verdict {
 }
 
 impl Verdict {
+    /// Every verdict, the correct one first (the order of legends and tallies).
+    pub const ALL: [Verdict; 7] = [
+        Verdict::Correct,
+        Verdict::ZoneTripOnStableSwing,
+        Verdict::FalseOst,
+        Verdict::MissedOst,
+        Verdict::ZoneTripBeforeOst,
+        Verdict::NotDetected,
+        Verdict::NoSwing,
+    ];
+
+    pub fn parse(s: &str) -> Option<Verdict> {
+        Verdict::ALL.into_iter().find(|v| v.as_str() == s)
+    }
+
+    /// The relay did the right thing, or there was nothing to do (the report's green class).
+    pub fn is_good(self) -> bool {
+        match self {
+            Verdict::Correct | Verdict::NoSwing => true,
+            Verdict::ZoneTripOnStableSwing
+            | Verdict::FalseOst
+            | Verdict::MissedOst
+            | Verdict::ZoneTripBeforeOst
+            | Verdict::NotDetected => false,
+        }
+    }
+
+    /// As a person reads it (`zone trip on a stable swing`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Verdict::Correct => "correct",
+            Verdict::ZoneTripOnStableSwing => "zone trip on a stable swing",
+            Verdict::FalseOst => "false out-of-step trip",
+            Verdict::MissedOst => "missed out-of-step trip",
+            Verdict::ZoneTripBeforeOst => "zone trip before the out-of-step trip",
+            Verdict::NotDetected => "swing not detected",
+            Verdict::NoSwing => "no swing",
+        }
+    }
+
     /// The serialised name (`correct`, `zone_trip_on_stable_swing`, …).
     pub fn as_str(self) -> &'static str {
         match self {
@@ -92,13 +166,13 @@ pub fn verdict(
     let first_zone_trip = outcome
         .events
         .iter()
-        .filter(|e| e.event == "trip" && e.element != "OST" && !in_window(e.t_s))
+        .filter(|e| e.zone_trip().is_some() && !in_window(e.t_s))
         .map(|e| e.t_s)
         .reduce(f64::min);
     let first_ost = outcome
         .events
         .iter()
-        .filter(|e| e.event == "trip" && e.element == "OST")
+        .filter(|e| e.is(Element::Ost, EventKind::Trip))
         .map(|e| e.t_s)
         .reduce(f64::min);
     match truth {
@@ -130,16 +204,14 @@ pub fn verdict(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::relay::RelayEvent;
+    use crate::event::RelayEvent;
 
     fn out(events: &[(f64, &str, &str)]) -> RelayOutcome {
         RelayOutcome::from_events(
             events
                 .iter()
-                .map(|&(t, el, ev)| RelayEvent {
-                    t_s: t,
-                    element: el.into(),
-                    event: ev.into(),
+                .map(|&(t, el, ev)| {
+                    RelayEvent::new(t, Element::parse(el).unwrap(), EventKind::parse(ev).unwrap())
                 })
                 .collect(),
             Vec::new(),

@@ -17,15 +17,15 @@
 use num_complex::Complex64;
 
 use crate::characteristic::Characteristic;
-use crate::relay::{log, RelayEvent};
+use crate::event::{log, Element, EventKind, RelayEvent};
 use crate::scheme::TIME_EPS_S;
 use crate::settings::ZoneSettings;
 
 /// One zone's settings and state.
 #[derive(Debug, Clone)]
 pub(crate) struct Zone {
-    /// Element name in the event log ("Z1", …).
-    pub(crate) element: String,
+    /// The zone's element in the event log.
+    pub(crate) element: Element,
     mho: Characteristic,
     delay_s: f64,
     blocked_by_psb: bool,
@@ -34,19 +34,12 @@ pub(crate) struct Zone {
     tripped_at: Option<f64>,
 }
 
-/// `zone2` → `Z2`; any other name is kept.
-pub(crate) fn element_name(setting_name: &str) -> String {
-    match setting_name.strip_prefix("zone") {
-        Some(d) if !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()) => format!("Z{d}"),
-        _ => setting_name.to_string(),
-    }
-}
 
 impl Zone {
     /// The zone, or `None` if it is out of service.
     pub(crate) fn new(s: &ZoneSettings) -> Option<Zone> {
         s.enabled.then(|| Zone {
-            element: element_name(&s.name),
+            element: Element::Zone(s.zone),
             mho: s.characteristic(),
             delay_s: s.delay_s,
             blocked_by_psb: s.blocked_by_psb,
@@ -74,9 +67,9 @@ impl Zone {
             self.picked_up = inside;
             if inside {
                 self.timer_from = t;
-                log(events, t, &self.element, "pickup");
+                log(events, t, self.element, EventKind::Pickup);
             } else {
-                log(events, t, &self.element, "dropout");
+                log(events, t, self.element, EventKind::Dropout);
             }
         }
         if !self.picked_up {
@@ -88,7 +81,7 @@ impl Zone {
         }
         if self.tripped_at.is_none() && t - self.timer_from >= self.delay_s - TIME_EPS_S {
             self.tripped_at = Some(t);
-            log(events, t, &self.element, "trip");
+            log(events, t, self.element, EventKind::Trip);
         }
     }
 }
@@ -99,7 +92,7 @@ mod tests {
 
     fn z2() -> Zone {
         Zone::new(&ZoneSettings {
-            name: "zone2".into(),
+            zone: crate::event::ZoneId::Z2,
             enabled: true,
             reach_pu: 0.72,
             angle_deg: 84.29,
@@ -110,17 +103,10 @@ mod tests {
     }
 
     fn names(ev: &[RelayEvent]) -> Vec<(f64, &str)> {
-        ev.iter().map(|e| (e.t_s, e.event.as_str())).collect()
+        ev.iter().map(|e| (e.t_s, e.event.name())).collect()
     }
 
     const INSIDE: Complex64 = Complex64::new(0.05, 0.6);
-
-    #[test]
-    fn names_map_to_elements() {
-        assert_eq!(element_name("zone3"), "Z3");
-        assert_eq!(element_name("zone"), "zone");
-        assert_eq!(element_name("backup"), "backup");
-    }
 
     #[test]
     fn unblocked_timer_trips_at_delay_and_latches() {
@@ -180,7 +166,7 @@ mod tests {
         let mut z = Zone::new(&ZoneSettings {
             blocked_by_psb: false,
             ..ZoneSettings {
-                name: "zone2".into(),
+                zone: crate::event::ZoneId::Z2,
                 enabled: true,
                 reach_pu: 0.72,
                 angle_deg: 84.29,

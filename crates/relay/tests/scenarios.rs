@@ -10,7 +10,7 @@ mod common;
 use common::*;
 use gfmswing_relay::{
     blinder_resistance, phasors_to_samples, run_phasors, run_samples, PhasorFilter, RelayEvent,
-    RelaySettings, TripOn,
+    RelaySettings, TripOn, ZoneId,
 };
 use num_complex::Complex64;
 
@@ -78,7 +78,7 @@ fn fault_step() -> Vec<(f64, Complex64)> {
 #[test]
 fn step_into_zone1_trips_at_once_phasor_path() {
     let o = phasor_run(&RelaySettings::default(), &fault_step());
-    assert_eq!(o.zone_trips, ["Z1"]);
+    assert_eq!(o.zone_trips, [ZoneId::Z1]);
     assert_eq!(times(&o, "Z1", "trip"), [0.1]);
     assert_eq!(times(&o, "Z1", "pickup"), [0.1]);
     assert!(!o.psb, "a jump is not a swing");
@@ -222,7 +222,7 @@ fn jump_into_mid_is_not_a_swing_and_zone_timers_run() {
         sampled_run(&RelaySettings::default(), &knots),
     ] {
         assert!(o.entered_middle && !o.psb && !o.ost);
-        assert_eq!(o.zone_trips, ["Z2", "Z3"]);
+        assert_eq!(o.zone_trips, [ZoneId::Z2, ZoneId::Z3]);
         let pick = times(&o, "Z2", "pickup")[0];
         let trip = times(&o, "Z2", "trip")[0];
         assert!((trip - pick - 0.5).abs() < H + 1e-9, "{pick} {trip}");
@@ -260,7 +260,7 @@ fn swing_or_fault_is_decided_by_the_dwell_in_the_out_mid_band() {
         (0.8, c(0.45, 0.3)),
     ];
     for o in [phasor_run(&s, &knots), sampled_run(&s, &knots)] {
-        assert_eq!(o.zone_trips, ["Z1"], "{:?}", o.events);
+        assert_eq!(o.zone_trips, [ZoneId::Z1], "{:?}", o.events);
         let t_z1 = times(&o, "Z1", "trip")[0];
         assert!((0.1..0.1 + 1.5 * CYCLE).contains(&t_z1));
         let on = times(&o, "PSB", "on");
@@ -305,7 +305,7 @@ fn zone2_never_trips_while_psb_blocks() {
         z.blocked_by_psb = false;
     }
     let o = phasor_run(&s, &knots);
-    assert_eq!(o.zone_trips, ["Z2", "Z3"]);
+    assert_eq!(o.zone_trips, [ZoneId::Z2, ZoneId::Z3]);
     let trip = times(&o, "Z2", "trip")[0];
     assert!((trip - times(&o, "Z2", "pickup")[0] - 0.5).abs() < H + 1e-9);
 }
@@ -409,7 +409,7 @@ fn garbage_does_not_panic() {
     ];
     let o = run_phasors(&s, &t, &v, &i);
     // Only t = 0 (no measurement), 0.02 (no measurement) and 0.03 are processed.
-    assert_eq!(o.zone_trips, ["Z1"]);
+    assert_eq!(o.zone_trips, [ZoneId::Z1]);
     let mut rec = phasors_to_samples(&[0.0, 0.1], &[c(1.0, 0.0); 2], &[c(0.2, 0.0); 2], F, 20);
     for k in (0..rec.len()).step_by(7) {
         rec.va[k] = f64::NAN;
@@ -450,7 +450,7 @@ fn events_csv_header() {
     assert_eq!(lines.count(), o.events.len());
     let first: &RelayEvent = &o.events[0];
     assert_eq!(
-        (first.element.as_str(), first.event.as_str()),
+        (first.element.name(), first.event.name()),
         ("OUT", "entered")
     );
     // blinder_resistance at the OUT entry is just inside 0.84.

@@ -9,7 +9,9 @@
 mod common;
 
 use common::*;
-use gfmswing_relay::{run_phasors, Relay, RelayOutcome, RelaySettings, SchemeKind, TripOn};
+use gfmswing_relay::{
+    run_phasors, Element, EventKind, Relay, RelayOutcome, RelaySettings, SchemeKind, TripOn, ZoneId,
+};
 use num_complex::Complex64;
 
 const X_COT: f64 = 0.3 * 0.088_560_527_458_6;
@@ -49,8 +51,8 @@ fn swing_then_fault(v: f64) -> Vec<(f64, Complex64)> {
 fn only_trips(o: &RelayOutcome) -> Vec<(String, f64)> {
     o.events
         .iter()
-        .filter(|e| e.event == "trip")
-        .map(|e| (e.element.clone(), e.t_s))
+        .filter(|e| e.is_trip())
+        .map(|e| (e.element.name().to_string(), e.t_s))
         .collect()
 }
 
@@ -151,7 +153,7 @@ fn concentric_unblock_timer_lets_the_zones_clear_a_fault_during_a_swing() {
     assert!(near(off[0], t_mid + 1.0, H), "{off:?} vs {}", t_mid + 1.0);
     assert!(off[0] > t_f);
     assert!(near(times(&o, "Z2", "trip")[0], off[0] + 0.5, H));
-    assert_eq!(o.zone_trips, ["Z2", "Z3"]);
+    assert_eq!(o.zone_trips, [ZoneId::Z2, ZoneId::Z3]);
     // Unblock disabled: blocked to the end.
     let mut s = scheme(SchemeKind::Concentric);
     s.concentric.unblock_s = 0.0;
@@ -196,7 +198,7 @@ fn continuous_fault_is_a_jump_not_a_swing() {
     for o in [phasor_run(&s, &knots), sampled_run(&s, &knots)] {
         assert!(!o.psb && o.entered_inner, "{:?}", o.events);
         assert_eq!(times(&o, "PSD", "fault_detected").len(), 1);
-        assert_eq!(o.zone_trips, ["Z2", "Z3"]);
+        assert_eq!(o.zone_trips, [ZoneId::Z2, ZoneId::Z3]);
     }
 }
 
@@ -225,7 +227,7 @@ fn continuous_fault_during_swing_unblocks_at_once() {
         "{:?}",
         o.events
     );
-    assert!(o.zone_trips.contains(&"Z2".to_string()));
+    assert!(o.zone_trips.contains(&ZoneId::Z2));
 }
 
 #[test]
@@ -365,7 +367,7 @@ fn scv_needs_voltage_and_current() {
         r.step(t, Some(c(1.2 - t, 0.3)));
     }
     assert!(!r.psb());
-    assert!(r.events().iter().all(|e| e.element != "PSB"));
+    assert!(r.events().iter().all(|e| e.element != Element::Psb));
     // Zero current: no measurement at all, and no panic.
     let o = run_phasors(
         &scheme(SchemeKind::Scv),
@@ -528,12 +530,12 @@ mod robustness {
                 }
                 let ev = r.events();
                 prop_assert!(ev.windows(2).all(|w| w[0].t_s <= w[1].t_s), "{kind:?}: order");
-                let psb: Vec<&str> = ev.iter().filter(|e| e.element == "PSB").map(|e| e.event.as_str()).collect();
+                let psb: Vec<&str> = ev.iter().filter(|e| e.element == Element::Psb).map(|e| e.event.name()).collect();
                 for (k, e) in psb.iter().enumerate() {
                     prop_assert_eq!(*e, if k % 2 == 0 { "on" } else { "off" }, "{:?}: {:?}", kind, psb);
                 }
-                let first_on = ev.iter().find(|e| e.element == "PSB" && e.event == "on").map(|e| e.t_s);
-                for e in ev.iter().filter(|e| e.element == "OST") {
+                let first_on = ev.iter().find(|e| e.is(Element::Psb, EventKind::On)).map(|e| e.t_s);
+                for e in ev.iter().filter(|e| e.element == Element::Ost) {
                     prop_assert!(first_on.is_some_and(|t0| e.t_s >= t0), "{:?}: OST before PSB", kind);
                 }
             }

@@ -258,7 +258,7 @@ mod tests {
 
     #[test]
     fn no_drift_without_event() {
-        for &lim in gfmswing_model::LIMITER_KINDS {
+        for lim in gfmswing_model::LimiterKind::NAMES {
             for src in ["gfm", "sg"] {
                 let sys = system(&format!("limiter.kind = '{lim}'\nsource.kind = '{src}'\n"));
                 let tr = run_phasor(

@@ -34,6 +34,34 @@ use crate::scenario::Scenario;
 use crate::sweep::field_param;
 use crate::StudyError;
 
+/// Bad input to a margin search (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum MarginError {
+    /// The field cannot be bisected (unknown, not real-valued, an event's kind).
+    #[error("margin over `{field}`: {source}")]
+    Field {
+        field: String,
+        #[source]
+        source: ConfigError,
+    },
+    #[error("margin over `{field}`: need finite bounds with lo < hi (got lo = {lo}, hi = {hi})")]
+    Bounds { field: String, lo: f64, hi: f64 },
+    #[error("margin over `{field}`: tol must be a positive number (got {tol})")]
+    Tolerance { field: String, tol: f64 },
+    #[error("margin over `{field}`: bound {value} is outside the field's range {allowed}")]
+    BoundOutOfRange {
+        field: String,
+        value: String,
+        allowed: String,
+    },
+    #[error("margin over `{field}`: give {flag}; the field's range {allowed} has no closed finite end there")]
+    NoDefaultBound {
+        field: String,
+        flag: &'static str,
+        allowed: String,
+    },
+}
+
 /// What counts as stable for a margin.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Criterion {
@@ -166,7 +194,7 @@ pub(crate) fn check_field(
 
 /// The largest (or, see the module docs, smallest) value of `field` in `[lo, hi]` for which
 /// `base` stays stable, by bisection to `tol`. Bad input (unknown or non-real field, a bound
-/// outside the field's range, `lo ≥ hi`, `tol ≤ 0`) is a [`StudyError::Usage`].
+/// outside the field's range, `lo ≥ hi`, `tol ≤ 0`) is a [`MarginError`].
 pub fn margin(
     base: &Scenario,
     field: &str,
@@ -186,27 +214,37 @@ pub fn margin_with(
     tol: f64,
     criterion: Criterion,
 ) -> Result<MarginResult, StudyError> {
-    let usage = |e: ConfigError| StudyError::Usage(format!("margin over `{field}`: {e}"));
-    check_field(&base.resolved, field, &Origin::Override).map_err(usage)?;
+    let field_error = |source: ConfigError| MarginError::Field {
+        field: field.to_string(),
+        source,
+    };
+    check_field(&base.resolved, field, &Origin::Override).map_err(field_error)?;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(StudyError::Usage(format!(
-            "margin over `{field}`: need finite bounds with lo < hi (got lo = {lo}, hi = {hi})"
-        )));
+        return Err(MarginError::Bounds {
+            field: field.to_string(),
+            lo,
+            hi,
+        }
+        .into());
     }
     if !(tol.is_finite() && tol > 0.0) {
-        return Err(StudyError::Usage(format!(
-            "margin over `{field}`: tol must be a positive number (got {tol})"
-        )));
+        return Err(MarginError::Tolerance {
+            field: field.to_string(),
+            tol,
+        }
+        .into());
     }
     for x in [lo, hi] {
         let mut probe = base.resolved.clone();
         probe
             .set_checked(field, RawValue::Float(x), Origin::Override)
             .map_err(|e| match e {
-                ConfigError::OutOfRange { value, allowed, .. } => StudyError::Usage(format!(
-                    "margin over `{field}`: bound {value} is outside the field's range {allowed}"
-                )),
-                other => usage(other),
+                ConfigError::OutOfRange { value, allowed, .. } => MarginError::BoundOutOfRange {
+                    field: field.to_string(),
+                    value,
+                    allowed,
+                },
+                other => field_error(other),
             })?;
     }
     Ok(bisect(base, field, lo, hi, tol, criterion))
@@ -285,8 +323,12 @@ pub fn default_bounds(
     lo: Option<f64>,
     hi: Option<f64>,
 ) -> Result<(f64, f64), StudyError> {
-    check_field(&base.resolved, field, &Origin::Override)
-        .map_err(|e| StudyError::Usage(format!("margin over `{field}`: {e}")))?;
+    check_field(&base.resolved, field, &Origin::Override).map_err(|source| {
+        MarginError::Field {
+            field: field.to_string(),
+            source,
+        }
+    })?;
     let p = field_param(&base.resolved, field).expect("checked above");
     let Kind::Float {
         min,
@@ -297,15 +339,16 @@ pub fn default_bounds(
     else {
         unreachable!("check_field accepts real-valued fields only")
     };
-    let pick = |given: Option<f64>, bound: f64, open: bool, flag: &str| {
+    let pick = |given: Option<f64>, bound: f64, open: bool, flag: &'static str| {
         given.map(Ok).unwrap_or_else(|| {
             if bound.is_finite() && !open {
                 Ok(bound)
             } else {
-                Err(StudyError::Usage(format!(
-                    "margin over `{field}`: give {flag}; the field's range {} has no closed finite end there",
-                    p.kind.allowed(p.unit)
-                )))
+                Err(MarginError::NoDefaultBound {
+                    field: field.to_string(),
+                    flag,
+                    allowed: p.kind.allowed(p.unit),
+                })
             }
         })
     };

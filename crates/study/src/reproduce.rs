@@ -3,32 +3,28 @@
 
 use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use gfmswing_model::{LimiterKind, Strategy};
+use gfmswing_relay::{Element, EventKind, GroundTruth, Level, SchemeKind, Verdict, ZoneId};
 use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::margin::{margin, MarginResult};
-use crate::output::{ensure_dir, write_json};
-use crate::run::{run_and_write, theory_of, trajectory_deviation, RunResult};
+use crate::run::{run, theory_of, trajectory_deviation, RunResult};
 use crate::scenario::Scenario;
-use crate::StudyError;
-use gfmswing_relay::{GroundTruth, SchemeKind, Verdict};
+use crate::sweep::Sweep;
+use crate::table::{Column, Table};
+use crate::{Fidelity, MarginKind, Progress, StudyError};
 
 /// What to reproduce.
 #[derive(Debug, Clone)]
 pub struct Options {
     pub cases_dir: PathBuf,
-    pub out: PathBuf,
-    /// `phasor`, `emt`, or both.
-    pub fidelities: Vec<String>,
+    pub fidelities: Vec<Fidelity>,
     /// Run the stability-margin bisections (the slowest part).
     pub margins: bool,
-    /// Write each run's plots (the report inlines its own figures either way).
-    pub case_plots: bool,
     /// Folder of the report's sweep files; when set, the verdict maps over (H, D_p) for Case A
     /// and over (Z_l, Z_g) for Case D are run per limiter (about 4 500 phasor runs).
     pub maps_dir: Option<PathBuf>,
-    pub progress: bool,
 }
 
 /// One simulation of the reproduction.
@@ -36,7 +32,7 @@ pub struct Options {
 pub struct Job {
     /// Case file stem, e.g. `case-a-none`; alternate readings add a suffix (`case-c1@none`).
     pub case: String,
-    pub fidelity: String,
+    pub fidelity: Fidelity,
     pub scenario: Scenario,
 }
 
@@ -44,7 +40,7 @@ pub struct Job {
 #[derive(Debug, Clone)]
 pub struct Done {
     pub case: String,
-    pub fidelity: String,
+    pub fidelity: Fidelity,
     pub scenario: Scenario,
     pub result: Result<RunResult, String>,
 }
@@ -52,10 +48,9 @@ pub struct Done {
 /// A stability margin of the report's table.
 #[derive(Debug, Clone)]
 pub struct MarginRow {
-    pub strategy: String,
-    pub fidelity: String,
-    /// `p0_step`, `phase_jump`, `cct`.
-    pub kind: &'static str,
+    pub strategy: LimiterKind,
+    pub fidelity: Fidelity,
+    pub kind: MarginKind,
     pub result: Result<MarginResult, String>,
 }
 
@@ -66,7 +61,7 @@ pub struct SchemeCell {
     pub verdict: Verdict,
     pub psb: bool,
     pub ost: bool,
-    pub zone_trips: Vec<String>,
+    pub zone_trips: Vec<ZoneId>,
 }
 
 /// One row of the scheme × limiter comparison: a paper case under one limiter.
@@ -75,9 +70,9 @@ pub struct CompareRow {
     /// The case (`A`, `B`, `C-I`, …) and the file it comes from.
     pub case: &'static str,
     pub file: &'static str,
-    /// `limiter.kind`, or `sg` for the synchronous-generator reference.
-    pub limiter: String,
-    pub fidelity: String,
+    /// A GFM limiter, or the synchronous-generator reference.
+    pub limiter: Strategy,
+    pub fidelity: Fidelity,
     /// Ground truth and every scheme's verdict, or the run's error.
     pub result: Result<(GroundTruth, Vec<SchemeCell>), String>,
 }
@@ -96,36 +91,35 @@ pub const COMPARE_CASES: [(&str, &str); 8] = [
 ];
 
 /// Every limiter of the comparison: the model's kinds, then the SG reference.
-pub fn compare_limiters() -> Vec<String> {
-    let mut v: Vec<String> = gfmswing_model::LIMITER_KINDS
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    v.push("sg".into());
+pub fn compare_limiters() -> Vec<Strategy> {
+    let mut v: Vec<Strategy> = LimiterKind::ALL.into_iter().map(Strategy::Gfm).collect();
+    v.push(Strategy::Sg);
     v
 }
 
 /// The comparison's scenarios: `(case, file, limiter, fidelity, scenario)`.
-type CompareJob = (&'static str, &'static str, String, String, Scenario);
+type CompareJob = (&'static str, &'static str, Strategy, Fidelity, Scenario);
 
-fn compare_jobs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<CompareJob>, StudyError> {
+fn compare_jobs(
+    cases_dir: &Path,
+    fidelities: &[Fidelity],
+) -> Result<Vec<CompareJob>, StudyError> {
     let mut v = Vec::new();
-    for fid in fidelities {
+    for &fid in fidelities {
         for (case, file) in COMPARE_CASES {
             let path = cases_dir.join(format!("{file}.toml"));
             if !path.exists() {
                 continue;
             }
             for lim in compare_limiters() {
-                let mut sets = vec![("fidelity".to_string(), fid.clone())];
-                if lim == "sg" {
-                    sets.push(("source.kind".into(), "sg".into()));
-                } else {
-                    sets.push(("limiter.kind".into(), lim.clone()));
+                let mut sets = vec![("fidelity".to_string(), fid.name().to_string())];
+                match lim {
+                    Strategy::Sg => sets.push(("source.kind".into(), "sg".into())),
+                    Strategy::Gfm(k) => sets.push(("limiter.kind".into(), k.name().into())),
                 }
                 let mut sc = Scenario::load(&path, &sets)?;
                 sc.set_schemes(&SchemeKind::ALL);
-                v.push((case, file, lim, fid.clone(), sc));
+                v.push((case, file, lim, fid, sc));
             }
         }
     }
@@ -134,7 +128,7 @@ fn compare_jobs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<CompareJo
 
 fn compare_one(job: CompareJob) -> CompareRow {
     let (case, file, limiter, fidelity, sc) = job;
-    let result = crate::run::run(&sc)
+    let result = run(&sc)
         .map(|r| {
             let cells = r
                 .schemes
@@ -178,31 +172,28 @@ pub struct Claim {
     pub statement: &'static str,
     /// `(fidelity, reproduced, numbers)`; `reproduced` is `None` when the runs it needs
     /// failed or are missing.
-    pub verdicts: Vec<(String, Option<bool>, String)>,
+    pub verdicts: Vec<(Fidelity, Option<bool>, String)>,
 }
 
 /// The strategies of the limiter (the report's columns).
-pub const STRATEGIES: [&str; 3] = ["none", "variable", "adaptive"];
+pub const STRATEGIES: [LimiterKind; 3] = LimiterKind::PAPER;
 
 /// Every scenario of the reproduction: each `*.toml` in `cases_dir`, and Case C's second
 /// reading (one strategy for all three of C-I/II/III; DESIGN §6), for each fidelity.
-pub fn jobs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<Job>, StudyError> {
+pub fn jobs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<Job>, StudyError> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(cases_dir)
-        .map_err(|e| {
-            StudyError::Usage(format!(
-                "{}: cannot list the case files: {e}",
-                cases_dir.display()
-            ))
+        .map_err(|source| StudyError::CaseDir {
+            dir: cases_dir.to_path_buf(),
+            source,
         })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
     if files.is_empty() {
-        return Err(StudyError::Usage(format!(
-            "{}: no case files (*.toml)",
-            cases_dir.display()
-        )));
+        return Err(StudyError::NoCases {
+            dir: cases_dir.to_path_buf(),
+        });
     }
     let mut out = Vec::new();
     for f in &files {
@@ -210,22 +201,22 @@ pub fn jobs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<Job>, StudyEr
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        for fid in fidelities {
-            let sets = vec![("fidelity".to_string(), fid.clone())];
+        for &fid in fidelities {
+            let sets = vec![("fidelity".to_string(), fid.name().to_string())];
             out.push(Job {
                 case: stem.clone(),
-                fidelity: fid.clone(),
+                fidelity: fid,
                 scenario: Scenario::load(f, &sets)?,
             });
             if stem.starts_with("case-c") {
                 for s in STRATEGIES {
                     let mut sets = sets.clone();
-                    sets.push(("limiter.kind".into(), s.into()));
+                    sets.push(("limiter.kind".into(), s.name().into()));
                     let mut sc = Scenario::load(f, &sets)?;
-                    sc.name = format!("{stem}@{s}");
+                    sc.name = format!("{stem}@{}", s.name());
                     out.push(Job {
-                        case: format!("{stem}@{s}"),
-                        fidelity: fid.clone(),
+                        case: format!("{stem}@{}", s.name()),
+                        fidelity: fid,
                         scenario: sc,
                     });
                 }
@@ -235,29 +226,11 @@ pub fn jobs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<Job>, StudyEr
     Ok(out)
 }
 
-fn bar(n: usize, show: bool, what: &str) -> ProgressBar {
-    let pb = ProgressBar::with_draw_target(
-        Some(n as u64),
-        if show {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    pb.set_style(
-        ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} ({eta} left)")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
-}
-
 /// One bisection to run: `(strategy, fidelity, kind, base scenario, field, lo, hi, tol)`.
 type MarginSpec = (
-    String,
-    String,
-    &'static str,
+    LimiterKind,
+    Fidelity,
+    MarginKind,
     Scenario,
     &'static str,
     f64,
@@ -268,50 +241,54 @@ type MarginSpec = (
 /// The margin bisections: largest permanent P0 step (Case E-I base, 0.005 pu), largest grid
 /// phase jump (Case A base, 0.01 rad) and the critical clearing time of Case B's fault
 /// (1 ms), per strategy and fidelity.
-fn margin_specs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<MarginSpec>, StudyError> {
+fn margin_specs(
+    cases_dir: &Path,
+    fidelities: &[Fidelity],
+) -> Result<Vec<MarginSpec>, StudyError> {
     let mut v = Vec::new();
-    for fid in fidelities {
+    for &fid in fidelities {
         for s in STRATEGIES {
+            let s_name = s.name();
             let load = |name: &str| {
                 Scenario::load(
                     &cases_dir.join(name),
                     &[
-                        ("fidelity".into(), fid.clone()),
+                        ("fidelity".into(), fid.name().to_string()),
                         ("outputs.plots".into(), "false".into()),
                     ],
                 )
             };
-            let e = cases_dir.join(format!("case-e1-{s}.toml"));
+            let e = cases_dir.join(format!("case-e1-{s_name}.toml"));
             if e.exists() {
                 v.push((
-                    s.to_string(),
-                    fid.clone(),
-                    "p0_step",
-                    load(&format!("case-e1-{s}.toml"))?,
+                    s,
+                    fid,
+                    MarginKind::P0Step,
+                    load(&format!("case-e1-{s_name}.toml"))?,
                     "events.0.dp_pu",
                     0.0,
                     1.0,
                     0.005,
                 ));
             }
-            if cases_dir.join(format!("case-a-{s}.toml")).exists() {
+            if cases_dir.join(format!("case-a-{s_name}.toml")).exists() {
                 v.push((
-                    s.to_string(),
-                    fid.clone(),
-                    "phase_jump",
-                    load(&format!("case-a-{s}.toml"))?,
+                    s,
+                    fid,
+                    MarginKind::PhaseJump,
+                    load(&format!("case-a-{s_name}.toml"))?,
                     "events.0.jump_rad",
                     -3.1,
                     0.0,
                     0.01,
                 ));
             }
-            if cases_dir.join(format!("case-b-{s}.toml")).exists() {
+            if cases_dir.join(format!("case-b-{s_name}.toml")).exists() {
                 v.push((
-                    s.to_string(),
-                    fid.clone(),
-                    "cct",
-                    load(&format!("case-b-{s}.toml"))?,
+                    s,
+                    fid,
+                    MarginKind::Cct,
+                    load(&format!("case-b-{s_name}.toml"))?,
                     "events.0.duration_s",
                     0.001,
                     1.0,
@@ -323,9 +300,11 @@ fn margin_specs(cases_dir: &Path, fidelities: &[String]) -> Result<Vec<MarginSpe
     Ok(v)
 }
 
-/// Run everything (in parallel, with a progress bar) and write each run into
-/// `out/<case>/<fidelity>/`. The HTML report is written by [`crate::report`].
-pub fn reproduce(opts: &Options) -> Result<Reproduction, StudyError> {
+/// Run everything in parallel: every case, the scheme × limiter comparison, the margins
+/// and (with `maps_dir`) the verdict maps, telling `progress` of each finished item. Writes
+/// nothing: `gfmswing-store` writes each run's folder and `reproduction.json`,
+/// `gfmswing-report` the page.
+pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction, StudyError> {
     let jobs = jobs(&opts.cases_dir, &opts.fidelities)?;
     let compare = compare_jobs(&opts.cases_dir, &opts.fidelities)?;
     let mut specs = if opts.margins {
@@ -335,21 +314,13 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, StudyError> {
     };
     // Longest first (EMT before phasor) so the parallel bisections finish together; results
     // are looked up by key, so the order changes no output but the order of reproduction.json.
-    specs.sort_by_key(|s| if s.1 == "emt" { 0 } else { 1 });
-    ensure_dir(&opts.out)?;
-    let pb = bar(
-        jobs.len() + compare.len() + specs.len(),
-        opts.progress,
-        "runs",
-    );
+    specs.sort_by_key(|s| if s.1 == Fidelity::Emt { 0 } else { 1 });
+    progress.start("runs", (jobs.len() + compare.len() + specs.len()) as u64, 0);
     let runs: Vec<Done> = jobs
         .into_par_iter()
         .map(|j| {
-            let dir = opts.out.join(&j.case).join(&j.fidelity);
-            let mut sc = j.scenario.clone();
-            sc.outputs.plots = opts.case_plots;
-            let result = run_and_write(&sc, &dir).map_err(|e| e.to_string());
-            pb.inc(1);
+            let result = run(&j.scenario).map_err(|e| e.to_string());
+            progress.advance(1);
             Done {
                 case: j.case,
                 fidelity: j.fidelity,
@@ -358,21 +329,19 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, StudyError> {
             }
         })
         .collect();
-    pb.set_message("schemes");
     let comparison: Vec<CompareRow> = compare
         .into_par_iter()
         .map(|j| {
             let row = compare_one(j);
-            pb.inc(1);
+            progress.advance(1);
             row
         })
         .collect();
-    pb.set_message("margins");
     let margins: Vec<MarginRow> = specs
         .into_par_iter()
         .map(|(strategy, fidelity, kind, sc, field, lo, hi, tol)| {
             let result = margin(&sc, field, lo, hi, tol).map_err(|e| e.to_string());
-            pb.inc(1);
+            progress.advance(1);
             MarginRow {
                 strategy,
                 fidelity,
@@ -381,65 +350,66 @@ pub fn reproduce(opts: &Options) -> Result<Reproduction, StudyError> {
             }
         })
         .collect();
-    pb.finish_and_clear();
+    progress.finish();
     let claims = claims(&runs, &margins, &opts.fidelities);
     let maps = match &opts.maps_dir {
-        Some(dir) => verdict_maps(dir),
+        Some(dir) => verdict_maps(dir, progress),
         None => vec![],
     };
-    let r = Reproduction {
+    Ok(Reproduction {
         runs,
         margins,
         claims,
         comparison,
         maps,
-    };
-    write_json(&opts.out.join("reproduction.json"), &r.to_json())?;
-    Ok(r)
+    })
 }
 
 /// One map sweep's verdict counts per scheme: `(scheme, correct or nothing to judge,
 /// points judged)`; failed points are not judged.
 pub type MapTally = Vec<(SchemeKind, usize, usize)>;
 
-/// A verdict map of the report: sweep name, x and y fields, the SVG of the relay's own
-/// scheme's verdicts, and every scheme's tally over the same points.
-pub type VerdictMap = (String, String, String, Result<String, String>, MapTally);
+/// A verdict map of the report: the sweep, its axes, its results (or the error), and every
+/// scheme's tally over the same points.
+#[derive(Debug, Clone)]
+pub struct VerdictMap {
+    /// The sweep file's stem, e.g. `case-a-h-dp-variable`.
+    pub name: String,
+    pub x: String,
+    pub y: String,
+    pub results: Result<Table, String>,
+    pub tally: MapTally,
+}
 
 /// The report's verdict maps: per limiter, Case A over (H, D_p) and Case D over (Z_l, Z_g),
 /// from the sweep files `case-a-h-dp-<limiter>.toml` and `case-d-zl-zg-<limiter>.toml` in
 /// `dir` (a missing file is skipped), every point judged by every scheme.
-fn verdict_maps(dir: &Path) -> Vec<VerdictMap> {
+fn verdict_maps(dir: &Path, progress: &dyn Progress) -> Vec<VerdictMap> {
     let mut out = Vec::new();
     for (stem, x, y) in [
         ("case-a-h-dp", "controls.h_s", "controls.d_p"),
         ("case-d-zl-zg", "system.z_line_pu", "system.z_grid_pu"),
     ] {
-        for s in gfmswing_model::LIMITER_KINDS {
-            let name = format!("{stem}-{s}");
+        for s in LimiterKind::ALL {
+            let name = format!("{stem}-{}", s.name());
             let path = dir.join(format!("{name}.toml"));
             if !path.exists() {
                 continue;
             }
-            let table = crate::sweep::Sweep::load(&path).and_then(|mut sw| {
-                sw.schemes = SchemeKind::ALL.to_vec();
-                crate::sweep::run_sweep(&sw, None)
-            });
-            let tally = table.as_ref().map(tally_schemes).unwrap_or_default();
-            let svg = table
-                .and_then(|t| {
-                    let req = crate::heatmap::MapRequest {
-                        x: x.into(),
-                        y: y.into(),
-                        color: "verdict".into(),
-                        filters: vec![],
-                        title: Some(format!("{name}: relay verdict")),
-                    };
-                    crate::heatmap::heat_map(&t, &req)
+            let results = Sweep::load(&path)
+                .and_then(|mut sw| {
+                    sw.schemes = SchemeKind::ALL.to_vec();
+                    crate::sweep::run_sweep(&sw, None, progress)
                 })
-                .map_err(|e| e.to_string())
-                .and_then(|m| crate::heatmap::render_svg(&m));
-            out.push((name, x.to_string(), y.to_string(), svg, tally));
+                .map_err(|e| e.to_string());
+            let tally = results.as_ref().map(tally_schemes).unwrap_or_default();
+            out.push(VerdictMap {
+                name,
+                x: x.to_string(),
+                y: y.to_string(),
+                results,
+                tally,
+            });
         }
     }
     out
@@ -447,18 +417,19 @@ fn verdict_maps(dir: &Path) -> Vec<VerdictMap> {
 
 /// Count, per scheme column `verdict.<scheme>`, the points judged correct (or with nothing
 /// to judge) among those judged.
-fn tally_schemes(t: &crate::tables::Table) -> MapTally {
+fn tally_schemes(t: &Table) -> MapTally {
     SchemeKind::ALL
         .iter()
         .filter_map(|k| {
             let col = t.column(&format!("verdict.{}", k.name()))?;
-            let crate::tables::Column::Text(cells) = col else {
+            let Column::Text(cells) = col else {
                 return None;
             };
             let judged = cells.iter().filter(|c| !c.is_empty()).count();
             let good = cells
                 .iter()
-                .filter(|c| *c == "correct" || *c == "no_swing")
+                .filter_map(|c| Verdict::parse(c))
+                .filter(|v| v.is_good())
                 .count();
             Some((*k, good, judged))
         })
@@ -466,7 +437,7 @@ fn tally_schemes(t: &crate::tables::Table) -> MapTally {
 }
 
 impl Reproduction {
-    pub fn find(&self, case: &str, fidelity: &str) -> Option<&Done> {
+    pub fn find(&self, case: &str, fidelity: Fidelity) -> Option<&Done> {
         self.runs
             .iter()
             .find(|d| d.case == case && d.fidelity == fidelity)
@@ -479,7 +450,7 @@ impl Reproduction {
                 "summary": d.result.as_ref().map(|r| r.summary.clone()).unwrap_or_else(|e| json!({"error": e})),
             })).collect::<Vec<_>>(),
             "margins": self.margins.iter().map(|m| json!({
-                "strategy": m.strategy, "fidelity": m.fidelity, "kind": m.kind,
+                "strategy": m.strategy.name(), "fidelity": m.fidelity, "kind": m.kind,
                 "result": m.result.as_ref().map(|r| r.to_json()).unwrap_or_else(|e| json!({"error": e})),
             })).collect::<Vec<_>>(),
             "claims": self.claims.iter().map(|c| json!({
@@ -487,7 +458,7 @@ impl Reproduction {
                 "verdicts": c.verdicts.iter().map(|(f, ok, n)| json!({"fidelity": f, "reproduced": ok, "numbers": n})).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "scheme_comparison": self.comparison.iter().map(|c| json!({
-                "case": c.case, "file": c.file, "limiter": c.limiter, "fidelity": c.fidelity,
+                "case": c.case, "file": c.file, "limiter": c.limiter.name(), "fidelity": c.fidelity,
                 "result": match &c.result {
                     Ok((truth, cells)) => json!({
                         "ground_truth": truth,
@@ -571,7 +542,7 @@ pub fn entered_outer_after_clearing(d: &Done, r: &RunResult) -> bool {
     r.relay
         .events
         .iter()
-        .any(|e| e.element == "OUT" && e.event == "entered" && e.t_s > clear + guard)
+        .any(|e| e.is(Element::Region(Level::Outer), EventKind::Entered) && e.t_s > clear + guard)
 }
 
 fn fmt(x: f64) -> String {
@@ -586,20 +557,20 @@ fn fmt(x: f64) -> String {
 
 /// Judge the paper's Section V claims (DESIGN §6) from the runs and margins. Every number
 /// in the evidence strings is computed here; nothing is typed in.
-pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[String]) -> Vec<Claim> {
-    let get = |case: &str, fid: &str| {
+pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> Vec<Claim> {
+    let get = |case: &str, fid: Fidelity| {
         runs.iter()
             .find(|d| d.case == case && d.fidelity == fid)
             .and_then(|d| d.result.as_ref().ok().map(|r| (d, r)))
     };
     let mut out = Vec::new();
     let mut claim =
-        |id: &'static str, statement: &'static str, f: &dyn Fn(&str) -> Option<(bool, String)>| {
+        |id: &'static str, statement: &'static str, f: &dyn Fn(Fidelity) -> Option<(bool, String)>| {
             let verdicts = fidelities
                 .iter()
-                .map(|fid| match f(fid) {
-                    Some((ok, n)) => (fid.clone(), Some(ok), n),
-                    None => (fid.clone(), None, "runs missing or failed".into()),
+                .map(|&fid| match f(fid) {
+                    Some((ok, n)) => (fid, Some(ok), n),
+                    None => (fid, None, "runs missing or failed".into()),
                 })
                 .collect();
             out.push(Claim {
@@ -608,10 +579,10 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[String]) -> Ve
                 verdicts,
             });
         };
-    let strat3 = |prefix: &str, fid: &str| -> Option<Vec<(&Done, &RunResult)>> {
+    let strat3 = |prefix: &str, fid: Fidelity| -> Option<Vec<(&Done, &RunResult)>> {
         STRATEGIES
             .iter()
-            .map(|s| get(&format!("{prefix}-{s}"), fid))
+            .map(|s| get(&format!("{prefix}-{}", s.name()), fid))
             .collect()
     };
 
@@ -627,7 +598,8 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[String]) -> Ve
                     .zip(STRATEGIES)
                     .map(|((_, r), s)| {
                         format!(
-                            "{s}: {}",
+                            "{}: {}",
+                            s.name(),
                             if r.analysis.stable {
                                 "stable"
                             } else {
@@ -689,7 +661,7 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[String]) -> Ve
     claim("B-1", "Case B (fault on BC, cleared after 0.25 s, P0 = 0.7): all three strategies slip a pole (full-cycle trajectories).", &|fid| {
         let v = strat3("case-b", fid)?;
         let ok = v.iter().all(|(_, r)| r.analysis.pole_slips > 0);
-        Some((ok, v.iter().zip(STRATEGIES).map(|((_, r), s)| format!("{s}: {} slip(s), max δ {}°", r.analysis.pole_slips, fmt(r.analysis.max_delta_deg))).collect::<Vec<_>>().join("; ")))
+        Some((ok, v.iter().zip(STRATEGIES).map(|((_, r), s)| format!("{}: {} slip(s), max δ {}°", s.name(), r.analysis.pole_slips, fmt(r.analysis.max_delta_deg))).collect::<Vec<_>>().join("; ")))
     });
     claim("B-2", "Case B: the simulated trajectories match the theoretical ones (largest distance < 0.05 pu away from switching).", &|fid| {
         let v = strat3("case-b", fid)?;
@@ -734,8 +706,8 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[String]) -> Ve
         Some((st == [true, false, false], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2])))
     });
     claim("E-3", "VI deteriorates stability, the variable VI most: largest stable permanent P0 step none > adaptive > variable.", &|fid| {
-        let m = |s: &str| margins.iter().find(|m| m.strategy == s && m.fidelity == fid && m.kind == "p0_step").and_then(|m| m.result.as_ref().ok()).and_then(|r| r.margin);
-        let (n, v, a) = (m("none")?, m("variable")?, m("adaptive")?);
+        let m = |s: LimiterKind| margins.iter().find(|m| m.strategy == s && m.fidelity == fid && m.kind == MarginKind::P0Step).and_then(|m| m.result.as_ref().ok()).and_then(|r| r.margin);
+        let (n, v, a) = (m(LimiterKind::None)?, m(LimiterKind::Variable)?, m(LimiterKind::Adaptive)?);
         Some((n > a && a > v, format!("largest stable ΔP0: none {} pu, adaptive {} pu, variable {} pu", fmt(n), fmt(a), fmt(v))))
     });
     out

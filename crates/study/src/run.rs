@@ -1,24 +1,18 @@
-//! `gfmswing run`: simulate one scenario, run the relay on bus B, write tables, summary and
-//! figures.
-
-use std::path::Path;
+//! One run: simulate a scenario, run the relay on bus B with every scheme asked for, decide
+//! the ground truth and judge each scheme; the summary as the files show it.
 
 use gfmswing_model::Event;
 use gfmswing_relay::{
-    events_csv, phasors_to_samples, run_phasors, run_samples, verdict, GroundTruth, RelayOutcome,
+    run_phasors, run_samples, verdict, GroundTruth, RelayOutcome,
     SampledRecord, SchemeKind, Verdict,
 };
 use gfmswing_sim::{analyse, run_emt, run_phasor, Analysis, EmtSolver, SimError, Trace};
-use gfmswing_theory::{Strategy, Trajectory};
+use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
 use serde_json::{json, Value};
 
-use crate::figures::{include_points, rx_figure, strategy_color, BLACK, GREY, ORANGE, PURPLE, RED};
-use crate::output::{atomic_write, ensure_dir, write_json};
-use crate::plot::{write_figure, Figure, Line, Marker, VLine};
 use crate::scenario::Scenario;
-use crate::tables::{Column, Table};
-use crate::StudyError;
+use crate::{Fidelity, StudyError};
 
 /// A swing smaller than this (largest |δ − δ0| after the first event) is "no swing".
 pub const SWING_THRESHOLD_DEG: f64 = 5.0;
@@ -62,36 +56,6 @@ pub fn scheme_json(scheme: SchemeKind, relay: &RelayOutcome, verdict: Option<Ver
         v["verdict"] = json!(x.as_str());
     }
     v
-}
-
-/// The event-log file of a scheme when several are judged: `events_<scheme>.csv`.
-pub fn scheme_events_file(scheme: SchemeKind) -> String {
-    format!("events_{}.csv", scheme.name())
-}
-
-/// With several schemes, each one's `events_<scheme>.csv`; the files of schemes not judged
-/// now (left by an earlier run into the same folder) are removed, so the folder agrees with
-/// `summary.json`.
-pub fn write_scheme_events(
-    out: &Path,
-    runs: &[(SchemeKind, &RelayOutcome)],
-) -> Result<(), StudyError> {
-    for k in SchemeKind::ALL {
-        let path = out.join(scheme_events_file(k));
-        match runs.iter().find(|(s, _)| *s == k) {
-            Some((_, o)) if runs.len() > 1 => {
-                atomic_write(&path, events_csv(&o.events).as_bytes())?;
-            }
-            _ if path.exists() => {
-                std::fs::remove_file(&path).map_err(|e| StudyError::Io {
-                    path: path.display().to_string(),
-                    message: e.to_string(),
-                })?;
-            }
-            _ => {}
-        }
-    }
-    Ok(())
 }
 
 fn sim_error(sc: &Scenario, e: SimError) -> StudyError {
@@ -143,14 +107,15 @@ pub fn ground_truth(tr: &Trace, a: &Analysis, events: &[Event]) -> GroundTruth {
 /// Every scheme to judge must be able to run on the relay's steps: the phasor path steps at
 /// the solver step, the sampled path at its processing interval (exit 2 otherwise).
 pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
-    let step = if sc.fidelity == "emt" {
+    let emt = sc.fidelity == Fidelity::Emt;
+    let step = if emt {
         sc.relay.processing_interval_s()
     } else {
         sc.solver.step_s
     };
     for k in sc.scheme_list() {
         if let Err((path, msg, allowed)) = sc.relay.check_step(k, step) {
-            let (field, what) = if sc.fidelity == "emt" {
+            let (field, what) = if emt {
                 (
                     path.to_string(),
                     "relay.front_end.processing_interval_samples",
@@ -171,7 +136,7 @@ pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
 /// Simulate and judge (no files).
 pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
     check_schemes(sc)?;
-    let emt = sc.fidelity == "emt";
+    let emt = sc.fidelity == Fidelity::Emt;
     let trace = if emt {
         let solver = EmtSolver {
             step_s: sc.emt_step_s(),
@@ -249,7 +214,7 @@ fn summary(
         "scenario_file": sc.file,
         "name": sc.name,
         "fidelity": sc.fidelity,
-        "strategy": sc.strategy_name(),
+        "strategy": sc.strategy().name(),
         "line_reading": sc.system.reading.name(),
         "stable": a.stable,
         "settled": a.settled,
@@ -312,18 +277,13 @@ pub fn trajectory_deviation(
 
 /// The closed-form trajectory of the scenario's own strategy.
 pub fn theory_of(sc: &Scenario) -> Trajectory {
-    let zs = sc.system.network.z_sigma();
-    let e = sc.system.e_ref_pu;
-    let lims = sc.limiters.vi_pair(zs, e);
-    let s = match sc.strategy_name() {
-        "none" => Strategy::None,
-        "variable" => Strategy::Variable,
-        "adaptive" => Strategy::Adaptive,
-        "sg" => Strategy::Sg,
-        // The current-reference saturations and the hybrid limiter: their own circuit.
-        _ => return Trajectory::of_limiter(sc.system.network, e, sc.system.limiter),
-    };
-    Trajectory::new(sc.system.network, e, s, lims, sc.x_d_prime)
+    Trajectory::new(
+        sc.system.network,
+        sc.system.e_ref_pu,
+        sc.strategy(),
+        &sc.limiters,
+        sc.x_d_prime,
+    )
 }
 
 /// Bus-B phasors in the nominal-frequency frame: `X·e^{j(δ+θ_g)}` (see `Trace`).
@@ -383,196 +343,3 @@ pub fn sampled_from_trace(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32)
     rec
 }
 
-/// Three-phase waveforms at `samples_per_cycle`, rebuilt from the trace (linear interpolation
-/// of the nominal-frame phasors between rows), as a table.
-pub fn waveform_table(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32) -> Table {
-    let (v, i) = nominal_frame(tr);
-    let rec = phasors_to_samples(&tr.t, &v, &i, f_nominal_hz, samples_per_cycle);
-    let mut t = Table::default();
-    t.push(
-        "t_s",
-        Column::F64((0..rec.len()).map(|k| rec.time(k)).collect()),
-    );
-    for (name, col) in [
-        ("va_pu", &rec.va),
-        ("vb_pu", &rec.vb),
-        ("vc_pu", &rec.vc),
-        ("ia_pu", &rec.ia),
-        ("ib_pu", &rec.ib),
-        ("ic_pu", &rec.ic),
-    ] {
-        t.push(name, Column::F64(col[..rec.len()].to_vec()));
-    }
-    t
-}
-
-/// The trace as a table (the columns of `trace.csv` and `trace.parquet`).
-pub fn trace_table(tr: &Trace) -> Table {
-    let f = |g: &dyn Fn(usize) -> f64| Column::F64((0..tr.len()).map(g).collect());
-    let mut t = Table::default();
-    t.push("t_s", Column::F64(tr.t.clone()));
-    t.push("delta_deg", f(&|k| tr.delta[k].to_degrees()));
-    t.push("omega_pu", f(&|k| tr.omega0 + tr.dw[k]));
-    t.push("p_pu", Column::F64(tr.p.clone()));
-    t.push("i_pu", f(&|k| tr.i[k].norm()));
-    t.push("r_pu", f(&|k| tr.z_app(k).re));
-    t.push("x_pu", f(&|k| tr.z_app(k).im));
-    t.push("vi_r_pu", f(&|k| tr.z_vi[k].re));
-    t.push("vi_x_pu", f(&|k| tr.z_vi[k].im));
-    t.push("dv_pu", Column::F64(tr.dv.clone()));
-    t.push("vb_re_pu", f(&|k| tr.v_b[k].re));
-    t.push("vb_im_pu", f(&|k| tr.v_b[k].im));
-    t.push("i_re_pu", f(&|k| tr.i[k].re));
-    t.push("i_im_pu", f(&|k| tr.i[k].im));
-    t.push("theta_g_rad", Column::F64(tr.theta_g.clone()));
-    t.push("faulted", Column::Bool(tr.faulted.clone()));
-    t
-}
-
-/// Simulate and write every output into `out`. The scenario was validated before this is
-/// called, so bad input never leaves a partial folder.
-pub fn run_and_write(sc: &Scenario, out: &Path) -> Result<RunResult, StudyError> {
-    let r = run(sc)?;
-    ensure_dir(out)?;
-    let table = trace_table(&r.trace);
-    if sc.outputs.csv {
-        atomic_write(&out.join("trace.csv"), table.to_csv().as_bytes())?;
-    }
-    if sc.outputs.parquet {
-        let bytes = table.to_parquet().map_err(|m| StudyError::Io {
-            path: out.join("trace.parquet").display().to_string(),
-            message: m,
-        })?;
-        atomic_write(&out.join("trace.parquet"), &bytes)?;
-    }
-    atomic_write(
-        &out.join("events.csv"),
-        events_csv(&r.relay.events).as_bytes(),
-    )?;
-    write_scheme_events(
-        out,
-        &r.schemes
-            .iter()
-            .map(|s| (s.scheme, &s.relay))
-            .collect::<Vec<_>>(),
-    )?;
-    if let Some(ex) = &sc.comtrade {
-        crate::comtrade_io::write_run_record(sc, &r, ex, out)?;
-    }
-    if sc.outputs.plots {
-        for (stem, fig) in figures(sc, &r) {
-            write_figure(out, stem, &fig)?;
-        }
-    }
-    write_json(&out.join("summary.json"), &r.summary)?;
-    Ok(r)
-}
-
-/// The run's figures: δ(t), the phase portrait, and the R-X trajectory over theory.
-pub fn figures(sc: &Scenario, r: &RunResult) -> Vec<(&'static str, Figure)> {
-    let tr = &r.trace;
-    let color = strategy_color(sc.strategy_name());
-    let mut delta = Figure::new(format!("{}: power angle", sc.name), "t (s)", "δ (deg)");
-    delta.lines.push(Line::new(
-        "δ(t)",
-        tr.t.iter()
-            .zip(&tr.delta)
-            .map(|(t, d)| (*t, d.to_degrees()))
-            .collect(),
-        color,
-    ));
-    delta.fit_ranges(0.05);
-    let time_marks: Vec<(f64, String, plotters::style::RGBColor)> = r
-        .relay
-        .events
-        .iter()
-        .filter(|e| {
-            matches!(
-                (e.element.as_str(), e.event.as_str()),
-                ("PSB", _) | ("OST", "trip")
-            ) || e.event == "trip"
-        })
-        .map(|e| {
-            (
-                e.t_s,
-                format!("{} {}", e.element, e.event),
-                if e.element == "OST" {
-                    RED
-                } else if e.element == "PSB" {
-                    PURPLE
-                } else {
-                    ORANGE
-                },
-            )
-        })
-        .collect();
-    for (t, label, c) in time_marks.iter().take(24) {
-        delta.vlines.push(VLine {
-            x: *t,
-            label: label.clone(),
-            color: *c,
-        });
-    }
-    let mut phase = Figure::new(format!("{}: phase portrait", sc.name), "δ (deg)", "Δω (pu)");
-    phase.lines.push(Line::new(
-        "trajectory",
-        tr.delta
-            .iter()
-            .zip(&tr.dw)
-            .map(|(d, w)| (d.to_degrees(), *w))
-            .collect(),
-        color,
-    ));
-    phase.fit_ranges(0.08);
-    if let Some(m) = tr.delta.first() {
-        phase.markers.push(Marker {
-            label: "start".into(),
-            at: (m.to_degrees(), 0.0),
-            color: BLACK,
-            dot: true,
-        });
-    }
-    let mut rx = rx_figure(
-        &format!("{}: apparent impedance at bus B", sc.name),
-        &sc.relay,
-    );
-    let th = theory_of(sc);
-    let pts: Vec<(f64, f64)> = (1..1440)
-        .map(|k| {
-            let z = th.point((k as f64 * 0.25).to_radians()).z_app;
-            (z.re, z.im)
-        })
-        .collect();
-    let mut tl = Line::new("quasi-static theory", pts, GREY);
-    tl.dashed = true;
-    rx.lines.push(tl);
-    let sim: Vec<(f64, f64)> = (0..tr.len())
-        .filter(|&k| !tr.faulted[k])
-        .map(|k| tr.z_app(k))
-        .map(|z: Complex64| (z.re, z.im))
-        .collect();
-    include_points(&mut rx, &sim, 1.4);
-    rx.lines.push(Line::new(
-        format!("simulated ({})", sc.fidelity),
-        sim,
-        color,
-    ));
-    if !r.relay.estimated.is_empty() {
-        let est: Vec<(f64, f64)> = r
-            .relay
-            .estimated
-            .iter()
-            .map(|(_, z)| (z.re, z.im))
-            .collect();
-        let mut l = Line::new("relay estimate (DFT)", est, ORANGE);
-        l.width = 1;
-        rx.lines.push(l);
-    }
-    // Blinder crossings and relay activity, at the simulated trajectory.
-    crate::figures::mark_relay_events(&mut rx, &r.relay.events, |t| {
-        let k = tr.t.iter().rposition(|x| *x <= t)?;
-        let z = tr.z_app(k);
-        Some((z.re, z.im))
-    });
-    vec![("delta", delta), ("phase", phase), ("rx", rx)]
-}

@@ -6,17 +6,14 @@ use std::path::{Path, PathBuf};
 
 use gfmswing_model::emt::EmtParams;
 use gfmswing_model::system::{limiter_settings, params as system_params};
-use gfmswing_model::{Event, LimiterSettings, System};
+use gfmswing_model::{Event, LimiterSettings, Strategy, System};
 use gfmswing_params::{
     ArraySpec, ConfigError, Default as D, Kind, Origin, Param, Resolved, Schema,
 };
 use gfmswing_relay::{RelaySettings, SchemeKind};
 use gfmswing_sim::{SettleCriteria, Solver};
 
-use crate::{read_text, StudyError};
-
-/// Simulation fidelities a scenario may ask for.
-pub const FIDELITIES: &[&str] = &["phasor", "emt"];
+use crate::{read_text, Fidelity, StudyError};
 
 /// The scenario schema: system, limiter, controls, source, relay, events, solver, outputs.
 pub fn schema() -> Schema {
@@ -38,7 +35,7 @@ pub fn schema() -> Schema {
         ),
         Param::new(
             "fidelity",
-            Kind::Choice(FIDELITIES),
+            Kind::Choice(Fidelity::NAMES),
             D::Text("phasor"),
             "-",
             "simulation model: phasor (quasi-static) or emt (averaged dq with inner loops and LC filter)",
@@ -131,7 +128,7 @@ pub fn schema() -> Schema {
         ),
         Param::new(
             "outputs.comtrade_format",
-            Kind::Choice(crate::comtrade_io::FORMATS),
+            Kind::Choice(crate::export::FORMATS),
             D::Text("binary32"),
             "-",
             "COMTRADE data file type",
@@ -260,12 +257,11 @@ pub struct Scenario {
     pub solver: Solver,
     pub settle: SettleCriteria,
     pub outputs: Outputs,
-    /// `phasor` or `emt`.
-    pub fidelity: String,
+    pub fidelity: Fidelity,
     pub emt: EmtParams,
     pub emt_substeps: usize,
     /// The COMTRADE export, if `outputs.comtrade` is set.
-    pub comtrade: Option<crate::comtrade_io::ExportSettings>,
+    pub comtrade: Option<crate::export::ExportSettings>,
 }
 
 impl Scenario {
@@ -372,7 +368,7 @@ impl Scenario {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| file.clone())
         });
-        let fidelity = r.text("fidelity").to_string();
+        let fidelity = Fidelity::parse(r.text("fidelity")).expect("checked by the schema");
         let emt = EmtParams {
             lf_pu: r.f64("emt.lf_pu"),
             rf_pu: r.f64("emt.rf_pu"),
@@ -389,7 +385,7 @@ impl Scenario {
         };
         let emt_substeps = r.int("emt.substeps_per_sample") as usize;
         let comtrade =
-            crate::comtrade_io::ExportSettings::from_resolved(&r, system.f_nominal_hz, &name)?;
+            crate::export::ExportSettings::from_resolved(&r, system.f_nominal_hz, &name)?;
         Ok(Scenario {
             file,
             name,
@@ -442,12 +438,9 @@ impl Scenario {
         self.schemes = v;
     }
 
-    /// The strategy name of this scenario's source (`none`, `variable`, `adaptive`, `sg`).
-    pub fn strategy_name(&self) -> &'static str {
-        match self.system.source {
-            gfmswing_model::Source::Sg(_) => "sg",
-            gfmswing_model::Source::Gfm { limiter, .. } => limiter.name(),
-        }
+    /// The strategy of this scenario's source (a GFM's limiter kind, or the SG).
+    pub fn strategy(&self) -> Strategy {
+        self.system.source.strategy()
     }
 }
 

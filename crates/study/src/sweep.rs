@@ -11,29 +11,26 @@
 //! kept in index order, and floats are written in shortest round-trip form, so the results do
 //! not depend on the number of threads, on sharding or on interruptions.
 //!
-//! On disk ([`run_to_dir`]): `sweep.json` (the manifest, written first), `chunks/NNNNNN.parquet`
-//! (each written atomically once all its points are done; a resumed run keeps them) and,
-//! when every chunk is there, `results.parquet` and `results.csv`.
+//! This module computes: [`Sweep::evaluate`] one point, [`run_points_in`] many, [`run_sweep`]
+//! a whole sweep in memory. The sweep folder on disk (manifest, chunks, resume, merge) is
+//! `gfmswing_store::sweep_dir`.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use gfmswing_params::{
     parse_override, ArraySpec, ConfigError, Default as D, Kind, Origin, Param, RawValue, Resolved,
     Schema, Value, Variant,
 };
-use gfmswing_relay::{GroundTruth, SchemeKind, Verdict};
+use gfmswing_relay::{GroundTruth, SchemeKind, Verdict, ZoneId};
 use gfmswing_sim::Analysis;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::{json, Value as Json};
 
 use crate::margin::{self, MarginResult};
-use crate::output::{atomic_write, ensure_dir, write_json};
 use crate::run::run;
 use crate::scenario::{self, Scenario};
-use crate::tables::{Column, Table};
-use crate::{read_text, StudyError};
+use crate::table::{Column, Table};
+use crate::{read_text, Progress, StudyError};
 
 /// The manifest's format tag.
 pub const FORMAT: &str = "gfmswing-sweep/1";
@@ -430,13 +427,13 @@ impl Sweep {
             .map(|d| d.join(rel))
             .unwrap_or_else(|| PathBuf::from(rel));
         let base_text = read_text(&base_file).map_err(|e| match e {
-            StudyError::Config(ConfigError::Io { message, .. }) => invalid(
+            ConfigError::Io { message, .. } => invalid(
                 &r.origin("base"),
                 "base",
                 format!("cannot read {}: {message}", base_file.display()),
                 "a scenario file, relative to the sweep file",
             ),
-            other => other,
+            other => other.into(),
         })?;
         let mut base = Resolved::from_toml(
             &scenario::schema(),
@@ -750,7 +747,7 @@ impl Sweep {
         t.push("min_delta_deg", f(&|o| o.analysis.min_delta_deg));
         t.push("final_delta_deg", f(&|o| o.analysis.final_delta_deg));
         t.push("max_i_pu", f(&|o| o.analysis.max_i_pu));
-        t.push("ground_truth", s(&|o| truth_name(o.truth).to_string()));
+        t.push("ground_truth", s(&|o| o.truth.as_str().to_string()));
         t.push("entered_outer", b(&|o| o.entered_outer));
         t.push("entered_middle", b(&|o| o.entered_middle));
         t.push("entered_inner", b(&|o| o.entered_inner));
@@ -758,7 +755,13 @@ impl Sweep {
         t.push("ost", b(&|o| o.ost));
         t.push("ost_count", i(&|o| i64::from(o.ost_count)));
         t.push("zone_trip", b(&|o| !o.zone_trips.is_empty()));
-        t.push("zone_trips", s(&|o| o.zone_trips.join(";")));
+        t.push("zone_trips", s(&|o| {
+                o.zone_trips
+                    .iter()
+                    .map(|z| z.name())
+                    .collect::<Vec<_>>()
+                    .join(";")
+            }));
         t.push("first_trip_s", f(&|o| o.first_trip_s.unwrap_or(f64::NAN)));
         t.push("verdict", s(&|o| o.verdict.as_str().to_string()));
         for k in &self.schemes {
@@ -852,16 +855,6 @@ impl Sweep {
     }
 }
 
-fn truth_name(t: GroundTruth) -> &'static str {
-    match t {
-        GroundTruth::StableSwing => "stable_swing",
-        GroundTruth::PoleSlip => "pole_slip",
-        GroundTruth::Fault => "fault",
-        GroundTruth::NoSwing => "no_swing",
-    }
-}
-
-/// Read one `[[axes]]` element: find the field, generate and check every value.
 fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyError> {
     let field = elem.text("field").to_string();
     let field_origin = elem.origin("field");
@@ -1100,7 +1093,7 @@ pub struct PointOutcome {
     pub psb: bool,
     pub ost: bool,
     pub ost_count: u32,
-    pub zone_trips: Vec<String>,
+    pub zone_trips: Vec<ZoneId>,
     pub first_trip_s: Option<f64>,
     /// Every scheme judged at this point, the base relay's first.
     pub by_scheme: Vec<SchemeCells>,
@@ -1139,9 +1132,9 @@ impl Shard {
     /// Parse `K/N`.
     pub fn parse(text: &str) -> Result<Shard, StudyError> {
         let bad = || {
-            StudyError::Usage(format!(
-                "--shard `{text}`: expected K/N with 1 ≤ K ≤ N (e.g. 3/8)"
-            ))
+            StudyError::Shard {
+                text: text.to_string(),
+            }
         };
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let (k, n): (usize, usize) = (
@@ -1166,408 +1159,51 @@ impl Shard {
     }
 }
 
-/// Should a progress bar be drawn? Only on a terminal, and not when `CI` is `true` (or `1`).
-pub fn progress_wanted(stderr_is_terminal: bool, ci: Option<&str>) -> bool {
-    stderr_is_terminal && !ci.is_some_and(|v| v.eq_ignore_ascii_case("true") || v == "1")
-}
-
-/// [`progress_wanted`] for this process.
-pub fn progress_default() -> bool {
-    progress_wanted(
-        std::io::stderr().is_terminal(),
-        std::env::var("CI").ok().as_deref(),
-    )
-}
-
-fn pool(threads: Option<usize>) -> Result<rayon::ThreadPool, StudyError> {
-    rayon::ThreadPoolBuilder::new()
+/// A pool of `threads` workers (`None`: rayon's default, `RAYON_NUM_THREADS` or one per core).
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, StudyError> {
+    Ok(rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
-        .build()
-        .map_err(|e| StudyError::Io {
-            path: "thread pool".into(),
-            message: e.to_string(),
-        })
+        .build()?)
 }
 
-fn bar(name: &str, len: usize, done: usize, show: bool) -> ProgressBar {
-    let b = ProgressBar::with_draw_target(
-        Some(len as u64),
-        if show {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    if let Ok(style) = ProgressStyle::with_template(
-        "{msg} [{elapsed_precise}] {wide_bar} {pos}/{len} points ({rate}, ETA {eta})",
-    ) {
-        b.set_style(style.with_key(
-            "rate",
-            |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.0}/s", s.per_sec());
-            },
-        ));
-    }
-    b.set_message(name.to_string());
-    b.set_position(done as u64);
-    b
-}
-
-/// Run `indices` on `pool` (rows in the order given, whatever the scheduling).
+/// Run `indices` on `pool` (rows in the order given, whatever the scheduling), telling
+/// `progress` of each finished point.
 pub fn run_points_in(
     sweep: &Sweep,
     indices: &[usize],
     pool: &rayon::ThreadPool,
+    progress: &dyn Progress,
 ) -> Vec<PointResult> {
-    pool.install(|| indices.par_iter().map(|&i| sweep.evaluate(i)).collect())
+    pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                let r = sweep.evaluate(i);
+                progress.advance(1);
+                r
+            })
+            .collect()
+    })
 }
 
 /// Every point in memory, no files: the results table (for reports and tests). `threads`:
 /// `None` for rayon's default (`RAYON_NUM_THREADS` or one per core).
-pub fn run_sweep(sweep: &Sweep, threads: Option<usize>) -> Result<Table, StudyError> {
+pub fn run_sweep(
+    sweep: &Sweep,
+    threads: Option<usize>,
+    progress: &dyn Progress,
+) -> Result<Table, StudyError> {
     let indices: Vec<usize> = (0..sweep.len()).collect();
-    Ok(sweep.table(&run_points_in(sweep, &indices, &pool(threads)?)))
+    progress.start(&sweep.name, indices.len() as u64, 0);
+    let rows = run_points_in(sweep, &indices, &thread_pool(threads)?, progress);
+    progress.finish();
+    Ok(sweep.table(&rows))
 }
 
 /// Read a sweep file and run it in memory: the results table (what `gfmswing sweep` writes
 /// as `results.parquet`).
 pub fn run_sweep_file(path: &Path) -> Result<Table, StudyError> {
-    run_sweep(&Sweep::load(path)?, None)
-}
-
-/// How to run a sweep into a folder.
-#[derive(Debug, Clone)]
-pub struct SweepOptions {
-    pub shard: Shard,
-    /// Keep the chunks an earlier (interrupted) run of the same sweep left.
-    pub resume: bool,
-    pub threads: Option<usize>,
-    pub progress: bool,
-}
-
-impl Default for SweepOptions {
-    fn default() -> Self {
-        SweepOptions {
-            shard: Shard::WHOLE,
-            resume: false,
-            threads: None,
-            progress: false,
-        }
-    }
-}
-
-/// What [`run_to_dir`] or [`merge`] did.
-#[derive(Debug, Clone)]
-pub struct SweepOutcome {
-    /// The results (this shard's rows).
-    pub table: Table,
-    /// Points run now.
-    pub computed: usize,
-    /// Points taken from chunks of an earlier run.
-    pub reused: usize,
-    /// Rows with an error.
-    pub failed: usize,
-}
-
-fn io(path: &Path, e: impl std::fmt::Display) -> StudyError {
-    StudyError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
-fn read_table(path: &Path) -> Result<Table, StudyError> {
-    let bytes = std::fs::read(path).map_err(|e| io(path, e))?;
-    Table::from_parquet(bytes).map_err(|e| io(path, e))
-}
-
-fn read_manifest(dir: &Path) -> Result<Json, StudyError> {
-    let p = dir.join("sweep.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| {
-        StudyError::Usage(format!(
-            "{}: not a sweep output folder ({}: {e})",
-            dir.display(),
-            p.display()
-        ))
-    })?;
-    serde_json::from_str(&text).map_err(|e| StudyError::Usage(format!("{}: {e}", p.display())))
-}
-
-fn write_results(dir: &Path, t: &Table) -> Result<(), StudyError> {
-    let p = dir.join("results.parquet");
-    atomic_write(&p, &t.to_parquet().map_err(|e| io(&p, e))?)?;
-    atomic_write(&dir.join("results.csv"), t.to_csv().as_bytes())
-}
-
-fn failed_rows(t: &Table) -> usize {
-    match t.column("error") {
-        Some(Column::Text(v)) => v.iter().filter(|e| !e.is_empty()).count(),
-        _ => 0,
-    }
-}
-
-/// The chunks of a shard: its point indices cut into runs of `chunk_size`.
-fn chunks(sweep: &Sweep, shard: Shard) -> Vec<Vec<usize>> {
-    let all: Vec<usize> = shard.indices(sweep.len()).collect();
-    all.chunks(sweep.chunk_size)
-        .map(<[usize]>::to_vec)
-        .collect()
-}
-
-fn chunk_path(dir: &Path, j: usize) -> PathBuf {
-    dir.join("chunks").join(format!("{j:06}.parquet"))
-}
-
-/// A chunk left by an earlier run, if it is whole and holds exactly the expected points.
-fn valid_chunk(path: &Path, names: &[String], points: &[usize]) -> Option<Table> {
-    let t = read_table(path).ok()?;
-    let have: Vec<&String> = t.columns.iter().map(|(n, _)| n).collect();
-    if have.len() != names.len() || have.iter().zip(names).any(|(a, b)| *a != b) {
-        return None;
-    }
-    match t.column("point") {
-        Some(Column::I64(p))
-            if p.len() == points.len()
-                && p.iter().zip(points).all(|(a, b)| *a == Some(*b as i64)) =>
-        {
-            Some(t)
-        }
-        _ => None,
-    }
-}
-
-/// Run a sweep (or one shard of it) into `out`: manifest, chunks, then `results.parquet`
-/// and `results.csv`. With `resume`, chunks of an earlier run of the same sweep and shard
-/// are kept and only the missing ones run; without it, a folder that already holds a sweep
-/// is refused. Everything is checked before anything is written.
-pub fn run_to_dir(
-    sweep: &Sweep,
-    out: &Path,
-    opts: &SweepOptions,
-) -> Result<SweepOutcome, StudyError> {
-    let manifest = sweep.manifest(opts.shard);
-    let manifest_path = out.join("sweep.json");
-    let chunk_dir = out.join("chunks");
-    if manifest_path.exists() {
-        if !opts.resume {
-            return Err(StudyError::Usage(format!(
-                "{} already holds sweep results ({}); pass --resume to complete them, or choose another --out",
-                out.display(),
-                manifest_path.display()
-            )));
-        }
-        let old = read_manifest(out)?;
-        for key in ["fingerprint", "shard", "chunk_size", "points"] {
-            if old[key] != manifest[key] {
-                return Err(StudyError::Usage(format!(
-                    "{}: cannot resume: it holds a different sweep or shard ({key} {} there, {} now); use a new --out",
-                    out.display(),
-                    old[key],
-                    manifest[key]
-                )));
-            }
-        }
-    } else if chunk_dir.exists() {
-        return Err(StudyError::Usage(format!(
-            "{} has a chunks/ folder but no sweep.json: not written by `gfmswing sweep`; choose another --out",
-            out.display()
-        )));
-    }
-    let pool = pool(opts.threads)?;
-    ensure_dir(&chunk_dir)?;
-    if !manifest_path.exists() {
-        write_json(&manifest_path, &manifest)?;
-    }
-    // Temporary files of a killed run (atomic writes that never got renamed).
-    if let Ok(entries) = std::fs::read_dir(&chunk_dir) {
-        for e in entries.flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && name.contains(".tmp-") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-    let names = sweep.columns();
-    let plan = chunks(sweep, opts.shard);
-    let pending: Vec<usize> = (0..plan.len())
-        .filter(|&j| valid_chunk(&chunk_path(out, j), &names, &plan[j]).is_none())
-        .collect();
-    let total: usize = plan.iter().map(Vec::len).sum();
-    let computed: usize = pending.iter().map(|&j| plan[j].len()).sum();
-    let progress = bar(&sweep.name, total, total - computed, opts.progress);
-    pool.install(|| {
-        pending
-            .par_iter()
-            .try_for_each(|&j| -> Result<(), StudyError> {
-                let rows: Vec<PointResult> = plan[j]
-                    .par_iter()
-                    .map(|&i| {
-                        let r = sweep.evaluate(i);
-                        progress.inc(1);
-                        r
-                    })
-                    .collect();
-                let p = chunk_path(out, j);
-                let bytes = sweep.table(&rows).to_parquet().map_err(|e| io(&p, e))?;
-                atomic_write(&p, &bytes)
-            })
-    })?;
-    progress.finish_and_clear();
-    let mut table = sweep.table(&[]);
-    for (j, points) in plan.iter().enumerate() {
-        let p = chunk_path(out, j);
-        let t = valid_chunk(&p, &names, points).ok_or_else(|| {
-            io(
-                &p,
-                "chunk missing or damaged after the run (another process writing here?)",
-            )
-        })?;
-        table.append(&t).map_err(|e| io(&p, e))?;
-    }
-    write_results(out, &table)?;
-    Ok(SweepOutcome {
-        failed: failed_rows(&table),
-        computed,
-        reused: total - computed,
-        table,
-    })
-}
-
-/// Join the outputs of the N shards of one sweep into `out`: the same `results.parquet`,
-/// `results.csv` and `sweep.json` a single unsharded run writes.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StudyError> {
-    if dirs.is_empty() {
-        return Err(StudyError::Usage("merge: no input folders".into()));
-    }
-    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let mut manifests = Vec::new();
-    for d in dirs {
-        if canon(d) == canon(out) {
-            return Err(StudyError::Usage(format!(
-                "merge: --out {} is one of the inputs; choose a new folder",
-                out.display()
-            )));
-        }
-        let m = read_manifest(d)?;
-        if m["format"] != FORMAT {
-            return Err(StudyError::Usage(format!(
-                "{}: sweep.json has format {} (expected {FORMAT})",
-                d.display(),
-                m["format"]
-            )));
-        }
-        manifests.push(m);
-    }
-    let first = &manifests[0];
-    let n = first["shard"]["n"].as_u64().unwrap_or(0) as usize;
-    let mut seen = vec![None::<&Path>; n + 1];
-    for (d, m) in dirs.iter().zip(&manifests) {
-        if m["fingerprint"] != first["fingerprint"] {
-            return Err(StudyError::Usage(format!(
-                "merge: {} and {} hold different sweeps (fingerprints {} and {})",
-                dirs[0].display(),
-                d.display(),
-                first["fingerprint"],
-                m["fingerprint"]
-            )));
-        }
-        let (k, nk) = (
-            m["shard"]["k"].as_u64().unwrap_or(0) as usize,
-            m["shard"]["n"].as_u64().unwrap_or(0) as usize,
-        );
-        if nk != n || k == 0 || k > n {
-            return Err(StudyError::Usage(format!(
-                "merge: {} is shard {k}/{nk}, the others are of {n} shards",
-                d.display()
-            )));
-        }
-        if let Some(other) = seen[k] {
-            return Err(StudyError::Usage(format!(
-                "merge: {} and {} are both shard {k}/{n}",
-                other.display(),
-                d.display()
-            )));
-        }
-        seen[k] = Some(d);
-    }
-    let missing: Vec<String> = (1..=n)
-        .filter(|k| seen[*k].is_none())
-        .map(|k| format!("{k}/{n}"))
-        .collect();
-    if !missing.is_empty() {
-        return Err(StudyError::Usage(format!(
-            "merge: shard{} {} missing",
-            if missing.len() > 1 { "s" } else { "" },
-            missing.join(", ")
-        )));
-    }
-    let mut table: Option<Table> = None;
-    for (d, m) in dirs.iter().zip(&manifests) {
-        let p = d.join("results.parquet");
-        if !p.exists() || !d.join("results.csv").exists() {
-            return Err(StudyError::Usage(format!(
-                "{}: shard {}/{n} is incomplete (no results.parquet); rerun it with --resume",
-                d.display(),
-                m["shard"]["k"]
-            )));
-        }
-        let t = read_table(&p)?;
-        match table.as_mut() {
-            None => table = Some(t),
-            Some(all) => all.append(&t).map_err(|e| io(&p, e))?,
-        }
-    }
-    let table = table.expect("at least one input");
-    let points: Vec<i64> = match table.column("point") {
-        Some(Column::I64(p)) => p.iter().map(|x| x.unwrap_or(-1)).collect(),
-        _ => {
-            return Err(StudyError::Usage(
-                "merge: the results have no `point` column".into(),
-            ))
-        }
-    };
-    let mut order: Vec<usize> = (0..points.len()).collect();
-    order.sort_by_key(|&r| points[r]);
-    let total = first["points"].as_u64().unwrap_or(0) as usize;
-    if order.len() != total
-        || order
-            .iter()
-            .enumerate()
-            .any(|(i, &r)| points[r] != i as i64)
-    {
-        return Err(StudyError::Usage(format!(
-            "merge: the shards hold {} rows, not exactly the points 0..{total} once each",
-            order.len()
-        )));
-    }
-    let table = take_rows(&table, &order);
-    let mut manifest = first.clone();
-    manifest["shard"] = json!({ "k": 1, "n": 1 });
-    manifest["shard_points"] = json!(total);
-    ensure_dir(out)?;
-    write_results(out, &table)?;
-    write_json(&out.join("sweep.json"), &manifest)?;
-    Ok(SweepOutcome {
-        failed: failed_rows(&table),
-        computed: 0,
-        reused: total,
-        table,
-    })
-}
-
-/// The rows `order` of `t`, in that order.
-fn take_rows(t: &Table, order: &[usize]) -> Table {
-    let mut out = Table::default();
-    for (name, c) in &t.columns {
-        let col = match c {
-            Column::F64(v) => Column::F64(order.iter().map(|&r| v[r]).collect()),
-            Column::Bool(v) => Column::Bool(order.iter().map(|&r| v[r]).collect()),
-            Column::Text(v) => Column::Text(order.iter().map(|&r| v[r].clone()).collect()),
-            Column::I64(v) => Column::I64(order.iter().map(|&r| v[r]).collect()),
-        };
-        out.push(name, col);
-    }
-    out
+    run_sweep(&Sweep::load(path)?, None, crate::NO_PROGRESS)
 }
 
 #[cfg(test)]
@@ -1593,7 +1229,7 @@ mod tests {
         assert_eq!(Shard::parse("2/3").unwrap(), Shard { k: 2, n: 3 });
         for bad in ["0/3", "4/3", "3", "a/b", "1/0", ""] {
             assert!(
-                matches!(Shard::parse(bad), Err(StudyError::Usage(_))),
+                matches!(Shard::parse(bad), Err(StudyError::Shard { .. })),
                 "{bad}"
             );
         }
@@ -1614,16 +1250,6 @@ mod tests {
             );
         }
         assert_eq!(Shard::WHOLE.indices(4).collect::<Vec<_>>(), [0, 1, 2, 3]);
-    }
-
-    #[test]
-    fn progress_only_on_a_terminal_outside_ci() {
-        assert!(progress_wanted(true, None));
-        assert!(progress_wanted(true, Some("false")));
-        assert!(!progress_wanted(true, Some("true")));
-        assert!(!progress_wanted(true, Some("TRUE")));
-        assert!(!progress_wanted(true, Some("1")));
-        assert!(!progress_wanted(false, None));
     }
 
     #[test]

@@ -14,16 +14,12 @@ const N: usize = 100_000;
 
 fn trajectory(s: Strategy) -> Trajectory {
     let n = Network::table_one(LineReading::ZoneConsistent);
-    let lim = LimiterSettings::table_one().vi_pair(n.z_sigma(), 1.0);
-    Trajectory::new(n, 1.0, s, lim, 0.0)
+    Trajectory::new(n, 1.0, s, &LimiterSettings::table_one(), 0.0)
 }
 
 #[divan::bench(args = ["none", "variable", "adaptive", "sg"])]
 fn z_app_full_cycle(bencher: Bencher, name: &str) {
-    let s = *Strategy::ALL
-        .iter()
-        .find(|s| s.name() == name)
-        .expect("known strategy");
+    let s = Strategy::parse(name).expect("known strategy");
     let t = trajectory(s);
     let deltas: Vec<f64> = (1..=N)
         .map(|k| k as f64 * std::f64::consts::TAU / (N + 1) as f64)

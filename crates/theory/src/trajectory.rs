@@ -3,34 +3,9 @@
 
 use std::f64::consts::PI;
 
-use gfmswing_model::{CurrentLimiter, Network, QsPoint, Thevenin};
+pub use gfmswing_model::Strategy;
+use gfmswing_model::{CurrentLimiter, LimiterSettings, Network, QsPoint, Thevenin};
 use num_complex::Complex64;
-
-/// The strategies the paper compares, plus the SG reference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Strategy {
-    None,
-    Variable,
-    Adaptive,
-    Sg,
-}
-
-impl Strategy {
-    pub const ALL: [Strategy; 4] = [
-        Strategy::None,
-        Strategy::Variable,
-        Strategy::Adaptive,
-        Strategy::Sg,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::None => "none",
-            Strategy::Variable => "variable",
-            Strategy::Adaptive => "adaptive",
-            Strategy::Sg => "sg",
-        }
-    }
-}
 
 /// One point of a quasi-static trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,18 +33,20 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
-    /// The trajectory of `strategy`, given the limiters the system would use.
+    /// The trajectory of `strategy` with the limiter settings `limiters` (a GFM's limiter is
+    /// built for this network and `|E| = e`; the SG has none and `jX′_d` behind its EMF).
     pub fn new(
         network: Network,
         e: f64,
         strategy: Strategy,
-        limiters: [CurrentLimiter; 2],
+        limiters: &LimiterSettings,
         x_d_prime: f64,
     ) -> Trajectory {
         let (limiter, z_source) = match strategy {
-            Strategy::None => (CurrentLimiter::None, Complex64::new(0.0, 0.0)),
-            Strategy::Variable => (limiters[0], Complex64::new(0.0, 0.0)),
-            Strategy::Adaptive => (limiters[1], Complex64::new(0.0, 0.0)),
+            Strategy::Gfm(kind) => (
+                limiters.build(kind, network.z_sigma(), e),
+                Complex64::new(0.0, 0.0),
+            ),
             Strategy::Sg => (CurrentLimiter::None, Complex64::new(0.0, x_d_prime)),
         };
         Trajectory {
@@ -80,8 +57,7 @@ impl Trajectory {
         }
     }
 
-    /// The trajectory of any GFM limiter (no source impedance), e.g. the current-reference
-    /// saturations and the hybrid limiter, which have no [`Strategy`] column.
+    /// The trajectory of a GFM under an already built limiter (no source impedance).
     pub fn of_limiter(network: Network, e: f64, limiter: CurrentLimiter) -> Trajectory {
         Trajectory {
             network,
@@ -296,23 +272,22 @@ pub fn unlimited_circle(n: &Network, e: f64, z_source: Complex64) -> Option<(Com
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gfmswing_model::{k_vi, LimiterSettings, LineReading, Network};
+    use gfmswing_model::{k_vi, LimiterKind, LineReading};
     use proptest::prelude::{prop_assert, proptest};
 
     /// Table I's variable and adaptive VI (ΔV = 1 pu in eq. 8), α_VI from `alpha` or tan φ.
-    fn limiters(n: &Network, alpha: Option<f64>) -> [CurrentLimiter; 2] {
+    fn limiters(alpha: Option<f64>) -> LimiterSettings {
         LimiterSettings {
             alpha,
             ..LimiterSettings::table_one()
         }
-        .vi_pair(n.z_sigma(), 1.0)
     }
 
     #[test]
     fn unlimited_equals_eq13_and_sg() {
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let l = limiters(&n, None);
-        let none = Trajectory::new(n, 1.0, Strategy::None, l, 0.0);
+        let l = &limiters(None);
+        let none = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::None), l, 0.0);
         let sg = Trajectory::new(n, 1.0, Strategy::Sg, l, 0.0);
         for k in 1..720 {
             let d = (k as f64 * 0.5).to_radians();
@@ -325,7 +300,7 @@ mod tests {
     #[test]
     fn adaptive_lies_on_its_arc_inside_the_limited_set() {
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let t = Trajectory::new(n, 1.0, Strategy::Adaptive, limiters(&n, None), 0.0);
+        let t = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::Adaptive), &limiters(None), 0.0);
         let d_lim = crate::critical::activation_angle(1.0, 1.0, n.z_sigma().norm(), 1.2).unwrap();
         let mut checked = 0;
         for k in 1..720 {
@@ -348,7 +323,7 @@ mod tests {
     #[test]
     fn variable_vi_matches_eq22_with_eq23_angle() {
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let t = Trajectory::new(n, 1.0, Strategy::Variable, limiters(&n, None), 0.0);
+        let t = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::Variable), &limiters(None), 0.0);
         let phi = n.z_sigma().arg();
         for deg in [70.0_f64, 120.0, 180.0, 240.0, 290.0] {
             let d = deg.to_radians();
@@ -465,8 +440,8 @@ mod tests {
                 z_grid: gfmswing_model::polar_deg(zg, ang),
                 v_grid: vg,
             };
-            let strategy = [Strategy::None, Strategy::Variable, Strategy::Adaptive][which];
-            let t = Trajectory::new(n, e, strategy, limiters(&n, alpha), 0.0);
+            let strategy = [Strategy::Gfm(LimiterKind::None), Strategy::Gfm(LimiterKind::Variable), Strategy::Gfm(LimiterKind::Adaptive)][which];
+            let t = Trajectory::new(n, e, strategy, &limiters(alpha), 0.0);
             let p = t.point(delta);
             // KVL through the whole loop: E − V_g∠−δ = (Z_Σ + Z_VI) I.
             let kvl = Complex64::new(e, 0.0) - n.grid_phasor(delta) - (n.z_sigma() + p.z_vi) * p.i;
@@ -478,7 +453,7 @@ mod tests {
             prop_assert!((z_circuit - z_closed).norm() < 1e-9 * (1.0 + z_closed.norm()));
             prop_assert!((p.z_app - z_closed).norm() < 1e-9 * (1.0 + z_closed.norm()));
             // Unlimited with |E| ≠ |V_g|: on the circle of eq. M14.
-            if strategy == Strategy::None {
+            if strategy == Strategy::Gfm(LimiterKind::None) {
                 if let Some((c, r)) = unlimited_circle(&n, e, Complex64::new(0.0, 0.0)) {
                     prop_assert!(((p.z_app - c).norm() - r).abs() < 1e-8 * (1.0 + r));
                 }

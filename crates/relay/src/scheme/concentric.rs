@@ -24,7 +24,7 @@
 //!    `unblock_s` (a fault during the swing; 0 disables): then the zones may trip, and PSB
 //!    cannot assert again until the trajectory has left the outer characteristic.
 
-use crate::relay::{log, RelayEvent};
+use crate::event::{log, Element, EventKind, RelayEvent};
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{Blocking, Obs, Pass, SchemeOutput, TIME_EPS_S};
@@ -139,13 +139,13 @@ impl Concentric {
             let last_needed = self.slips + 1 >= self.slips_to_trip;
             if self.trip_on == TripOn::WayIn && crossed && o.now[b] && last_needed && !p.fired {
                 p.fired = true;
-                log(events, o.t, "OST", "trip");
+                log(events, o.t, Element::Ost, EventKind::Trip);
             }
         } else if o.was[a] {
             if p.slipped_on_exit(s) {
                 self.slips += 1;
                 if self.trip_on == TripOn::WayOut && self.slips >= self.slips_to_trip {
-                    log(events, o.t, "OST", "trip");
+                    log(events, o.t, Element::Ost, EventKind::Trip);
                 }
             }
             self.pass = None;

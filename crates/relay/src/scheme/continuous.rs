@@ -29,7 +29,7 @@
 
 use num_complex::Complex64;
 
-use crate::relay::{log, RelayEvent};
+use crate::event::{log, Element, EventKind, RelayEvent};
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{pass_step, Blocking, Obs, Pass, Rate, SchemeOutput, TIME_EPS_S};
@@ -125,7 +125,7 @@ impl Continuous {
         // 2. Jumps.
         let jump = motion == Motion::Jump;
         if jump && inside && !self.jump_seen {
-            log(events, t, "PSD", "fault_detected");
+            log(events, t, Element::Psd, EventKind::FaultDetected);
             self.blocking.drop(t, events);
             self.pass = None;
             self.jump_seen = true;

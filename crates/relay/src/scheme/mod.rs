@@ -34,7 +34,7 @@ use std::collections::VecDeque;
 use num_complex::Complex64;
 
 use crate::characteristic::ReachReading;
-use crate::relay::{log, RelayEvent};
+use crate::event::{log, Element, EventKind, Level, RelayEvent};
 use crate::settings::{RelaySettings, SchemeKind, TripOn};
 
 pub mod concentric;
@@ -50,8 +50,6 @@ pub use three_step::ThreeStepBlinder;
 /// Timer comparisons accept this much rounding in the time stamps.
 pub(crate) const TIME_EPS_S: f64 = 1e-9;
 
-/// Names of the blinder levels, outermost first (element names in the event log).
-pub const LEVEL_NAMES: [&str; 3] = ["OUT", "MID", "INN"];
 
 /// What a scheme tells the zones at one step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -180,12 +178,12 @@ impl Regions {
         if now != was {
             for lvl in (0..3).rev() {
                 if was[lvl] && !now[lvl] {
-                    log(events, t, LEVEL_NAMES[lvl], "left");
+                    log(events, t, Element::Region(Level::ALL[lvl]), EventKind::Left);
                 }
             }
             for lvl in 0..3 {
                 if now[lvl] && !was[lvl] {
-                    log(events, t, LEVEL_NAMES[lvl], "entered");
+                    log(events, t, Element::Region(Level::ALL[lvl]), EventKind::Entered);
                 }
             }
         }
@@ -289,11 +287,11 @@ pub(crate) fn pass_step(
     if inside {
         if p.see(side) && trip_on == TripOn::WayIn && !p.fired {
             p.fired = true;
-            log(events, t, "OST", "trip");
+            log(events, t, Element::Ost, EventKind::Trip);
         }
     } else {
         if trip_on == TripOn::WayOut && p.slipped_on_exit(side) && !p.fired {
-            log(events, t, "OST", "trip");
+            log(events, t, Element::Ost, EventKind::Trip);
         }
         *pass = None;
     }
@@ -312,14 +310,14 @@ impl Blocking {
         if !self.on {
             self.on = true;
             self.out_since = None;
-            log(events, t, "PSB", "on");
+            log(events, t, Element::Psb, EventKind::On);
         }
     }
     pub(crate) fn drop(&mut self, t: f64, events: &mut Vec<RelayEvent>) {
         if self.on {
             self.on = false;
             self.out_since = None;
-            log(events, t, "PSB", "off");
+            log(events, t, Element::Psb, EventKind::Off);
         }
     }
     /// PSB stays asserted while `inside`; from the first step outside it drops once `delay`
@@ -430,7 +428,7 @@ mod tests {
         assert_eq!(o.now, [false; 3]);
         let names: Vec<_> = ev
             .iter()
-            .map(|e| (e.element.as_str(), e.event.as_str()))
+            .map(|e| (e.element.name(), e.event.name()))
             .collect();
         assert_eq!(
             names,

@@ -29,7 +29,7 @@
 //! Without voltage and current phasors (an impedance-only record) or with `|I|` below
 //! 10⁻⁶ pu there is no SCV and the detectors restart.
 
-use crate::relay::{log, RelayEvent};
+use crate::event::{log, Element, EventKind, RelayEvent};
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{pass_step, side, Blocking, Obs, Pass, Rate, SchemeOutput, TIME_EPS_S};
@@ -136,7 +136,7 @@ impl ScvRate {
                 self.slow = Detector::default();
                 self.fast = Detector::default();
                 if !self.faulted {
-                    log(events, t, "PSD", "fault_detected");
+                    log(events, t, Element::Psd, EventKind::FaultDetected);
                     self.blocking.drop(t, events);
                     self.pass = None;
                 }

@@ -34,7 +34,7 @@
 //!    used.
 //!
 
-use crate::relay::RelayEvent;
+use crate::event::RelayEvent;
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{pass_step, Blocking, Obs, Pass, SchemeOutput, TIME_EPS_S};
@@ -126,7 +126,7 @@ mod tests {
             }
             assert!(s.psb());
             s.step(t, None);
-            let osts = s.events().iter().filter(|e| e.element == "OST").count();
+            let osts = s.events().iter().filter(|e| e.element == crate::event::Element::Ost).count();
             assert_eq!(osts, usize::from(slip), "r_last {r_last}: {:?}", s.events());
         }
     }

@@ -60,7 +60,7 @@ pub fn sampled_run(s: &RelaySettings, knots: &[(f64, Complex64)]) -> RelayOutcom
 pub fn times(o: &RelayOutcome, element: &str, event: &str) -> Vec<f64> {
     o.events
         .iter()
-        .filter(|e| e.element == element && e.event == event)
+        .filter(|e| e.element.name() == element && e.event.name() == event)
         .map(|e| e.t_s)
         .collect()
 }

@@ -6,13 +6,10 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::StudyError;
+use crate::StoreError;
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> StudyError {
-    StudyError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
+fn io_err(path: &Path, e: std::io::Error) -> StoreError {
+    StoreError::io(path, e)
 }
 
 /// The temporary sibling of `path`; it keeps the extension so format-sniffing writers work.
@@ -29,12 +26,12 @@ fn temp_path(path: &Path) -> PathBuf {
 }
 
 /// Create `dir` (and parents).
-pub fn ensure_dir(dir: &Path) -> Result<(), StudyError> {
+pub fn ensure_dir(dir: &Path) -> Result<(), StoreError> {
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))
 }
 
 /// Write `bytes` to `path` atomically.
-pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     atomic_write_with(path, |tmp| {
         let mut f = fs::File::create(tmp).map_err(|e| io_err(tmp, e))?;
         f.write_all(bytes).map_err(|e| io_err(tmp, e))?;
@@ -46,8 +43,8 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
 /// the temporary file is removed and `path` is untouched.
 pub fn atomic_write_with(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), StudyError>,
-) -> Result<(), StudyError> {
+    write: impl FnOnce(&Path) -> Result<(), StoreError>,
+) -> Result<(), StoreError> {
     let tmp = temp_path(path);
     match write(&tmp) {
         Ok(()) => fs::rename(&tmp, path).map_err(|e| {
@@ -62,8 +59,11 @@ pub fn atomic_write_with(
 }
 
 /// Serialise to pretty JSON and write atomically.
-pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), StudyError> {
-    let mut s = serde_json::to_string_pretty(value).map_err(|e| io_err(path, e))?;
+pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), StoreError> {
+    let mut s = serde_json::to_string_pretty(value).map_err(|source| StoreError::Json {
+        path: path.to_path_buf(),
+        source,
+    })?;
     s.push('\n');
     atomic_write(path, s.as_bytes())
 }
@@ -79,7 +79,7 @@ mod tests {
         atomic_write(&p, b"old").unwrap();
         let r = atomic_write_with(&p, |tmp| {
             fs::write(tmp, b"half").unwrap();
-            Err(StudyError::Usage("boom".into()))
+            Err(StoreError::io(tmp, std::io::Error::other("boom")))
         });
         assert!(r.is_err());
         assert_eq!(fs::read(&p).unwrap(), b"old");

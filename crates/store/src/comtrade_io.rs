@@ -15,21 +15,91 @@ use gfmswing_relay::comtrade::{
 };
 use gfmswing_relay::relay::MAX_UPSAMPLING;
 use gfmswing_relay::{
-    events_csv, phasors_to_samples, run_samples, RelayEvent, RelayOutcome, RelaySettings,
-    SampledRecord, SchemeKind,
+    events_csv, phasors_to_samples, run_samples, Element, EventKind, RelayEvent, RelayOutcome,
+    RelaySettings, SampledRecord, SchemeKind, ZoneId,
 };
 use gfmswing_sim::Trace;
 use serde_json::{json, Value};
 
-use crate::figures::{include_points, rx_figure, BLUE};
-use crate::output::{atomic_write, ensure_dir, write_json};
-use crate::plot::{write_figure, Figure, Line};
-use crate::run::RunResult;
-use crate::scenario::Scenario;
-use crate::{read_text, StudyError};
+use gfmswing_study::export::{Bases, ExportSettings};
+use gfmswing_study::read_text;
+use gfmswing_study::run::{nominal_frame, scheme_json, RunResult};
+use gfmswing_study::scenario::Scenario;
 
-/// `outputs.comtrade_format` values.
-pub const FORMATS: &[&str] = &["ascii", "binary", "binary32", "float32"];
+use crate::{atomic_write, ensure_dir, StoreError};
+
+/// A record that cannot be replayed as asked (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    #[error("{map}: `{target} = {want:?}` names no analog channel of {file}; it has {channels}")]
+    MapNamesNothing {
+        map: String,
+        target: &'static str,
+        want: String,
+        file: String,
+        channels: String,
+    },
+    #[error("{file}: no analog channel is recognisably {target} ({quantity} phase {phase}); name it in a channel map (--channels MAP.toml, `{target} = \"CH_ID\"` or `\"#n\"`). Channels: {channels}")]
+    NoCandidate {
+        file: String,
+        target: &'static str,
+        quantity: &'static str,
+        phase: char,
+        channels: String,
+    },
+    #[error("{file}: {count} analog channels could be {target}: {candidates}; choose one in a channel map (--channels MAP.toml, `{target} = \"CH_ID\"`)")]
+    Ambiguous {
+        file: String,
+        count: usize,
+        target: &'static str,
+        candidates: String,
+    },
+    #[error("{file}: channel {position} missing")]
+    MissingChannel { file: String, position: usize },
+    #[error("{file}: analog channel #{index} {id:?} ({target}) has unit {unit:?}, not a {quantity} unit this replay knows ({known}); set `{field}` in a channel map")]
+    Unit {
+        file: String,
+        index: u32,
+        id: String,
+        target: &'static str,
+        unit: String,
+        quantity: &'static str,
+        known: &'static str,
+        field: &'static str,
+    },
+    #[error("{file}: analog channel #{index} {id:?} cannot be converted to per unit (ratio {primary}:{secondary}, PS {ps})")]
+    NotPerUnit {
+        file: String,
+        index: u32,
+        id: String,
+        primary: f64,
+        secondary: f64,
+        ps: &'static str,
+    },
+    #[error("{dat_file}: the record holds no samples")]
+    NoSamples { dat_file: String },
+    #[error("{dat_file}: sample {} is timed {later} s, before sample {} at {earlier} s", k + 2, k + 1)]
+    TimeOrder {
+        dat_file: String,
+        k: usize,
+        later: f64,
+        earlier: f64,
+    },
+    #[error("{dat_file}: {n} samples over {span} s are more than {MAX_UPSAMPLING} times coarser than the relay's sampling interval of {dt} s")]
+    TooCoarse {
+        dat_file: String,
+        n: usize,
+        span: f64,
+        dt: f64,
+    },
+    #[error("{settings}: field `{path}`: {message} (front_end.processing_interval_samples); allowed: {allowed}")]
+    Step {
+        settings: String,
+        path: String,
+        message: String,
+        allowed: String,
+    },
+}
 
 /// The file stem of an exported record: `comtrade.cfg` and `comtrade.dat`.
 pub const RECORD_STEM: &str = "comtrade";
@@ -58,117 +128,11 @@ pub const EPOCH: Timestamp = Timestamp {
     nanosecond_resolution: false,
 };
 
-/// Per-unit bases of the primary values: `1 pu` voltage is the phase-to-neutral RMS voltage
-/// `V_base/√3`, `1 pu` current is `S_base/(√3·V_base)`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bases {
-    pub base_kv: f64,
-    pub base_mva: f64,
-}
-
-impl Bases {
-    /// Volts (phase to neutral, RMS) per pu.
-    pub fn volts(&self) -> f64 {
-        self.base_kv * 1e3 / 3f64.sqrt()
-    }
-    /// Amperes (RMS) per pu.
-    pub fn amperes(&self) -> f64 {
-        self.base_mva * 1e6 / (3f64.sqrt() * self.base_kv * 1e3)
-    }
-}
-
-/// What `outputs.comtrade*` and `comtrade.*` ask for.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExportSettings {
-    pub format: DataFormat,
-    pub rate_hz: f64,
-    /// Samples per nominal cycle (`rate_hz / f_n`, a whole number).
-    pub samples_per_cycle: u32,
-    pub bases: Bases,
-    pub vt_ratio: f64,
-    pub ct_ratio: f64,
-    pub station_name: String,
-    pub device_id: String,
-}
-
-fn format_of(name: &str) -> DataFormat {
-    match name {
-        "ascii" => DataFormat::Ascii,
-        "binary" => DataFormat::Binary,
-        "float32" => DataFormat::Float32,
-        _ => DataFormat::Binary32,
-    }
-}
-
-/// A text field of the `.cfg`: commas and line breaks are not allowed, 64 characters at most.
-fn check_name(r: &Resolved, path: &str, s: &str) -> Result<(), ConfigError> {
-    if s.contains([',', '\r', '\n']) || s.chars().count() > 64 {
-        return Err(r.invalid(
-            path,
-            format!("{s:?} cannot be written into a COMTRADE .cfg"),
-            "text without commas or line breaks, at most 64 characters",
-        ));
-    }
-    Ok(())
-}
-
-impl ExportSettings {
-    /// The export of a scenario with nominal frequency `f_nominal_hz`, or `None` if
-    /// `outputs.comtrade` is off. `scenario_name` is the default station name (commas
-    /// become blanks, cut to 64 characters).
-    pub fn from_resolved(
-        r: &Resolved,
-        f_nominal_hz: f64,
-        scenario_name: &str,
-    ) -> Result<Option<ExportSettings>, ConfigError> {
-        if !r.bool("outputs.comtrade") {
-            return Ok(None);
-        }
-        let rate_hz = r.f64("outputs.comtrade_rate_hz");
-        let n = rate_hz / f_nominal_hz;
-        if (n - n.round()).abs() > 1e-9 * n || n.round() < 1.0 {
-            return Err(r.invalid(
-                "outputs.comtrade_rate_hz",
-                format!(
-                    "{rate_hz} Hz is not a whole number of samples per cycle of {f_nominal_hz} Hz"
-                ),
-                format!("a multiple of system.f_nominal_hz = {f_nominal_hz} Hz"),
-            ));
-        }
-        let station_name = match r.opt_text("comtrade.station_name") {
-            Some(s) => {
-                check_name(r, "comtrade.station_name", s)?;
-                s.to_string()
-            }
-            None => scenario_name
-                .replace([',', '\r', '\n'], " ")
-                .chars()
-                .take(64)
-                .collect(),
-        };
-        let device_id = r.text("comtrade.device_id").to_string();
-        check_name(r, "comtrade.device_id", &device_id)?;
-        Ok(Some(ExportSettings {
-            format: format_of(r.text("outputs.comtrade_format")),
-            rate_hz,
-            samples_per_cycle: n.round() as u32,
-            bases: Bases {
-                base_kv: r.f64("comtrade.base_kv"),
-                base_mva: r.f64("comtrade.base_mva"),
-            },
-            vt_ratio: r.f64("comtrade.vt_ratio"),
-            ct_ratio: r.f64("comtrade.ct_ratio"),
-            station_name,
-            device_id,
-        }))
-    }
-}
-
 /// Bus-B three-phase samples in pu at `samples_per_cycle` samples per cycle of
 /// `f_nominal_hz` (eq. F1 of docs/relay.md on the nominal-frame phasors, linearly
 /// interpolated between trace rows).
 pub fn bus_b_samples(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32) -> SampledRecord {
-    let (v, i) = crate::run::nominal_frame(tr);
+    let (v, i) = nominal_frame(tr);
     phasors_to_samples(&tr.t, &v, &i, f_nominal_hz, samples_per_cycle)
 }
 
@@ -182,20 +146,23 @@ pub fn digital_states(events: &[RelayEvent], t: &[f64]) -> Vec<Vec<bool>> {
     let mut j = 0;
     for &tk in t {
         while let Some(e) = events.get(j).filter(|e| e.t_s <= tk + 1e-9) {
-            let zone = match e.element.as_str() {
-                "Z1" => Some(0),
-                "Z2" => Some(1),
-                "Z3" => Some(2),
-                _ => None,
+            let zone = |z: ZoneId| match z {
+                ZoneId::Z1 => 0,
+                ZoneId::Z2 => 1,
+                ZoneId::Z3 => 2,
             };
-            match (zone, e.element.as_str(), e.event.as_str()) {
-                (Some(z), _, "pickup") => state[z] = true,
-                (Some(z), _, "dropout") => state[z] = false,
-                (Some(z), _, "trip") => state[3 + z] = true,
-                (None, "PSB", "on") => state[6] = true,
-                (None, "PSB", "off") => state[6] = false,
-                (None, "OST", "trip") => state[7] = true,
-                _ => {}
+            match (e.element, e.event) {
+                (Element::Zone(z), EventKind::Pickup) => state[zone(z)] = true,
+                (Element::Zone(z), EventKind::Dropout) => state[zone(z)] = false,
+                (Element::Zone(z), EventKind::Trip) => state[3 + zone(z)] = true,
+                (Element::Psb, EventKind::On) => state[6] = true,
+                (Element::Psb, EventKind::Off) => state[6] = false,
+                (Element::Ost, EventKind::Trip) => state[7] = true,
+                (Element::Zone(_), _)
+                | (Element::Psb, _)
+                | (Element::Ost, _)
+                | (Element::Region(_), _)
+                | (Element::Psd, _) => {}
             }
             j += 1;
         }
@@ -310,7 +277,7 @@ pub fn export_record(sc: &Scenario, r: &RunResult, ex: &ExportSettings) -> (Conf
 
 /// Write `stem.dat`, then `stem.cfg`, each atomically (a reader that finds the `.cfg` finds
 /// a complete `.dat`).
-pub fn write_record(dir: &Path, stem: &str, cfg: &Config, data: &Data) -> Result<(), StudyError> {
+pub fn write_record(dir: &Path, stem: &str, cfg: &Config, data: &Data) -> Result<(), StoreError> {
     let cfg_text = write_cfg(cfg)?;
     let dat = write_dat(cfg, data)?;
     atomic_write(&dir.join(format!("{stem}.dat")), &dat)?;
@@ -323,7 +290,7 @@ pub fn write_run_record(
     r: &RunResult,
     ex: &ExportSettings,
     out: &Path,
-) -> Result<(), StudyError> {
+) -> Result<(), StoreError> {
     let (cfg, data) = export_record(sc, r, ex);
     write_record(out, RECORD_STEM, &cfg, &data)
 }
@@ -537,7 +504,11 @@ fn channel_list(cfg: &Config) -> String {
 
 /// Find the six channels: an explicit map entry (`ch_id`, case and blanks ignored, or `#n`)
 /// wins; otherwise the single channel whose quantity and phase match (see `classify`).
-pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mapped; 6], StudyError> {
+pub fn map_channels(
+    cfg: &Config,
+    map: &ChannelMap,
+    file: &str,
+) -> Result<[Mapped; 6], ReplayError> {
     let mut out: Vec<Mapped> = Vec::with_capacity(6);
     for (k, target) in TARGETS.iter().enumerate() {
         let voltage = k < 3;
@@ -554,12 +525,12 @@ pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mappe
                         .iter()
                         .position(|c| c.id.trim().eq_ignore_ascii_case(w)),
                 };
-                found.ok_or_else(|| {
-                    StudyError::Usage(format!(
-                        "{}: `{target} = {want:?}` names no analog channel of {file}; it has {}",
-                        map.source,
-                        channel_list(cfg)
-                    ))
+                found.ok_or_else(|| ReplayError::MapNamesNothing {
+                    map: map.source.clone(),
+                    target,
+                    want: want.clone(),
+                    file: file.to_string(),
+                    channels: channel_list(cfg),
                 })?
             }
             None => {
@@ -579,33 +550,35 @@ pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mappe
                 match hits.as_slice() {
                     [one] => *one,
                     [] => {
-                        return Err(StudyError::Usage(format!(
-                            "{file}: no analog channel is recognisably {target} ({} phase {phase}); \
-                             name it in a channel map (--channels MAP.toml, `{target} = \"CH_ID\"` or `\"#n\"`). \
-                             Channels: {}",
-                            if voltage { "voltage" } else { "current" },
-                            channel_list(cfg)
-                        )))
+                        return Err(ReplayError::NoCandidate {
+                            file: file.to_string(),
+                            target,
+                            quantity: if voltage { "voltage" } else { "current" },
+                            phase,
+                            channels: channel_list(cfg),
+                        })
                     }
                     many => {
-                        return Err(StudyError::Usage(format!(
-                            "{file}: {} analog channels could be {target}: {}; choose one in a channel map \
-                             (--channels MAP.toml, `{target} = \"CH_ID\"`)",
-                            many.len(),
-                            many.iter()
+                        return Err(ReplayError::Ambiguous {
+                            file: file.to_string(),
+                            count: many.len(),
+                            target,
+                            candidates: many
+                                .iter()
                                 .filter_map(|&i| cfg.analog.get(i))
                                 .map(|c| format!("#{} {:?}", c.index, c.id))
                                 .collect::<Vec<_>>()
-                                .join(", ")
-                        )))
+                                .join(", "),
+                        })
                     }
                 }
             }
         };
         let Some(c) = cfg.analog.get(position) else {
-            return Err(StudyError::Usage(format!(
-                "{file}: channel {position} missing"
-            )));
+            return Err(ReplayError::MissingChannel {
+                file: file.to_string(),
+                position,
+            });
         };
         let unit = if voltage {
             map.voltage_unit.clone()
@@ -613,16 +586,15 @@ pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mappe
             map.current_unit.clone()
         }
         .unwrap_or_else(|| c.unit.clone());
-        let factor = unit_factor(&unit, voltage).ok_or_else(|| {
-            StudyError::Usage(format!(
-                "{file}: analog channel #{} {:?} ({target}) has unit {unit:?}, not a {} unit this replay knows \
-                 ({}); set `{}` in a channel map",
-                c.index,
-                c.id,
-                if voltage { "voltage" } else { "current" },
-                if voltage { "V, kV, MV, mV" } else { "A, kA, mA" },
-                if voltage { "voltage_unit" } else { "current_unit" }
-            ))
+        let factor = unit_factor(&unit, voltage).ok_or_else(|| ReplayError::Unit {
+            file: file.to_string(),
+            index: c.index,
+            id: c.id.clone(),
+            target,
+            unit: unit.clone(),
+            quantity: if voltage { "voltage" } else { "current" },
+            known: if voltage { "V, kV, MV, mV" } else { "A, kA, mA" },
+            field: if voltage { "voltage_unit" } else { "current_unit" },
         })?;
         let base = if voltage {
             map.bases.volts()
@@ -636,14 +608,14 @@ pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mappe
         };
         let to_pu = sign * c.to_primary() * factor / base;
         if !to_pu.is_finite() || to_pu == 0.0 {
-            return Err(StudyError::Usage(format!(
-                "{file}: analog channel #{} {:?} cannot be converted to per unit (ratio {}:{}, PS {})",
-                c.index,
-                c.id,
-                c.primary,
-                c.secondary,
-                c.scaling.letter()
-            )));
+            return Err(ReplayError::NotPerUnit {
+                file: file.to_string(),
+                index: c.index,
+                id: c.id.clone(),
+                primary: c.primary,
+                secondary: c.secondary,
+                ps: c.scaling.letter(),
+            });
         }
         out.push(Mapped {
             position,
@@ -651,8 +623,7 @@ pub fn map_channels(cfg: &Config, map: &ChannelMap, file: &str) -> Result<[Mappe
             unit,
         });
     }
-    out.try_into()
-        .map_err(|_| StudyError::Usage("channel map: six channels expected".into()))
+    Ok(std::array::from_fn(|k| out[k].clone()))
 }
 
 /// A record read from disk.
@@ -666,11 +637,8 @@ pub struct Record {
     pub data: Data,
 }
 
-fn read_bytes(path: &Path) -> Result<Vec<u8>, StudyError> {
-    std::fs::read(path).map_err(|e| StudyError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+fn read_bytes(path: &Path) -> Result<Vec<u8>, StoreError> {
+    std::fs::read(path).map_err(|e| StoreError::io(path, e))
 }
 
 /// The `.dat` next to a `.cfg`: the same stem, `dat` in the case of the `cfg` extension
@@ -695,8 +663,8 @@ fn dat_path(cfg: &Path) -> PathBuf {
 /// `select` picks from the configuration (all if it returns `None`).
 pub fn read_record(
     path: &Path,
-    select: impl FnOnce(&Config) -> Result<Option<Vec<usize>>, StudyError>,
-) -> Result<Record, StudyError> {
+    select: impl FnOnce(&Config) -> Result<Option<Vec<usize>>, StoreError>,
+) -> Result<Record, StoreError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
     let is_cff = path
@@ -780,7 +748,7 @@ pub fn to_pu_samples(
     rec: Record,
     mapping: &[Mapped; 6],
     relay_rate_hz: f64,
-) -> Result<(SampledRecord, bool), StudyError> {
+) -> Result<(SampledRecord, bool), StoreError> {
     let Record {
         cfg,
         mut data,
@@ -789,9 +757,7 @@ pub fn to_pu_samples(
     } = rec;
     let n = data.len();
     if n == 0 {
-        return Err(StudyError::Usage(format!(
-            "{dat_file}: the record holds no samples"
-        )));
+        return Err(ReplayError::NoSamples { dat_file }.into());
     }
     let mut cols: Vec<Vec<f64>> = Vec::with_capacity(6);
     for (k, m) in mapping.iter().enumerate() {
@@ -813,13 +779,13 @@ pub fn to_pu_samples(
         None => {
             let times = data.sample_times(&cfg, &dat_file)?;
             if let Some(k) = times.windows(2).position(|w| w[1] < w[0] || w[1].is_nan()) {
-                return Err(StudyError::Usage(format!(
-                    "{dat_file}: sample {} is timed {} s, before sample {} at {} s",
-                    k + 2,
-                    times[k + 1],
-                    k + 1,
-                    times[k]
-                )));
+                return Err(ReplayError::TimeOrder {
+                    dat_file,
+                    k,
+                    later: times[k + 1],
+                    earlier: times[k],
+                }
+                .into());
             }
             let span = times.last().copied().unwrap_or(0.0) - times.first().copied().unwrap_or(0.0);
             let dt = 1.0 / relay_rate_hz;
@@ -827,10 +793,13 @@ pub fn to_pu_samples(
             // relay, so a few samples with huge time stamps cannot demand gigabytes.
             let limit = MAX_UPSAMPLING * (n.saturating_sub(1) as f64) + 1.0;
             if !(span.is_finite() && span / dt <= limit) {
-                return Err(StudyError::Usage(format!(
-                    "{dat_file}: {n} samples over {span} s are more than {MAX_UPSAMPLING} times \
-                     coarser than the relay's sampling interval of {dt} s"
-                )));
+                return Err(ReplayError::TooCoarse {
+                    dat_file,
+                    n,
+                    span,
+                    dt,
+                }
+                .into());
             }
             let count = ((span / dt + 1e-9).floor() as usize + 1)
                 .min(gfmswing_relay::frontend::MAX_SAMPLES);
@@ -881,7 +850,7 @@ pub fn replay_record(
     settings_source: &str,
     map: &ChannelMap,
     schemes: &[SchemeKind],
-) -> Result<ReplayResult, StudyError> {
+) -> Result<ReplayResult, StoreError> {
     let file = path.display().to_string();
     let mut mapping = None;
     let rec = read_record(path, |cfg| {
@@ -890,7 +859,9 @@ pub fn replay_record(
         mapping = Some(m);
         Ok(Some(wanted))
     })?;
-    let mapping = mapping.ok_or_else(|| StudyError::Usage("no channel mapping".into()))?;
+    let Some(mapping) = mapping else {
+        unreachable!("read_record calls `select` before it returns a record")
+    };
     let cfg = rec.cfg.clone();
     let samples = rec.data.len();
     let relay_rate = settings.f_nominal_hz * f64::from(settings.samples_per_cycle.max(4));
@@ -903,9 +874,13 @@ pub fn replay_record(
     let step = settings.processing_interval_s();
     for &k in &kinds {
         if let Err((path, msg, allowed)) = settings.check_step(k, step) {
-            return Err(StudyError::Usage(format!(
-                "{settings_source}: field `{path}`: {msg} (front_end.processing_interval_samples); allowed: {allowed}"
-            )));
+            return Err(ReplayError::Step {
+                settings: settings_source.to_string(),
+                path: path.to_string(),
+                message: msg.to_string(),
+                allowed: allowed.to_string(),
+            }
+            .into());
         }
     }
     let by_scheme: Vec<(SchemeKind, RelayOutcome)> = kinds
@@ -935,7 +910,7 @@ pub fn replay_record(
         })
         .collect();
     let duration = pu.len().saturating_sub(1) as f64 * pu.dt_s;
-    let mut relay_json = crate::run::scheme_json(kinds[0], &relay, None);
+    let mut relay_json = scheme_json(kinds[0], &relay, None);
     relay_json["settings"] = json!(settings_source);
     relay_json["f_nominal_hz"] = json!(settings.f_nominal_hz);
     relay_json["samples_per_cycle"] = json!(settings.samples_per_cycle);
@@ -960,7 +935,7 @@ pub fn replay_record(
         "relay": relay_json,
         "schemes": by_scheme
             .iter()
-            .map(|(k, o)| crate::run::scheme_json(*k, o, None))
+            .map(|(k, o)| scheme_json(*k, o, None))
             .collect::<Vec<_>>(),
     });
     Ok(ReplayResult {
@@ -994,7 +969,12 @@ pub fn describe(r: &ReplayResult) -> String {
         r.relay.ost,
         r.relay.ost_count,
         if r.relay.ost_count == 1 { "" } else { "s" },
-        r.relay.zone_trips.join(", "),
+        r.relay
+            .zone_trips
+            .iter()
+            .map(|z| z.name())
+            .collect::<Vec<_>>()
+            .join(", "),
         r.relay
             .first_trip_s
             .map_or("none".to_string(), |t| format!("{t:.4} s")),
@@ -1006,7 +986,7 @@ pub fn describe(r: &ReplayResult) -> String {
 pub fn replay_settings(
     relay: Option<&Path>,
     line_frequency_hz: f64,
-) -> Result<(RelaySettings, String), StudyError> {
+) -> Result<(RelaySettings, String), StoreError> {
     match relay {
         Some(p) => {
             let text = read_text(p)?;
@@ -1031,16 +1011,14 @@ pub fn replay_settings(
     }
 }
 
-/// `gfmswing replay`: read the inputs, replay, then write `events.csv`, `summary.json` and
-/// the R-X figure (`rx.svg`, `rx.png`) into `out`. Bad input is reported before the folder
-/// is touched.
-pub fn replay_and_write(
+/// `gfmswing replay` before anything is written: read the channel map, the relay settings
+/// (or Table I at the record's line frequency) and the record, and replay it.
+pub fn replay_inputs(
     record: &Path,
     relay: Option<&Path>,
     channels: Option<&Path>,
-    out: &Path,
     schemes: &[SchemeKind],
-) -> Result<ReplayResult, StudyError> {
+) -> Result<ReplayResult, StoreError> {
     let map = match channels {
         Some(p) => ChannelMap::from_toml(&p.display().to_string(), &read_text(p)?)?,
         None => ChannelMap::default(),
@@ -1070,71 +1048,26 @@ pub fn replay_and_write(
         0.0
     };
     let (settings, source) = replay_settings(relay, lf)?;
-    let r = replay_record(record, &settings, &source, &map, schemes)?;
+    replay_record(record, &settings, &source, &map, schemes)
+}
+
+/// A replay's event logs (`events.csv`, `events_<scheme>.csv`) into `out`; the summary
+/// (`summary.json`) is written last by [`write_replay_summary`], after the figure.
+pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError> {
     ensure_dir(out)?;
     atomic_write(
         &out.join("events.csv"),
         events_csv(&r.relay.events).as_bytes(),
     )?;
-    crate::run::write_scheme_events(
+    crate::run_files::write_scheme_events(
         out,
         &r.by_scheme.iter().map(|(k, o)| (*k, o)).collect::<Vec<_>>(),
-    )?;
-    write_figure(out, "rx", &replay_rx_figure(record, &r))?;
-    write_json(&out.join("summary.json"), &r.summary)?;
-    Ok(r)
+    )
 }
 
-/// At most this many trajectory points are drawn (a long record is thinned first by
-/// distance, then by stride).
-pub const MAX_PLOT_POINTS: usize = 40_000;
-
-/// Keep a point when it lies at least `min_step` from the last kept one; then, if still too
-/// many, every k-th.
-fn thin(points: &[(f64, f64)], min_step: f64) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for &p in points {
-        match out.last() {
-            Some(&q) if ((p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sqrt() < min_step => {}
-            _ => out.push(p),
-        }
-    }
-    if out.len() > MAX_PLOT_POINTS {
-        let k = out.len().div_ceil(MAX_PLOT_POINTS);
-        out = out.into_iter().step_by(k).collect();
-    }
-    out
-}
-
-/// The R-X plane of a replay: the relay's characteristics, the impedance its front end
-/// estimated, blinder crossings, and PSB/trip instants labelled.
-pub fn replay_rx_figure(record: &Path, r: &ReplayResult) -> Figure {
-    let name = record
-        .file_name()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let mut rx = rx_figure(&format!("{name}: impedance seen by the relay"), &r.settings);
-    let pts: Vec<(f64, f64)> = r
-        .relay
-        .estimated
-        .iter()
-        .filter(|(_, z)| z.re.is_finite() && z.im.is_finite())
-        .map(|(_, z)| (z.re, z.im))
-        .collect();
-    include_points(&mut rx, &pts, 1.4);
-    let span = (rx.x_range.1 - rx.x_range.0).hypot(rx.y_range.1 - rx.y_range.0);
-    let drawn = thin(&pts, span * 1e-3);
-    rx.lines
-        .push(Line::new("relay estimate (replay)", drawn, BLUE));
-    let at = |t: f64| -> Option<(f64, f64)> {
-        let k = r.relay.estimated.partition_point(|(te, _)| *te <= t + 1e-9);
-        r.relay
-            .estimated
-            .get(k.checked_sub(1)?)
-            .map(|(_, z)| (z.re, z.im))
-    };
-    crate::figures::mark_relay_events(&mut rx, &r.relay.events, at);
-    rx
+/// A replay's `summary.json`: its last file.
+pub fn write_replay_summary(r: &ReplayResult, out: &Path) -> Result<(), StoreError> {
+    crate::write_json(&out.join("summary.json"), &r.summary)
 }
 
 #[cfg(test)]
@@ -1182,10 +1115,12 @@ mod tests {
 
     #[test]
     fn digital_states_follow_the_log() {
-        let e = |t: f64, el: &str, ev: &str| RelayEvent {
-            t_s: t,
-            element: el.into(),
-            event: ev.into(),
+        let e = |t: f64, el: &str, ev: &str| {
+            RelayEvent::new(
+                t,
+                gfmswing_relay::Element::parse(el).unwrap(),
+                gfmswing_relay::EventKind::parse(ev).unwrap(),
+            )
         };
         let events = vec![
             e(0.1, "OUT", "entered"),
@@ -1217,15 +1152,5 @@ mod tests {
         assert_eq!(y.len(), 9);
         assert!((y[1] - 0.5).abs() < 1e-12 && (y[4] - 2.0).abs() < 1e-12);
         assert!((y[8] - 6.0).abs() < 1e-12);
-    }
-
-    #[test]
-    fn thinning_keeps_ends_and_bounds_count() {
-        let pts: Vec<(f64, f64)> = (0..200_000).map(|k| (k as f64 * 1e-3, 0.0)).collect();
-        let t = thin(&pts, 0.0015);
-        assert!(t.len() <= MAX_PLOT_POINTS);
-        assert_eq!(t[0], (0.0, 0.0));
-        let t = thin(&pts, 10.0);
-        assert_eq!(t.len(), 20);
     }
 }

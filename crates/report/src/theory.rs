@@ -1,157 +1,36 @@
-//! `gfmswing theory`: the closed-form analysis of paper §III as tables and figures.
+//! `gfmswing theory`: the closed-form analysis of paper §III as tables (`trajectory.csv`,
+//! `pdelta.csv`, `limiters.csv`, `critical.json`) and figures (`rx`, `pdelta`, `rx_limiters`).
 
-use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use gfmswing_model::system::{limiter_settings, schema as system_schema};
-use gfmswing_model::{CurrentLimiter, LimiterSettings, System};
-use gfmswing_params::Resolved;
-use gfmswing_relay::characteristic::reach_coordinate;
-use gfmswing_relay::{blinder_resistance, RelaySettings};
-use gfmswing_theory::{critical, equilibria, find_roots, p_max, Strategy, Trajectory};
+use gfmswing_model::{CurrentLimiter, LimiterKind, Strategy};
+use gfmswing_store::{atomic_write, ensure_dir, write_json, StoreError};
+use gfmswing_study::theory::{blinder_crossings, TheoryInputs};
+use gfmswing_theory::{critical, equilibria, p_max, Trajectory};
 use num_complex::Complex64;
+use plotters::style::RGBColor;
 use serde_json::{json, Value};
 
 use crate::figures::{rx_figure, strategy_color, BLACK};
-use crate::output::{atomic_write, ensure_dir, write_json};
 use crate::plot::{write_figure, Figure, Line, Marker};
-use crate::{read_text, StudyError};
-use plotters::style::RGBColor;
 
-/// Validated inputs of the theory command.
-#[derive(Debug, Clone)]
-pub struct TheoryInputs {
-    pub resolved: Resolved,
-    pub system: System,
-    pub limiters: LimiterSettings,
-    pub x_d_prime: f64,
-    pub relay: RelaySettings,
-    pub relay_source: String,
-}
-
-impl TheoryInputs {
-    /// Read the optional system and relay files (built-in Table I defaults otherwise).
-    pub fn load(system: Option<&Path>, relay: Option<&Path>) -> Result<TheoryInputs, StudyError> {
-        let schema = system_schema();
-        let resolved = match system {
-            Some(p) => Resolved::from_toml(&schema, &p.display().to_string(), &read_text(p)?)?,
-            None => Resolved::defaults(&schema, "built-in Table I")?,
-        };
-        let (relay, relay_source) = match relay {
-            Some(p) => (
-                RelaySettings::from_toml(&p.display().to_string(), &read_text(p)?)?,
-                p.display().to_string(),
-            ),
-            None => (RelaySettings::default(), "built-in Table I".to_string()),
-        };
-        Self::from_parts(resolved, relay, relay_source)
-    }
-
-    pub fn from_parts(
-        resolved: Resolved,
-        relay: RelaySettings,
-        relay_source: String,
-    ) -> Result<TheoryInputs, StudyError> {
-        let system = System::from_resolved(&resolved)?;
-        let limiters = limiter_settings(&resolved)?;
-        let x_d_prime = resolved.f64("source.sg.x_d_prime_pu");
-        Ok(TheoryInputs {
-            resolved,
-            system,
-            limiters,
-            x_d_prime,
-            relay,
-            relay_source,
-        })
-    }
-
-    /// `[variable, adaptive]` limiters built from the file's thresholds and gains.
-    pub fn limiter_pair(&self) -> [CurrentLimiter; 2] {
-        self.limiters
-            .vi_pair(self.system.network.z_sigma(), self.system.e_ref_pu)
-    }
-
-    /// The limiters beyond the paper's (current-reference saturations, hybrid), by name,
-    /// built from the same thresholds.
-    pub fn extra_limiters(&self) -> Vec<(&'static str, CurrentLimiter)> {
-        let zs = self.system.network.z_sigma();
-        let e = self.system.e_ref_pu;
-        EXTRA_LIMITERS
-            .iter()
-            .filter_map(|n| Some((*n, self.limiters.build(n, zs, e)?)))
-            .collect()
-    }
-
-    pub fn trajectory(&self, s: Strategy) -> Trajectory {
-        Trajectory::new(
-            self.system.network,
-            self.system.e_ref_pu,
-            s,
-            self.limiter_pair(),
-            self.x_d_prime,
-        )
-    }
-}
-
-/// The limiters of `limiters.csv` and `rx_limiters.*` (the paper's are in `trajectory.csv`).
-pub const EXTRA_LIMITERS: [&str; 4] = ["sat_circular", "sat_d", "sat_q", "hybrid"];
-
-/// Where one trajectory crosses each blinder (δ in degrees), per level and side.
-pub type Crossings = BTreeMap<&'static str, BTreeMap<&'static str, Vec<f64>>>;
-
-/// δ at which `t` crosses the right and left blinder of every level, counted only where the
-/// crossing point lies between that level's forward and reverse reach (the blinder segment).
-pub fn blinder_crossings(t: &Trajectory, relay: &RelaySettings) -> Crossings {
-    let a = relay.blinder_angle_deg.to_radians();
-    let mut out = Crossings::new();
-    for (level, b) in [
-        ("outer", relay.outer),
-        ("middle", relay.middle),
-        ("inner", relay.inner),
-    ] {
-        let mut sides = BTreeMap::new();
-        for (side, r) in [("right", b.right_pu), ("left", b.left_pu)] {
-            let roots = find_roots(
-                |d| blinder_resistance(t.point(d).z_app, a) - r,
-                0.0,
-                2.0 * PI,
-                7200,
-                1e-12,
-            );
-            let hits: Vec<f64> = roots
-                .into_iter()
-                .filter(|&d| {
-                    let s = reach_coordinate(t.point(d).z_app, a, relay.reach_reading);
-                    s >= b.reverse_pu && s <= b.forward_pu
-                })
-                .map(f64::to_degrees)
-                .collect();
-            sides.insert(side, hits);
-        }
-        out.insert(level, sides);
-    }
-    out
-}
-
-/// The plain name of a strategy in legends.
-pub fn strategy_label(s: Strategy) -> &'static str {
-    match s {
-        Strategy::None => "no limitation",
-        Strategy::Variable => "variable VI",
-        Strategy::Adaptive => "adaptive VI",
-        Strategy::Sg => "synchronous generator",
-    }
-}
+#[cfg(test)]
+const NONE: Strategy = Strategy::Gfm(LimiterKind::None);
+const VARIABLE: Strategy = Strategy::Gfm(LimiterKind::Variable);
+const ADAPTIVE: Strategy = Strategy::Gfm(LimiterKind::Adaptive);
 
 /// Limited strategies are drawn first, so coinciding unlimited/SG segments stay visible.
 fn draw_order(s: Strategy) -> u8 {
     match s {
-        Strategy::Adaptive => 0,
-        Strategy::Variable => 1,
-        Strategy::None => 2,
-        Strategy::Sg => 3,
+        Strategy::Gfm(LimiterKind::Adaptive) => 0,
+        Strategy::Gfm(LimiterKind::Variable) => 1,
+        Strategy::Gfm(
+            LimiterKind::SatCircular | LimiterKind::SatD | LimiterKind::SatQ | LimiterKind::Hybrid,
+        ) => 2,
+        Strategy::Gfm(LimiterKind::None) => 3,
+        Strategy::Sg => 4,
     }
 }
 
@@ -165,7 +44,7 @@ pub fn theory_rx(
     title: &str,
 ) -> (Figure, serde_json::Map<String, Value>) {
     let sys = &inp.system;
-    let [var, _] = inp.limiter_pair();
+    let var = inp.limiter(LimiterKind::Variable);
     let th = critical::delta_th(&sys.with_limiter(var));
     let lim = critical::delta_lim(&sys.with_limiter(var));
     let mut rx = rx_figure(title, &inp.relay);
@@ -180,12 +59,13 @@ pub fn theory_rx(
             })
             .collect();
         let label = match s {
-            Strategy::None => "no limitation (eq. 13)",
-            Strategy::Variable => "variable VI (eq. 22)",
-            Strategy::Adaptive => "adaptive VI (eq. 24)",
-            Strategy::Sg => "synchronous generator",
+            Strategy::Gfm(LimiterKind::None) => "no limitation (eq. 13)".to_string(),
+            Strategy::Gfm(LimiterKind::Variable) => "variable VI (eq. 22)".to_string(),
+            Strategy::Gfm(LimiterKind::Adaptive) => "adaptive VI (eq. 24)".to_string(),
+            Strategy::Gfm(k) => k.label().to_string(),
+            Strategy::Sg => "synchronous generator".to_string(),
         };
-        let mut l = Line::new(label, line, strategy_color(s.name()));
+        let mut l = Line::new(label, line, strategy_color(s));
         if s == Strategy::Sg {
             l.dashed = true;
             l.width = 1;
@@ -207,7 +87,7 @@ pub fn theory_rx(
         color: BLACK,
         dot: true,
     });
-    for (s, ang) in [(Strategy::Variable, th), (Strategy::Adaptive, lim)] {
+    for (s, ang) in [(VARIABLE, th), (ADAPTIVE, lim)] {
         if let Some(a) = ang {
             let t = inp.trajectory(s);
             for (tag, d) in [("M", a), ("N", 2.0 * PI - a)] {
@@ -217,7 +97,7 @@ pub fn theory_rx(
                     rx.markers.push(Marker {
                         label: format!("{tag} ({})", s.name()),
                         at: (z.re, z.im),
-                        color: strategy_color(s.name()),
+                        color: strategy_color(s),
                         dot: true,
                     });
                 }
@@ -296,7 +176,8 @@ fn extra_limiters(inp: &TheoryInputs) -> (String, Figure, serde_json::Map<String
             };
             let _ = writeln!(
                 csv,
-                "{name},{d},{},{},{},{},{}",
+                "{},{d},{},{},{},{},{}",
+                name.name(),
                 i.norm(),
                 i.arg().to_degrees(),
                 z.re,
@@ -316,7 +197,7 @@ fn extra_limiters(inp: &TheoryInputs) -> (String, Figure, serde_json::Map<String
             line.push((q.z_app.re, q.z_app.im));
         }
         let mut l = Line::new(label, line, color);
-        if name == "sat_circular" {
+        if name == LimiterKind::SatCircular {
             // Drawn first and wide: q-priority and hybrid run along parts of its arc.
             l.width = 6;
         }
@@ -325,7 +206,7 @@ fn extra_limiters(inp: &TheoryInputs) -> (String, Figure, serde_json::Map<String
         let (pm, dm) = p_max(&t);
         let eq = equilibria(&t, p0);
         per.insert(
-            name.into(),
+            name.name().into(),
             json!({
                 "p_max_pu": pm,
                 "p_max_delta_deg": dm.to_degrees(),
@@ -346,7 +227,10 @@ fn extra_limiters(inp: &TheoryInputs) -> (String, Figure, serde_json::Map<String
 /// Compute everything (no files).
 pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
     let sys = &inp.system;
-    let [var, ada] = inp.limiter_pair();
+    let (var, ada) = (
+        inp.limiter(LimiterKind::Variable),
+        inp.limiter(LimiterKind::Adaptive),
+    );
     let th = critical::delta_th(&sys.with_limiter(var));
     let lim = critical::delta_lim(&sys.with_limiter(var));
     let CurrentLimiter::VariableVi { k_vi, alpha, .. } = var else {
@@ -364,7 +248,7 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
     );
     pd.x_range = (0.0, 360.0);
     let mut drawn = Vec::new();
-    for s in Strategy::ALL {
+    for s in Strategy::PAPER {
         let t = inp.trajectory(s);
         let mut pl = Vec::new();
         for d in grid() {
@@ -403,7 +287,7 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
                 "blinder_crossings_deg": blinder_crossings(&t, &inp.relay),
             }),
         );
-        let mut lp = Line::new(strategy_label(s), pl, strategy_color(s.name()));
+        let mut lp = Line::new(s.label(), pl, strategy_color(s));
         if s == Strategy::Sg {
             lp.dashed = true;
             lp.width = 1;
@@ -416,7 +300,7 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
     }
     let (rx, points) = theory_rx(
         inp,
-        &Strategy::ALL,
+        &Strategy::PAPER,
         "Apparent impedance at bus B over a full swing cycle (quasi-static theory)",
     );
     let d_centre = sys.network.z_line_grid();
@@ -468,7 +352,7 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
 
 /// Compute and write `trajectory.csv`, `critical.json`, `pdelta.csv`, `rx.{svg,png}`,
 /// `pdelta.{svg,png}`, `limiters.csv` and `rx_limiters.{svg,png}` into `out`.
-pub fn write(inp: &TheoryInputs, out: &Path) -> Result<TheoryOutput, StudyError> {
+pub fn write(inp: &TheoryInputs, out: &Path) -> Result<TheoryOutput, StoreError> {
     let o = compute(inp);
     ensure_dir(out)?;
     atomic_write(&out.join("trajectory.csv"), o.trajectory_csv.as_bytes())?;
@@ -500,7 +384,7 @@ mod tests {
         let base = n.z_line_grid() - zs / 2.0;
         let dir = -Complex64::new(0.0, 1.0) * zs / 2.0;
         let rb_dir = blinder_resistance(dir, a);
-        let c = blinder_crossings(&inp.trajectory(Strategy::None), &inp.relay);
+        let c = blinder_crossings(&inp.trajectory(NONE), &inp.relay);
         for (level, b) in [
             ("outer", inp.relay.outer),
             ("middle", inp.relay.middle),
@@ -528,7 +412,7 @@ mod tests {
         let inp = inputs();
         let n = inp.system.network;
         let a = inp.relay.blinder_angle_deg.to_radians();
-        let t = inp.trajectory(Strategy::Adaptive);
+        let t = inp.trajectory(ADAPTIVE);
         let c = blinder_crossings(&t, &inp.relay);
         let d = n.z_line_grid();
         let rad = 1.0 / 1.2;
@@ -588,8 +472,11 @@ mod tests {
             lines.next(),
             Some("limiter,delta_deg,i_pu,theta_i_deg,r_pu,x_pu,p_pu")
         );
-        let lims: std::collections::HashMap<&str, CurrentLimiter> =
-            inp.extra_limiters().into_iter().collect();
+        let lims: std::collections::HashMap<&str, CurrentLimiter> = inp
+            .extra_limiters()
+            .into_iter()
+            .map(|(k, l)| (k.name(), l))
+            .collect();
         let (mut rows, mut on_circle) = (0, 0);
         for l in lines {
             let f: Vec<&str> = l.split(',').collect();
@@ -615,8 +502,8 @@ mod tests {
         }
         assert_eq!(rows, 4 * 719);
         assert!(on_circle > 3 * 200, "{on_circle} saturated rows");
-        for name in EXTRA_LIMITERS {
-            assert!(o.critical["limiters"][name]["p_max_pu"].as_f64().unwrap() > 0.0);
+        for kind in gfmswing_study::theory::EXTRA_LIMITERS {
+            assert!(o.critical["limiters"][kind.name()]["p_max_pu"].as_f64().unwrap() > 0.0);
         }
     }
 

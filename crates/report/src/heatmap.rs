@@ -13,11 +13,61 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::output::{atomic_write, atomic_write_with, ensure_dir};
+use gfmswing_store::{atomic_write, atomic_write_with, ensure_dir, StoreError, TableIo};
+use gfmswing_study::scenario;
+use gfmswing_study::table::{Column, Table};
+
 use crate::plot::register_font;
-use crate::scenario;
-use crate::tables::{Column, Table};
-use crate::StudyError;
+use crate::ReportError;
+
+/// A map that cannot be drawn as asked (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    #[error("{flag} `{name}` is not a column of the results; columns: {columns}")]
+    NoColumn {
+        flag: &'static str,
+        name: String,
+        columns: String,
+    },
+    #[error("--color margin: the results have no margin column (ask for one with `margins = [...]` in the sweep file)")]
+    NoMarginColumn,
+    #[error("--color margin: the results have several margins; name one of {names}")]
+    SeveralMargins { names: String },
+    #[error("--where {name}={want}: {reason}")]
+    Filter {
+        name: String,
+        want: String,
+        reason: String,
+    },
+    #[error("--where `{arg}`: expected COLUMN=VALUE")]
+    FilterSyntax { arg: String },
+    #[error("no results rows to draw (check --where)")]
+    NoRows,
+    #[error("rows {a} and {b} both fall in the cell {x} = {xv}, {y} = {yv}; they differ in {differ}: keep one value with --where FIELD=VALUE")]
+    CellClash {
+        a: usize,
+        b: usize,
+        x: String,
+        xv: String,
+        y: String,
+        yv: String,
+        differ: String,
+    },
+    #[error("--out {}: give a file name ending in .svg or .png (both are written)", out.display())]
+    OutName { out: PathBuf },
+    #[error("{}: cannot read results: {source}", path.display())]
+    Unreadable {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: not a results file: {source}", path.display())]
+    NotResults {
+        path: PathBuf,
+        #[source]
+        source: gfmswing_store::ParquetError,
+    },
+}
 
 /// What to draw.
 #[derive(Debug, Clone, PartialEq)]
@@ -184,10 +234,6 @@ pub fn viridis(u: f64) -> RGBColor {
     RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
-fn usage(m: impl Into<String>) -> StudyError {
-    StudyError::Usage(m.into())
-}
-
 fn names(t: &Table) -> String {
     t.columns
         .iter()
@@ -196,12 +242,11 @@ fn names(t: &Table) -> String {
         .join(", ")
 }
 
-fn column<'a>(t: &'a Table, name: &str, what: &str) -> Result<&'a Column, StudyError> {
-    t.column(name).ok_or_else(|| {
-        usage(format!(
-            "{what} `{name}` is not a column of the results; columns: {}",
-            names(t)
-        ))
+fn column<'a>(t: &'a Table, name: &str, flag: &'static str) -> Result<&'a Column, MapError> {
+    t.column(name).ok_or_else(|| MapError::NoColumn {
+        flag,
+        name: name.to_string(),
+        columns: names(t),
     })
 }
 
@@ -309,7 +354,7 @@ pub fn axis_label(field: &str) -> String {
 }
 
 /// Turn results into a heat map (no drawing).
-pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, StudyError> {
+pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, MapError> {
     let xc = column(t, &req.x, "--x")?;
     let yc = column(t, &req.y, "--y")?;
     let color = match req.color.as_str() {
@@ -322,16 +367,11 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, StudyError> {
                 .collect();
             match m.as_slice() {
                 [one] => one.to_string(),
-                [] => {
-                    return Err(usage(
-                        "--color margin: the results have no margin column (ask for one with `margins = [...]` in the sweep file)",
-                    ))
-                }
+                [] => return Err(MapError::NoMarginColumn),
                 many => {
-                    return Err(usage(format!(
-                        "--color margin: the results have several margins; name one of {}",
-                        many.join(", ")
-                    )))
+                    return Err(MapError::SeveralMargins {
+                        names: many.join(", "),
+                    })
                 }
             }
         }
@@ -347,7 +387,11 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, StudyError> {
         let c = column(t, name, "--where")?;
         let mut kept = Vec::new();
         for &r in &rows {
-            if matches(c, r, want).map_err(|e| usage(format!("--where {name}={want}: {e}")))? {
+            if matches(c, r, want).map_err(|reason| MapError::Filter {
+                name: name.clone(),
+                want: want.clone(),
+                reason,
+            })? {
                 kept.push(r);
             }
         }
@@ -355,7 +399,7 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, StudyError> {
     }
     rows.retain(|&r| key_at(xc, r).is_some() && key_at(yc, r).is_some());
     if rows.is_empty() {
-        return Err(usage("no results rows to draw (check --where)"));
+        return Err(MapError::NoRows);
     }
     let failed = |r: usize| errors.is_some_and(|e| !e[r].is_empty());
     let numeric = matches!(cc, Column::F64(_) | Column::I64(_));
@@ -427,15 +471,15 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, StudyError> {
                     .map(|(n, _)| n.as_str())
                     .take(4)
                     .collect();
-                return Err(usage(format!(
-                    "rows {prev} and {r} both fall in the cell {} = {}, {} = {}; they differ in {}: \
-                     keep one value with --where FIELD=VALUE",
-                    req.x,
-                    xs[ix],
-                    req.y,
-                    ys[iy],
-                    differ.join(", ")
-                )));
+                return Err(MapError::CellClash {
+                    a: prev,
+                    b: r,
+                    x: req.x.clone(),
+                    xv: xs[ix].to_string(),
+                    y: req.y.clone(),
+                    yv: ys[iy].to_string(),
+                    differ: differ.join(", "),
+                });
             }
             owner[iy][ix] = Some(r);
             cells[iy][ix] = cell_of(r);
@@ -720,47 +764,50 @@ pub fn render_svg(m: &HeatMap) -> Result<String, String> {
 }
 
 /// The SVG and PNG paths for `--out FILE.svg` (or `FILE.png`): both, same stem.
-pub fn out_paths(out: &Path) -> Result<(PathBuf, PathBuf), StudyError> {
+pub fn out_paths(out: &Path) -> Result<(PathBuf, PathBuf), MapError> {
     match out.extension().and_then(|x| x.to_str()) {
         Some("svg") | Some("png") => Ok((out.with_extension("svg"), out.with_extension("png"))),
-        _ => Err(usage(format!(
-            "--out {}: give a file name ending in .svg or .png (both are written)",
-            out.display()
-        ))),
+        _ => Err(MapError::OutName {
+            out: out.to_path_buf(),
+        }),
     }
 }
 
 /// Draw `m` to `FILE.svg` and `FILE.png` (each atomically).
-pub fn write_map(m: &HeatMap, out: &Path) -> Result<(PathBuf, PathBuf), StudyError> {
+pub fn write_map(m: &HeatMap, out: &Path) -> Result<(PathBuf, PathBuf), ReportError> {
     let (svg, png) = out_paths(out)?;
     if let Some(dir) = svg.parent().filter(|d| !d.as_os_str().is_empty()) {
         ensure_dir(dir)?;
     }
-    let fail = |p: &Path, msg: String| StudyError::Io {
-        path: p.display().to_string(),
-        message: format!("drawing failed: {msg}"),
+    let fail = |p: &Path, message: String| StoreError::Draw {
+        path: p.to_path_buf(),
+        message,
     };
     let text = render_svg(m).map_err(|x| fail(&svg, x))?;
     atomic_write(&svg, text.as_bytes())?;
     atomic_write_with(&png, |tmp| {
         register_font();
         let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
-        draw(&root, m).map_err(|x| fail(&png, x))
+        draw(&root, m).map_err(|message| StoreError::Draw {
+            path: png.clone(),
+            message,
+        })
     })?;
     Ok((svg, png))
 }
 
 /// Read a results file (`results.parquet`, or a folder holding one).
-pub fn load_results(path: &Path) -> Result<Table, StudyError> {
+pub fn load_results(path: &Path) -> Result<Table, MapError> {
     let file = if path.is_dir() {
         path.join("results.parquet")
     } else {
         path.to_path_buf()
     };
-    let bytes = std::fs::read(&file)
-        .map_err(|x| StudyError::Usage(format!("{}: cannot read results: {x}", file.display())))?;
-    Table::from_parquet(bytes)
-        .map_err(|x| StudyError::Usage(format!("{}: not a results file: {x}", file.display())))
+    let bytes = std::fs::read(&file).map_err(|source| MapError::Unreadable {
+        path: file.clone(),
+        source,
+    })?;
+    Table::from_parquet(bytes).map_err(|source| MapError::NotResults { path: file, source })
 }
 
 /// The `map` command: read results, build the map (titled with the sweep's name from the
@@ -769,7 +816,7 @@ pub fn map_file(
     results: &Path,
     req: &MapRequest,
     out: &Path,
-) -> Result<(HeatMap, PathBuf, PathBuf), StudyError> {
+) -> Result<(HeatMap, PathBuf, PathBuf), ReportError> {
     out_paths(out)?;
     let t = load_results(results)?;
     let mut m = heat_map(&t, req)?;
@@ -792,12 +839,12 @@ pub fn map_file(
 }
 
 /// Parse `--where COLUMN=VALUE` arguments.
-pub fn parse_filters(args: &[String]) -> Result<Vec<(String, String)>, StudyError> {
+pub fn parse_filters(args: &[String]) -> Result<Vec<(String, String)>, MapError> {
     args.iter()
         .map(|a| {
             a.split_once('=')
                 .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
-                .ok_or_else(|| usage(format!("--where `{a}`: expected COLUMN=VALUE")))
+                .ok_or_else(|| MapError::FilterSyntax { arg: a.clone() })
         })
         .collect()
 }

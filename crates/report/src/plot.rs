@@ -7,8 +7,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::output::{atomic_write, atomic_write_with};
-use crate::StudyError;
+use gfmswing_store::{atomic_write, atomic_write_with, StoreError};
 
 static FONT: Once = Once::new();
 const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -381,15 +380,21 @@ pub fn render_png_file(fig: &Figure, path: &Path) -> Result<(), String> {
 }
 
 /// Write `stem.svg` and `stem.png` into `dir`, each atomically.
-pub fn write_figure(dir: &Path, stem: &str, fig: &Figure) -> Result<(), StudyError> {
-    let fail = |m: String| StudyError::Io {
-        path: dir.join(stem).display().to_string(),
-        message: format!("plot failed: {m}"),
-    };
-    let svg = render_svg(fig).map_err(fail)?;
-    atomic_write(&dir.join(format!("{stem}.svg")), svg.as_bytes())?;
-    atomic_write_with(&dir.join(format!("{stem}.png")), |tmp| {
-        render_png_file(fig, tmp).map_err(fail)
+pub fn write_figure(dir: &Path, stem: &str, fig: &Figure) -> Result<(), StoreError> {
+    let (svg_path, png_path) = (
+        dir.join(format!("{stem}.svg")),
+        dir.join(format!("{stem}.png")),
+    );
+    let svg = render_svg(fig).map_err(|message| StoreError::Draw {
+        path: svg_path.clone(),
+        message,
+    })?;
+    atomic_write(&svg_path, svg.as_bytes())?;
+    atomic_write_with(&png_path, |tmp| {
+        render_png_file(fig, tmp).map_err(|message| StoreError::Draw {
+            path: png_path.clone(),
+            message,
+        })
     })?;
     Ok(())
 }

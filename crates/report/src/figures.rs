@@ -1,7 +1,8 @@
 //! The figures protection engineers expect: R-X planes with relay characteristics, P-δ
 //! curves, δ(t) and phase portraits. Built on [`crate::plot`].
 
-use gfmswing_relay::RelaySettings;
+use gfmswing_model::{LimiterKind, Strategy};
+use gfmswing_relay::{Element, EventKind, Level, RelayEvent, RelaySettings};
 use num_complex::Complex64;
 use plotters::style::RGBColor;
 
@@ -18,13 +19,15 @@ pub const PINK: RGBColor = RGBColor(227, 119, 194);
 pub const ORANGE: RGBColor = RGBColor(255, 127, 14);
 
 /// The colour a strategy is drawn in, everywhere.
-pub fn strategy_color(name: &str) -> RGBColor {
-    match name {
-        "none" => BLUE,
-        "variable" => RED,
-        "adaptive" => GREEN,
-        "sg" => BLACK,
-        _ => ORANGE,
+pub fn strategy_color(s: Strategy) -> RGBColor {
+    match s {
+        Strategy::Gfm(LimiterKind::None) => BLUE,
+        Strategy::Gfm(LimiterKind::Variable) => RED,
+        Strategy::Gfm(LimiterKind::Adaptive) => GREEN,
+        Strategy::Sg => BLACK,
+        Strategy::Gfm(
+            LimiterKind::SatCircular | LimiterKind::SatD | LimiterKind::SatQ | LimiterKind::Hybrid,
+        ) => ORANGE,
     }
 }
 
@@ -60,7 +63,7 @@ pub fn rx_figure(title: &str, relay: &RelaySettings) -> Figure {
     for (z, c) in relay.zones.iter().zip(shades) {
         if z.enabled {
             let mut l = Line::new(
-                format!("{} mho {:.2} pu", zone_label(&z.name), z.reach_pu),
+                format!("{} mho {:.2} pu", z.zone.name(), z.reach_pu),
                 pts(&z.characteristic().outline(180)),
                 c,
             );
@@ -113,19 +116,15 @@ pub fn include_points(f: &mut Figure, pts: &[(f64, f64)], cap: f64) {
     );
 }
 
-fn zone_label(name: &str) -> String {
-    name.replace("zone", "Z")
-}
-
 /// One label per instant with relay activity (PSB changes and trips), listing everything that
 /// happened then: `(t_s, "PSB on, Z1 trip")`.
-pub fn event_marks(events: &[gfmswing_relay::RelayEvent]) -> Vec<(f64, String)> {
+pub fn event_marks(events: &[RelayEvent]) -> Vec<(f64, String)> {
     let mut marks: Vec<(f64, String)> = Vec::new();
     for e in events
         .iter()
-        .filter(|e| e.element == "PSB" || e.event == "trip")
+        .filter(|e| e.element == Element::Psb || e.event == EventKind::Trip)
     {
-        let text = format!("{} {}", e.element, e.event);
+        let text = format!("{} {}", e.element, e.event.label());
         match marks.last_mut() {
             Some((t, label)) if (*t - e.t_s).abs() < 1e-9 => {
                 label.push_str(", ");
@@ -143,19 +142,23 @@ pub fn event_marks(events: &[gfmswing_relay::RelayEvent]) -> Vec<(f64, String)> 
 /// dot. `at(t)` is the figure's impedance at time `t`, if it has one.
 pub fn mark_relay_events(
     rx: &mut Figure,
-    events: &[gfmswing_relay::RelayEvent],
+    events: &[RelayEvent],
     at: impl Fn(f64) -> Option<(f64, f64)>,
 ) {
-    for e in events
+    let level = |e: &RelayEvent| match e.element {
+        Element::Region(l) => Some(l),
+        Element::Psb | Element::Psd | Element::Ost | Element::Zone(_) => None,
+    };
+    for (e, l) in events
         .iter()
-        .filter(|e| matches!(e.element.as_str(), "OUT" | "MID" | "INN"))
+        .filter_map(|e| Some((e, level(e)?)))
         .take(400)
     {
         if let Some(p) = at(e.t_s) {
-            let color = match e.element.as_str() {
-                "OUT" => PURPLE,
-                "MID" => BROWN,
-                _ => PINK,
+            let color = match l {
+                Level::Outer => PURPLE,
+                Level::Middle => BROWN,
+                Level::Inner => PINK,
             };
             rx.markers.push(Marker {
                 label: String::new(),

@@ -1,5 +1,5 @@
-//! Column tables written as CSV and Parquet from one description, so both files always hold
-//! the same columns and values.
+//! CSV and Parquet codecs of [`Table`]: both files are written from one description, so they
+//! always hold the same columns and values.
 
 use std::fmt::Write as _;
 use std::sync::Arc;
@@ -7,46 +7,14 @@ use std::sync::Arc;
 use arrow::array::{Array, ArrayRef, BooleanArray, Float64Array, Int64Array, StringArray};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
+use gfmswing_study::table::{Column, Table};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
+use parquet::errors::ParquetError;
 use parquet::file::properties::WriterProperties;
 
-/// One column.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Column {
-    F64(Vec<f64>),
-    Bool(Vec<bool>),
-    Text(Vec<String>),
-    /// Integers, `None` where there is no value (an empty CSV cell, a Parquet null; the
-    /// Parquet column is always declared nullable so that every file of a kind has one schema).
-    I64(Vec<Option<i64>>),
-}
-
-impl Column {
-    pub fn len(&self) -> usize {
-        match self {
-            Column::F64(v) => v.len(),
-            Column::Bool(v) => v.len(),
-            Column::Text(v) => v.len(),
-            Column::I64(v) => v.len(),
-        }
-    }
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-    /// Append `other`'s values (same variant).
-    pub fn extend_from(&mut self, other: &Column) -> Result<(), String> {
-        match (self, other) {
-            (Column::F64(a), Column::F64(b)) => a.extend_from_slice(b),
-            (Column::Bool(a), Column::Bool(b)) => a.extend_from_slice(b),
-            (Column::Text(a), Column::Text(b)) => a.extend_from_slice(b),
-            (Column::I64(a), Column::I64(b)) => a.extend_from_slice(b),
-            _ => return Err("column types differ".into()),
-        }
-        Ok(())
-    }
-    fn cell(&self, k: usize, out: &mut String) {
-        match self {
+fn cell(c: &Column, k: usize, out: &mut String) {
+        match c {
             Column::F64(v) => {
                 let _ = write!(out, "{}", v[k]);
             }
@@ -67,44 +35,20 @@ impl Column {
                 }
             }
         }
-    }
 }
 
-/// Named columns of equal length.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Table {
-    pub columns: Vec<(String, Column)>,
-}
-
-impl Table {
-    pub fn push(&mut self, name: &str, c: Column) {
-        self.columns.push((name.to_string(), c));
-    }
-    pub fn rows(&self) -> usize {
-        self.columns.first().map(|(_, c)| c.len()).unwrap_or(0)
-    }
-    /// The column called `name`.
-    pub fn column(&self, name: &str) -> Option<&Column> {
-        self.columns.iter().find(|(n, _)| n == name).map(|(_, c)| c)
-    }
-    /// Append the rows of `other`, which must have the same columns in the same order.
-    pub fn append(&mut self, other: &Table) -> Result<(), String> {
-        let names = |t: &Table| t.columns.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
-        if names(self) != names(other) {
-            return Err(format!(
-                "columns differ: [{}] vs [{}]",
-                names(self).join(", "),
-                names(other).join(", ")
-            ));
-        }
-        for ((n, a), (_, b)) in self.columns.iter_mut().zip(&other.columns) {
-            a.extend_from(b).map_err(|e| format!("column `{n}`: {e}"))?;
-        }
-        Ok(())
-    }
-
+/// Reading and writing a [`Table`] as CSV and Parquet.
+pub trait TableIo: Sized {
     /// CSV text; floats in Rust's shortest round-trip form (deterministic, lossless).
-    pub fn to_csv(&self) -> String {
+    fn to_csv(&self) -> String;
+    /// Parquet bytes (Snappy-compressed, one row group).
+    fn to_parquet(&self) -> Result<Vec<u8>, ParquetError>;
+    /// Read back a Parquet file written by [`TableIo::to_parquet`].
+    fn from_parquet(bytes: Vec<u8>) -> Result<Self, ParquetError>;
+}
+
+impl TableIo for Table {
+    fn to_csv(&self) -> String {
         let mut s = String::new();
         let names: Vec<&str> = self.columns.iter().map(|(n, _)| n.as_str()).collect();
         s.push_str(&names.join(","));
@@ -114,15 +58,14 @@ impl Table {
                 if j > 0 {
                     s.push(',');
                 }
-                c.cell(k, &mut s);
+                cell(c, k, &mut s);
             }
             s.push('\n');
         }
         s
     }
 
-    /// Parquet bytes (Snappy-compressed, one row group).
-    pub fn to_parquet(&self) -> Result<Vec<u8>, String> {
+    fn to_parquet(&self) -> Result<Vec<u8>, ParquetError> {
         let fields: Vec<Field> = self
             .columns
             .iter()
@@ -149,36 +92,32 @@ impl Table {
             })
             .collect();
         let schema = Arc::new(Schema::new(fields));
-        let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| e.to_string())?;
+        let batch = RecordBatch::try_new(schema.clone(), arrays)?;
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
             .build();
         let mut buf = Vec::new();
-        let mut w =
-            ArrowWriter::try_new(&mut buf, schema, Some(props)).map_err(|e| e.to_string())?;
-        w.write(&batch).map_err(|e| e.to_string())?;
-        w.close().map_err(|e| e.to_string())?;
+        let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props))?;
+        w.write(&batch)?;
+        w.close()?;
         Ok(buf)
     }
 
-    /// Read back a Parquet file written by [`Table::to_parquet`] (used by tests and `merge`).
-    pub fn from_parquet(bytes: Vec<u8>) -> Result<Table, String> {
+    fn from_parquet(bytes: Vec<u8>) -> Result<Table, ParquetError> {
         use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-        let b = bytes::Bytes::from(bytes);
-        let reader = ParquetRecordBatchReaderBuilder::try_new(b)
-            .map_err(|e| e.to_string())?
-            .build()
-            .map_err(|e| e.to_string())?;
+        let bad = |what: &str| ParquetError::General(format!("bad {what} column"));
+        let reader =
+            ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes))?.build()?;
         let mut t = Table::default();
         for batch in reader {
-            let batch = batch.map_err(|e| e.to_string())?;
+            let batch = batch?;
             for (j, f) in batch.schema().fields().iter().enumerate() {
                 let a = batch.column(j);
                 let col = match f.data_type() {
                     DataType::Float64 => Column::F64(
                         a.as_any()
                             .downcast_ref::<Float64Array>()
-                            .ok_or("bad f64 column")?
+                            .ok_or_else(|| bad("f64"))?
                             .values()
                             .to_vec(),
                     ),
@@ -186,33 +125,37 @@ impl Table {
                         let b = a
                             .as_any()
                             .downcast_ref::<BooleanArray>()
-                            .ok_or("bad bool column")?;
+                            .ok_or_else(|| bad("bool"))?;
                         Column::Bool((0..b.len()).map(|k| b.value(k)).collect())
                     }
                     DataType::Utf8 => {
                         let s = a
                             .as_any()
                             .downcast_ref::<StringArray>()
-                            .ok_or("bad text column")?;
+                            .ok_or_else(|| bad("text"))?;
                         Column::Text((0..s.len()).map(|k| s.value(k).to_string()).collect())
                     }
                     DataType::Int64 => {
                         let x = a
                             .as_any()
                             .downcast_ref::<Int64Array>()
-                            .ok_or("bad i64 column")?;
+                            .ok_or_else(|| bad("i64"))?;
                         Column::I64(
                             (0..x.len())
                                 .map(|k| (!x.is_null(k)).then(|| x.value(k)))
                                 .collect(),
                         )
                     }
-                    other => return Err(format!("unsupported column type {other}")),
+                    other => {
+                        return Err(ParquetError::General(format!(
+                            "unsupported column type {other}"
+                        )))
+                    }
                 };
                 match t.columns.iter_mut().find(|(n, _)| n == f.name()) {
-                    Some((_, existing)) => existing
-                        .extend_from(&col)
-                        .map_err(|_| "column type changed between batches".to_string())?,
+                    Some((_, existing)) => existing.extend_from(&col).map_err(|_| {
+                        ParquetError::General("column type changed between batches".into())
+                    })?,
                     None => t.columns.push((f.name().clone(), col)),
                 }
             }

@@ -1,0 +1,101 @@
+//! Each command: compute, write, draw, in that order.
+
+use std::path::Path;
+
+use gfmswing_relay::SchemeKind;
+use gfmswing_report::{html, replay_fig, run_figures, theory as theory_report};
+use gfmswing_store::comtrade_io::{self, ReplayResult};
+use gfmswing_store::{reproduction, run_files};
+use gfmswing_study::reproduce::{self, Reproduction};
+use gfmswing_study::run::{run, RunResult};
+use gfmswing_study::scenario::Scenario;
+use gfmswing_study::theory::TheoryInputs;
+use gfmswing_study::{Fidelity, Progress};
+use rayon::prelude::*;
+
+use crate::Error;
+
+/// `gfmswing run`: simulate, then write the tables, waveforms and event logs, the figures
+/// (if `outputs.plots`), and `summary.json` last. The scenario was validated before this is
+/// called, so bad input never leaves a partial folder.
+pub fn run_and_write(sc: &Scenario, out: &Path) -> Result<RunResult, Error> {
+    let r = run(sc)?;
+    write_run(sc, &r, out)?;
+    Ok(r)
+}
+
+/// Write one finished run into `out`.
+pub fn write_run(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), Error> {
+    run_files::write_run_data(sc, r, out)?;
+    if sc.outputs.plots {
+        run_figures::write_run_figures(sc, r, out)?;
+    }
+    run_files::write_summary(r, out)?;
+    Ok(())
+}
+
+/// What `gfmswing reproduce` writes besides the page.
+#[derive(Debug, Clone, Copy)]
+pub struct ReproduceOutputs {
+    /// Each case's δ(t), phase-portrait and R-X figures as files (the page inlines them
+    /// either way).
+    pub case_plots: bool,
+}
+
+/// `gfmswing reproduce`: run everything, write every run's folder
+/// (`out/<case>/<fidelity>/`, without waveforms: `gfmswing run` writes those),
+/// `reproduction.json` and `index.html`.
+pub fn reproduce_and_write(
+    opts: &reproduce::Options,
+    outputs: ReproduceOutputs,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<Reproduction, Error> {
+    let rep = reproduce::reproduce(opts, progress)?;
+    gfmswing_store::ensure_dir(out)?;
+    rep.runs
+        .par_iter()
+        .filter_map(|d| d.result.as_ref().ok().map(|r| (d, r)))
+        .try_for_each(|(d, r)| {
+            let mut sc = d.scenario.clone();
+            sc.outputs.plots = outputs.case_plots;
+            sc.outputs.waveforms = false;
+            write_run(&sc, r, &reproduction::run_dir(out, d))
+        })?;
+    reproduction::write_reproduction_json(&rep, out)?;
+    html::write_report(&rep, &opts.fidelities, out)?;
+    Ok(rep)
+}
+
+/// `gfmswing theory`: the closed-form tables and figures.
+pub fn theory_and_write(
+    inp: &TheoryInputs,
+    out: &Path,
+) -> Result<theory_report::TheoryOutput, Error> {
+    Ok(theory_report::write(inp, out)?)
+}
+
+/// `gfmswing replay`: read and replay the record (bad input is reported before the folder
+/// is touched), then write the event logs, the R-X figure and `summary.json` last.
+pub fn replay_and_write(
+    record: &Path,
+    relay: Option<&Path>,
+    channels: Option<&Path>,
+    out: &Path,
+    schemes: &[SchemeKind],
+) -> Result<ReplayResult, Error> {
+    let r = comtrade_io::replay_inputs(record, relay, channels, schemes)?;
+    comtrade_io::write_replay_data(&r, out)?;
+    gfmswing_report::plot::write_figure(out, "rx", &replay_fig::replay_rx_figure(record, &r))
+        .map_err(gfmswing_report::ReportError::from)?;
+    comtrade_io::write_replay_summary(&r, out)?;
+    Ok(r)
+}
+
+/// Both fidelities, or the one named.
+pub fn fidelities(one: Option<Fidelity>) -> Vec<Fidelity> {
+    match one {
+        Some(f) => vec![f],
+        None => Fidelity::ALL.to_vec(),
+    }
+}

@@ -1,0 +1,684 @@
+//! The self-contained HTML report of `gfmswing reproduce`: inline SVG figures, inline CSS,
+//! no scripts, no network.
+//!
+//! The page is built with [maud](https://maud.lambda.xyz): every text is escaped (`&`, `<`,
+//! `>`, `"`, `'`) by the template; only the SVG the figure renderer produced and the fixed
+//! style sheet are inserted raw ([`PreEscaped`]).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use gfmswing_model::{LimiterKind, Strategy};
+use gfmswing_relay::SchemeKind;
+use gfmswing_store::atomic_write;
+use gfmswing_study::reproduce::{Done, Reproduction, STRATEGIES};
+use gfmswing_study::run::{DEVIATION_SKIP_S, SWING_THRESHOLD_DEG};
+use gfmswing_study::theory::TheoryInputs;
+use gfmswing_study::{Fidelity, MarginKind};
+use maud::{html, Markup, PreEscaped, DOCTYPE};
+use rayon::prelude::*;
+
+use crate::figures::{rx_figure, strategy_color};
+use crate::plot::{render_svg, Figure, Line};
+use crate::run_figures::figures;
+use crate::theory::{compute, theory_rx};
+use crate::ReportError;
+
+/// Report sections, in order (the test checks each is present).
+pub const SECTIONS: [(&str, &str); 12] = [
+    ("claims", "Claims of the paper's Section V"),
+    ("theory", "Theoretical trajectories (paper Figs. 5–8)"),
+    ("characteristics", "Zones and blinders (paper Fig. 11)"),
+    ("case-a", "Case A: stable swing (paper Fig. 12)"),
+    ("case-b", "Case B: unstable swing (paper Fig. 13)"),
+    ("case-c", "Case C: control parameters (paper Fig. 14)"),
+    (
+        "case-d",
+        "Case D: trajectory outside the detection area (paper Fig. 15)",
+    ),
+    ("pdelta", "P-δ curves with VI (paper Fig. 16)"),
+    ("case-e", "Case E: stability with VI (paper Fig. 17)"),
+    ("relay", "Relay behaviour"),
+    ("margins", "Stability margins"),
+    ("schemes", "Power-swing schemes × current limiters"),
+];
+
+/// A figure's SVG, or a note that it failed.
+fn svg_of(fig: &Figure) -> Markup {
+    match render_svg(fig) {
+        Ok(svg) => PreEscaped(svg),
+        Err(e) => html! { p { "figure failed: " (e) } },
+    }
+}
+
+fn figure_svg(svg: Markup, caption: &str) -> Markup {
+    html! { figure { (svg) figcaption { (caption) } } }
+}
+
+fn figure(fig: &Figure, caption: &str) -> Markup {
+    figure_svg(svg_of(fig), caption)
+}
+
+/// The class of a verdict cell.
+fn verdict_class(good: bool) -> &'static str {
+    if good {
+        "ok"
+    } else {
+        "bad"
+    }
+}
+
+/// Case figures rendered to SVG, keyed by (case, fidelity): `(svg, caption)` per figure.
+type Rendered = HashMap<(String, Fidelity), Result<Vec<(String, String)>, String>>;
+
+/// Render every case figure the report shows, in parallel.
+fn render_cases(rep: &Reproduction, cases: &[(&str, &str)], fids: &[Fidelity]) -> Rendered {
+    let keys: Vec<(String, Fidelity, String)> = cases
+        .iter()
+        .flat_map(|(c, fig)| fids.iter().map(move |f| (c.to_string(), *f, fig.to_string())))
+        .collect();
+    keys.into_par_iter()
+        .filter_map(|(case, f, paper_fig)| {
+            let d = rep.find(&case, f)?;
+            let v = match &d.result {
+                Ok(r) => Ok(figures(&d.scenario, r)
+                    .into_iter()
+                    .map(|(stem, fig)| {
+                        let what = match stem {
+                            "delta" => "power angle δ(t), relay PSB/OST/trip instants marked",
+                            "phase" => "phase portrait Δω–δ",
+                            _ => "apparent impedance at bus B over the quasi-static theory, with zones, blinders and relay events",
+                        };
+                        let svg = render_svg(&fig).unwrap_or_else(|e| format!("figure failed: {e}"));
+                        (svg, format!("{case}, {}: {what} (cf. paper {paper_fig}).", f.label()))
+                    })
+                    .collect()),
+                Err(e) => Err(e.clone()),
+            };
+            Some(((case, f), v))
+        })
+        .collect()
+}
+
+fn case_figures(rendered: &Rendered, case: &str, fids: &[Fidelity]) -> Markup {
+    html! {
+        @for f in fids {
+            @match rendered.get(&(case.to_string(), *f)) {
+                Some(Ok(figs)) => {
+                    h3 { (case) " — " (f.label()) }
+                    div.row {
+                        @for (svg, caption) in figs {
+                            (figure_svg(PreEscaped(svg.clone()), caption))
+                        }
+                    }
+                }
+                Some(Err(e)) => p.bad { (case) " (" (f.name()) ") failed: " (e) },
+                None => {}
+            }
+        }
+    }
+}
+
+/// Write `index.html` into `out`.
+pub fn write_report(rep: &Reproduction, fids: &[Fidelity], out: &Path) -> Result<(), ReportError> {
+    let page = render(rep, fids)?;
+    atomic_write(&out.join("index.html"), page.as_bytes()).map_err(ReportError::from)
+}
+
+/// Render the verdict maps' heat maps.
+fn map_svgs(rep: &Reproduction) -> Vec<Result<String, String>> {
+    rep.maps
+        .par_iter()
+        .map(|m| {
+            let t = m.results.as_ref().map_err(Clone::clone)?;
+            let req = crate::heatmap::MapRequest {
+                x: m.x.clone(),
+                y: m.y.clone(),
+                color: "verdict".into(),
+                filters: vec![],
+                title: Some(format!("{}: relay verdict", m.name)),
+            };
+            crate::heatmap::heat_map(t, &req)
+                .map_err(|e| e.to_string())
+                .and_then(|hm| crate::heatmap::render_svg(&hm))
+        })
+        .collect()
+}
+
+/// The whole report as HTML text.
+pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportError> {
+    let inp = TheoryInputs::load(None, None)?;
+    let th = compute(&inp);
+    let groups = [
+        ("case-a", SECTIONS[3].1, vec!["case-a-none", "case-a-variable", "case-a-adaptive"], "Fig. 12"),
+        ("case-b", SECTIONS[4].1, vec!["case-b-none", "case-b-variable", "case-b-adaptive"], "Fig. 13"),
+        ("case-c", SECTIONS[5].1, vec!["case-c1", "case-c2", "case-c3"], "Fig. 14"),
+        ("case-d", SECTIONS[6].1, vec!["case-d"], "Fig. 15"),
+    ];
+    let all: Vec<(&str, &str)> = groups
+        .iter()
+        .flat_map(|(_, _, cs, fig)| cs.iter().map(move |c| (*c, *fig)))
+        .collect();
+    let rendered = render_cases(rep, &all, fids);
+    let maps = map_svgs(rep);
+    let theory_figs = [
+        (
+            vec![Strategy::Gfm(LimiterKind::None), Strategy::Sg],
+            "No limitation and the synchronous generator (eq. 13): they coincide",
+            "Fig. 5",
+        ),
+        (
+            vec![Strategy::Gfm(LimiterKind::Variable)],
+            "Variable VI (eq. 22): OM and NO′ follow eq. 13, MN is the VI-limited curve",
+            "Fig. 7",
+        ),
+        (
+            vec![Strategy::Gfm(LimiterKind::Adaptive)],
+            "Adaptive VI (eq. 24): MN is an arc about D of radius V_g/I_max",
+            "Fig. 8",
+        ),
+    ];
+    let fid_names = fids.iter().map(|f| f.label()).collect::<Vec<_>>().join(" and ");
+    let page = html! {
+        (DOCTYPE)
+        html lang="en" {
+            head {
+                meta charset="utf-8";
+                title { "gfmswing — paper reproduction" }
+                style { (PreEscaped(STYLE)) }
+            }
+            body {
+                nav {
+                    @for (id, title) in SECTIONS {
+                        a href={ "#" (id) } { (title.split(':').next().unwrap_or(title)) }
+                    }
+                }
+                main {
+                    h1 { "gfmswing — reproduction of “Power Swing Trajectory Influenced by Virtual Impedance-Based Current-Limiting Strategy”" }
+                    p.lead {
+                        "Every case of the paper's Section V re-run with the " (fid_names) " model"
+                        @if fids.len() > 1 { "s" }
+                        "; each claim judged with numbers computed from these runs. "
+                        (rep.runs.len()) " runs, " (rep.margins.len()) " margin bisections. "
+                        "Table I reading: Z_l = 0.6 pu, Z_g = 0.3 pu (zone-consistent)."
+                    }
+                    (claims_section(rep, fids))
+                    section #theory {
+                        h2 { (SECTIONS[1].1) }
+                        div.row {
+                            @for (strats, title, fig) in &theory_figs {
+                                (figure(&theory_rx(&inp, strats, title).0,
+                                    &format!("{title}; M and N mark VI activation and release, D = Z_l + Z_g (paper {fig}).")))
+                            }
+                        }
+                    }
+                    section #characteristics {
+                        h2 { (SECTIONS[2].1) }
+                        (figure(&rx_figure("Directional mho zones Z1–Z3 and the OUT/MID/INN blinders (Table I)", &inp.relay),
+                            "Distance protection zones Z1–Z3 (80/120/200 % of Z_l along 84.29°) and the three-step resistive blinders at 84.94° (paper Fig. 11)."))
+                    }
+                    @for (id, title, cases, _) in &groups {
+                        section id=(id) {
+                            h2 { (title) }
+                            @for c in cases { (case_figures(&rendered, c, fids)) }
+                        }
+                    }
+                    section #pdelta {
+                        h2 { (SECTIONS[7].1) }
+                        (figure(&th.pdelta, "P-δ curves of eq. 28–30 for no limitation, variable VI and adaptive VI, with Case A's P0 (paper Fig. 16)."))
+                    }
+                    (case_e_section(rep, fids))
+                    (relay_section(rep))
+                    (margins_section(rep, fids))
+                    (schemes_section(rep, fids, &th.rx_limiters))
+                    (maps_section(rep, &maps))
+                    section #assumptions {
+                        h2 { "Assumptions (choices the paper does not make)" }
+                        table {
+                            tr { th { "choice" } th { "value" } th { "why" } }
+                            @for (what, value, why) in assumptions(rep) {
+                                tr { td { (what) } td { (value) } td { (why) } }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    let mut s = page.into_string();
+    s.push('\n');
+    Ok(s)
+}
+
+fn claims_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
+    html! {
+        section #claims {
+            h2 { (SECTIONS[0].1) }
+            table {
+                tr {
+                    th { "claim" } th { "statement" }
+                    @for f in fids { th { (f.label()) } }
+                }
+                @for c in &rep.claims {
+                    tr {
+                        td { (c.id) }
+                        td { (c.statement) }
+                        @for (_, ok, numbers) in &c.verdicts {
+                            @let (class, word) = match ok {
+                                Some(true) => ("ok", "reproduced"),
+                                Some(false) => ("bad", "not reproduced"),
+                                None => ("na", "not judged"),
+                            };
+                            td class=(class) { b { (word) } br; small { (numbers) } }
+                        }
+                    }
+                }
+            }
+            p { small { "The phasor model solves the variable VI algebraically, so its VI-active trajectory coincides with theory by construction (A-3 is a claim about dynamics); the EMT model carries the loop dynamics that make it lag." } }
+        }
+    }
+}
+
+fn case_e_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
+    let mut figs = Vec::new();
+    for (e, label) in [("case-e1", "E-I (+0.4 pu)"), ("case-e2", "E-II (+0.5 pu)")] {
+        for &f in fids {
+            let mut fg = Figure::new(
+                format!("Case {label}: phase portraits, {}", f.label()),
+                "δ (deg)",
+                "Δω (pu)",
+            );
+            for s in STRATEGIES {
+                if let Some(Done { result: Ok(r), .. }) = rep.find(&format!("{e}-{}", s.name()), f) {
+                    let pts = r
+                        .trace
+                        .delta
+                        .iter()
+                        .zip(&r.trace.dw)
+                        .map(|(d, w)| (d.to_degrees(), *w))
+                        .collect();
+                    fg.lines
+                        .push(Line::new(s.name(), pts, strategy_color(Strategy::Gfm(s))));
+                }
+            }
+            fg.fit_ranges(0.05);
+            if fg.x_range.1 > 720.0 {
+                fg.x_range.1 = 720.0;
+            }
+            figs.push(figure(&fg, &format!("Case {label}: Δω–δ for the three strategies, {} (paper Fig. 17). A trajectory running off to the right slips poles.", f.label())));
+        }
+    }
+    html! {
+        section #case-e {
+            h2 { (SECTIONS[8].1) }
+            div.row { @for f in figs { (f) } }
+        }
+    }
+}
+
+fn zones(z: &[gfmswing_relay::ZoneId], sep: &str) -> String {
+    if z.is_empty() {
+        "—".to_string()
+    } else {
+        z.iter().map(|z| z.name()).collect::<Vec<_>>().join(sep)
+    }
+}
+
+fn relay_section(rep: &Reproduction) -> Markup {
+    html! {
+        section #relay {
+            h2 { (SECTIONS[9].1) }
+            table {
+                tr {
+                    th { "case" } th { "fidelity" } th { "ground truth" } th { "stable" } th { "pole slips" }
+                    th { "entered OUT/MID/INN" } th { "PSB" } th { "OST" } th { "zone trips" } th { "verdict" }
+                }
+                @for d in &rep.runs {
+                    @match &d.result {
+                        Ok(r) => tr {
+                            td { (d.case) } td { (d.fidelity.name()) } td { (r.truth.label()) }
+                            td { (r.analysis.stable) } td { (r.analysis.pole_slips) }
+                            td { (r.relay.entered_outer) "/" (r.relay.entered_middle) "/" (r.relay.entered_inner) }
+                            td { (r.relay.psb) } td { (r.relay.ost) } td { (zones(&r.relay.zone_trips, ", ")) }
+                            td class=(verdict_class(r.verdict.is_good())) { (r.verdict.as_str()) }
+                        },
+                        Err(e) => tr {
+                            td { (d.case) } td { (d.fidelity.name()) } td.bad colspan="8" { (e) }
+                        },
+                    }
+                }
+            }
+            p { "Zone trips during the fault itself are the relay doing its job for the fault and do not count against it (docs/relay.md §5)." }
+        }
+    }
+}
+
+fn margins_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
+    let cell = |s: LimiterKind, f: Fidelity, kind: MarginKind| -> String {
+        match rep
+            .margins
+            .iter()
+            .find(|m| m.strategy == s && m.fidelity == f && m.kind == kind)
+            .map(|m| &m.result)
+        {
+            Some(Ok(m)) => match (m.margin, kind) {
+                (Some(x), MarginKind::PhaseJump) => {
+                    format!("{:.2} rad ({:.1}°)", x.abs(), x.abs().to_degrees())
+                }
+                (Some(x), MarginKind::Cct) => format!("{:.0} ms", x * 1000.0),
+                (Some(x), MarginKind::P0Step) => format!("{x:.3} pu"),
+                (None, _) => m.status.as_str().replace('_', " "),
+            },
+            Some(Err(e)) => format!("failed: {e}"),
+            None => "not run".into(),
+        }
+    };
+    html! {
+        section #margins {
+            h2 { (SECTIONS[10].1) }
+            table {
+                tr {
+                    th { "strategy" } th { "fidelity" }
+                    th { "largest stable permanent P0 step (Case E-I base, ±0.005 pu)" }
+                    th { "largest stable grid phase jump (Case A base, ±0.01 rad)" }
+                    th { "critical clearing time of Case B's fault (±1 ms)" }
+                }
+                @for &f in fids {
+                    @for s in STRATEGIES {
+                        tr {
+                            td { (s.name()) } td { (f.label()) }
+                            td { (cell(s, f, MarginKind::P0Step)) }
+                            td { (cell(s, f, MarginKind::PhaseJump)) }
+                            td { (cell(s, f, MarginKind::Cct)) }
+                        }
+                    }
+                }
+            }
+            p { "Bisection assumes stability is monotone in the varied field (one boundary); both ends are run first." }
+        }
+    }
+}
+
+fn maps_section(rep: &Reproduction, svgs: &[Result<String, String>]) -> Markup {
+    html! {
+        section #maps {
+            h2 { "Verdict maps" }
+            @if rep.maps.is_empty() {
+                p { "Not run: " code { "gfmswing reproduce --maps" } " adds, per current limiter, the relay verdict over (H, D_p) for Case A's phase jump and over (Z_l, Z_g) for Case D's fault, every point judged by every scheme (sweeps/, about 4 500 phasor runs)." }
+            } @else {
+                div.row {
+                    @for (m, svg) in rep.maps.iter().zip(svgs) {
+                        @match svg {
+                            Ok(svg) => (figure_svg(PreEscaped(svg.clone()), &format!("{}: the relay's verdict at each point of {} × {} (sweeps/{}.toml).", m.name, m.x, m.y, m.name))),
+                            Err(e) => p.bad { (m.name) ": " (e) },
+                        }
+                    }
+                }
+                p { "Every power-swing scheme over the same points (correct or nothing to judge / points judged; map any of them with " code { "gfmswing sweep FILE --scheme all" } " then " code { "gfmswing map … --color verdict.<scheme>" } "):" }
+                table {
+                    tr { th { "sweep" } @for k in SchemeKind::ALL { th { (k.name()) } } }
+                    @for m in &rep.maps {
+                        tr {
+                            td { (m.name) }
+                            @for k in SchemeKind::ALL {
+                                @match m.tally.iter().find(|(s, ..)| *s == k) {
+                                    Some((_, good, n)) => td {
+                                        (good) "/" (n) " ("
+                                        (format!("{:.0}", if *n > 0 { 100.0 * *good as f64 / *n as f64 } else { 0.0 }))
+                                        " %)"
+                                    },
+                                    None => td { "—" },
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The scheme × limiter comparison: per fidelity, one row per paper case and limiter, one
+/// column per scheme, and the count of correct verdicts per scheme and limiter.
+fn schemes_section(rep: &Reproduction, fids: &[Fidelity], rx_limiters: &Figure) -> Markup {
+    let schemes = SchemeKind::ALL;
+    html! {
+        section #schemes {
+            h2 { (SECTIONS[11].1) }
+            p {
+                "Every paper case re-run under every current limiter (its " code { "limiter.kind" }
+                " overridden; " code { "sg" } ": the synchronous-generator reference), judged by every power-swing scheme on the same trajectory (docs/relay.md §4–5). "
+                "Cells: the verdict, then PSB / OST / zone trips. In the EMT model the q-priority saturation does not settle on a strongly inductive faulted network (a bounded limit cycle of a few hundred Hz; docs/equations.md M42), so its EMT rows describe that oscillation."
+            }
+            (figure(rx_limiters, "The limiters beyond the paper's, in closed form (docs/equations.md M46–M49): every saturated point lies on the circle of radius V_g/I_max about D, like the adaptive VI's arc, but each limiter moves along it differently with δ (`gfmswing theory` writes limiters.csv)."))
+            @for &f in fids {
+                @let rows: Vec<_> = rep.comparison.iter().filter(|c| c.fidelity == f).collect();
+                @if !rows.is_empty() {
+                    h3 { (f.label()) }
+                    table {
+                        tr { th { "case" } th { "limiter" } th { "ground truth" } @for k in schemes { th { (k.name()) } } }
+                        @for c in &rows {
+                            tr {
+                                td { (c.case) } td { (c.limiter.name()) }
+                                @match &c.result {
+                                    Ok((truth, cells)) => {
+                                        td { (truth.label()) }
+                                        @for k in schemes {
+                                            @match cells.iter().find(|x| x.scheme == k) {
+                                                Some(x) => td class=(verdict_class(x.verdict.is_good())) {
+                                                    (x.verdict.as_str()) br;
+                                                    small {
+                                                        (if x.psb { "PSB" } else { "·" }) " / "
+                                                        (if x.ost { "OST" } else { "·" }) " / "
+                                                        (zones(&x.zone_trips, " "))
+                                                    }
+                                                },
+                                                None => td { "—" },
+                                            }
+                                        }
+                                    },
+                                    Err(e) => td.bad colspan=(schemes.len() + 1) { (e) },
+                                }
+                            }
+                        }
+                    }
+                    p { "Correct (or nothing to judge) out of the cases run:" }
+                    table {
+                        tr { th { "limiter" } @for k in schemes { th { (k.name()) } } }
+                        @for lim in limiters_of(&rows) {
+                            tr {
+                                td { (lim.name()) }
+                                @for k in schemes {
+                                    @let (good, n) = tally(&rows, lim, k);
+                                    td class=(verdict_class(good == n)) { (good) "/" (n) }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The limiters of `rows`, in order of first appearance.
+fn limiters_of(rows: &[&gfmswing_study::reproduce::CompareRow]) -> Vec<Strategy> {
+    let mut v: Vec<Strategy> = Vec::new();
+    for c in rows {
+        if !v.contains(&c.limiter) {
+            v.push(c.limiter);
+        }
+    }
+    v
+}
+
+/// `(correct or nothing to judge, judged)` for scheme `k` under limiter `lim`.
+fn tally(
+    rows: &[&gfmswing_study::reproduce::CompareRow],
+    lim: Strategy,
+    k: SchemeKind,
+) -> (usize, usize) {
+    let (mut good, mut n) = (0, 0);
+    for c in rows.iter().filter(|c| c.limiter == lim) {
+        if let Ok((_, cells)) = &c.result {
+            if let Some(x) = cells.iter().find(|x| x.scheme == k) {
+                n += 1;
+                if x.verdict.is_good() {
+                    good += 1;
+                }
+            }
+        }
+    }
+    (good, n)
+}
+
+/// Every choice the paper leaves open, with the value the runs used (read from the scenarios).
+pub fn assumptions(rep: &Reproduction) -> Vec<(String, String, String)> {
+    let sc = |case: &str| {
+        rep.runs
+            .iter()
+            .find(|d| d.case == case)
+            .map(|d| &d.scenario)
+    };
+    let mut v = vec![(
+        "Z_l / Z_g reading of Table I".to_string(),
+        "Z_l = 0.6∠84.29°, Z_g = 0.3∠84.29°".to_string(),
+        "the zone reaches (80/120/200 % of Z_l) fit only Z_l = 0.6; Z_Σ is the same either way"
+            .to_string(),
+    )];
+    if let Some(s) = sc("case-b-none") {
+        if let Some(gfmswing_model::Event::Fault { site, r_f_pu, .. }) = s.events.first() {
+            v.push((
+                "Case B/D fault location and resistance".into(),
+                format!("{site:?}, R_f = {r_f_pu} pu"),
+                "not stated: mid-line, bolted (three-phase to ground)".into(),
+            ));
+        }
+    }
+    if let Some(s) = sc("case-a-adaptive") {
+        let pi = s.limiters.pi;
+        v.push((
+            "Adaptive-VI PI gains (Fig. 3 lost)".into(),
+            format!(
+                "k_p = {}, k_i = {} pu/(pu·s), ΔV ∈ [0, {}] pu",
+                pi.kp, pi.ki, pi.dv_max
+            ),
+            "≈31 ms loop time constant: slower than the variable VI, faster than the swing".into(),
+        ));
+        v.push((
+            "Adaptive-VI anti-windup".into(),
+            "integrator state clamped to [0, ΔV_max]".into(),
+            "ΔV is non-zero only while I has exceeded I_max, as the paper states".into(),
+        ));
+        v.push((
+            "P measurement filter".into(),
+            format!("T_p = {} s", s.system.apcl.p_filter_s),
+            "none shown in the paper".into(),
+        ));
+        v.push((
+            "α_VI".into(),
+            format!("tan φ = {:.3}", s.system.alpha()),
+            "the paper sets the VI angle to φ".into(),
+        ));
+        v.push((
+            "Phasor step".into(),
+            format!("{} ms", s.solver.step_s * 1e3),
+            "halving it moves δ by < 1e-3°, Z_app by < 1e-5 pu".into(),
+        ));
+        v.push((
+            "EMT step".into(),
+            format!(
+                "{:.0} µs ({} per relay sample)",
+                s.emt_step_s() * 1e6,
+                s.emt_substeps
+            ),
+            "halving it moves δ by < 0.01°, Z_app by < 1e-3 pu".into(),
+        ));
+        v.push(("EMT inner loops and filter".into(), format!("D'Arco–Suul–Fosso 2015: l_f = {}, c_f = {}, k_pv = {}, k_iv = {}, k_pc = {}, k_ic = {}", s.emt.lf_pu, s.emt.cf_pu, s.emt.kpv, s.emt.kiv, s.emt.kpc, s.emt.kic), "a published GFM parameter set on the converter base".into()));
+        v.push(("EMT virtual impedance".into(), if s.emt.dynamic_vi { "inductive (R i + jX i + (X/ω_n) di/dt)".into() } else { "quasi-static".to_string() }, "the quasi-static VI with X_VI of 2–3 pu destabilises the voltage loop (docs/equations.md M21)".into()));
+        v.push((
+            "Relay front end (EMT)".into(),
+            format!(
+                "full-cycle DFT, {} samples/cycle",
+                s.relay.samples_per_cycle
+            ),
+            "a common numerical-relay design".into(),
+        ));
+        v.push((
+            "Blinder forward/reverse reach".into(),
+            format!("{:?} lines", s.relay.reach_reading),
+            "Table I gives reaches without saying how they are drawn".into(),
+        ));
+        v.push((
+            "PSB reset delay".into(),
+            format!("{} s", s.relay.psb_reset_delay_s),
+            "not stated".into(),
+        ));
+        v.push((
+            "OST trip".into(),
+            format!("{:?}", s.relay.ost_trip_on),
+            "trip on the way out of INN".into(),
+        ));
+        v.push((
+            "Settled criterion".into(),
+            format!(
+                "last {} s: |Δω| < {} pu, δ within {}°",
+                s.settle.window_s, s.settle.dw_tol_pu, s.settle.delta_tol_deg
+            ),
+            "stable = no pole slip and settled".into(),
+        ));
+    }
+    if let Some(s) = sc("case-e1-none") {
+        if let Some(e) = s.events.first() {
+            v.push((
+                "Case E step".into(),
+                format!("{e:?}"),
+                "read as permanent: the paper gives no end".into(),
+            ));
+        }
+        v.push((
+            "Case E end time".into(),
+            format!("{} s", s.solver.t_end_s),
+            "long enough to settle or to show repeated slips".into(),
+        ));
+    }
+    v.push((
+        "Swing threshold".into(),
+        format!("{SWING_THRESHOLD_DEG}°"),
+        "a smaller post-event δ excursion is 'no swing'".into(),
+    ));
+    v.push((
+        "Theory-deviation window".into(),
+        format!(
+            "{} ms after each switching excluded",
+            DEVIATION_SKIP_S * 1e3
+        ),
+        "the electromagnetic transient and PI step response are not quasi-static".into(),
+    ));
+    v.push((
+        "Case C readings".into(),
+        "as printed (C-I none, C-II variable, C-III adaptive) and one strategy for all three"
+            .into(),
+        "the bullets pair strategies with the cases, the text compares only H and D_p".into(),
+    ));
+    v
+}
+
+const STYLE: &str = r#"
+body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:0;color:#1b1f24;background:#fafafa}
+nav{position:sticky;top:0;background:#1f3b57;padding:6px 12px;z-index:2}
+nav a{color:#fff;margin-right:14px;font-size:14px;text-decoration:none}
+main{max-width:1500px;margin:0 auto;padding:8px 24px 48px}
+h1{font-size:26px;margin:18px 0 6px}h2{border-bottom:2px solid #1f3b57;padding-bottom:4px;margin-top:36px}
+p.lead{font-size:16px;color:#444}
+table{border-collapse:collapse;width:100%;background:#fff;font-size:14px}
+th,td{border:1px solid #d0d7de;padding:5px 8px;vertical-align:top;text-align:left}
+th{background:#eef2f6}
+td.ok{background:#e6f4ea}td.bad{background:#fde8e8}td.na{background:#f3f3f3}
+p.bad{color:#a00}
+.row{display:flex;flex-wrap:wrap;gap:12px}
+figure{margin:0;background:#fff;border:1px solid #d0d7de;padding:6px;flex:1 1 440px;max-width:620px}
+figure svg{width:100%;height:auto}
+figcaption{font-size:13px;color:#444;margin-top:4px}
+small{color:#333}
+"#;

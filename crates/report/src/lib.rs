@@ -1,0 +1,40 @@
+//! gfmswing-report: the pictures. R-X planes with the relay's characteristics, δ(t), phase
+//! portraits and P-δ curves ([`plot`], [`figures`], [`run_figures`], [`theory`],
+//! [`replay_fig`]), verdict heat maps ([`heatmap`]) and the self-contained HTML report of the
+//! reproduction ([`html`]). Figures are written as SVG and PNG through `gfmswing-store`'s
+//! atomic writes; fonts are bundled.
+
+pub mod figures;
+pub mod heatmap;
+pub mod html;
+pub mod plot;
+pub mod replay_fig;
+pub mod run_figures;
+pub mod theory;
+
+use gfmswing_store::StoreError;
+use gfmswing_study::StudyError;
+
+pub use heatmap::MapError;
+
+/// Everything that can go wrong drawing or writing pictures.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error(transparent)]
+    Map(#[from] MapError),
+}
+
+impl ReportError {
+    /// The process exit code a CLI should use: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ReportError::Study(e) => e.exit_code(),
+            ReportError::Store(e) => e.exit_code(),
+            ReportError::Map(_) => 2,
+        }
+    }
+}

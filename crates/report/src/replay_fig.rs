@@ -1,0 +1,75 @@
+//! The R-X figure of a COMTRADE replay.
+
+use std::path::Path;
+
+use gfmswing_store::comtrade_io::ReplayResult;
+
+use crate::figures::{include_points, rx_figure, BLUE};
+use crate::plot::{Figure, Line};
+
+/// At most this many trajectory points are drawn (a long record is thinned first by
+/// distance, then by stride).
+pub const MAX_PLOT_POINTS: usize = 40_000;
+
+/// Keep a point when it lies at least `min_step` from the last kept one; then, if still too
+/// many, every k-th.
+fn thin(points: &[(f64, f64)], min_step: f64) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for &p in points {
+        match out.last() {
+            Some(&q) if ((p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sqrt() < min_step => {}
+            _ => out.push(p),
+        }
+    }
+    if out.len() > MAX_PLOT_POINTS {
+        let k = out.len().div_ceil(MAX_PLOT_POINTS);
+        out = out.into_iter().step_by(k).collect();
+    }
+    out
+}
+
+/// The R-X plane of a replay: the relay's characteristics, the impedance its front end
+/// estimated, blinder crossings, and PSB/trip instants labelled.
+pub fn replay_rx_figure(record: &Path, r: &ReplayResult) -> Figure {
+    let name = record
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut rx = rx_figure(&format!("{name}: impedance seen by the relay"), &r.settings);
+    let pts: Vec<(f64, f64)> = r
+        .relay
+        .estimated
+        .iter()
+        .filter(|(_, z)| z.re.is_finite() && z.im.is_finite())
+        .map(|(_, z)| (z.re, z.im))
+        .collect();
+    include_points(&mut rx, &pts, 1.4);
+    let span = (rx.x_range.1 - rx.x_range.0).hypot(rx.y_range.1 - rx.y_range.0);
+    let drawn = thin(&pts, span * 1e-3);
+    rx.lines
+        .push(Line::new("relay estimate (replay)", drawn, BLUE));
+    let at = |t: f64| -> Option<(f64, f64)> {
+        let k = r.relay.estimated.partition_point(|(te, _)| *te <= t + 1e-9);
+        r.relay
+            .estimated
+            .get(k.checked_sub(1)?)
+            .map(|(_, z)| (z.re, z.im))
+    };
+    crate::figures::mark_relay_events(&mut rx, &r.relay.events, at);
+    rx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_ends_and_bounds_count() {
+        let pts: Vec<(f64, f64)> = (0..200_000).map(|k| (k as f64 * 1e-3, 0.0)).collect();
+        let t = thin(&pts, 0.0015);
+        assert!(t.len() <= MAX_PLOT_POINTS);
+        assert_eq!(t[0], (0.0, 0.0));
+        let t = thin(&pts, 10.0);
+        assert_eq!(t.len(), 20);
+    }
+}

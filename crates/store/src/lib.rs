@@ -1,0 +1,98 @@
+//! gfmswing-store: every file gfmswing writes or reads back, each written atomically
+//! (temporary sibling + rename, so a reader never sees half a file).
+//!
+//! * [`atomic`] — atomic writes, JSON.
+//! * [`table`] — CSV and Parquet codecs of [`gfmswing_study::table::Table`].
+//! * [`run_files`] — a run's folder: `trace.*`, `waveforms.*`, `events*.csv`, `summary.json`.
+//! * [`comtrade_io`] — COMTRADE export of a run and replay of a record through the relay.
+//! * [`sweep_dir`] — sweep folders: manifest, chunks, resume, results, merge.
+//! * [`reproduction`] — the reproduction's per-case folders and `reproduction.json`.
+
+pub mod atomic;
+pub mod comtrade_io;
+pub mod reproduction;
+pub mod run_files;
+pub mod sweep_dir;
+pub mod table;
+
+use std::path::PathBuf;
+
+use gfmswing_params::ConfigError;
+use gfmswing_study::StudyError;
+
+pub use atomic::{atomic_write, atomic_write_with, ensure_dir, write_json};
+pub use comtrade_io::ReplayError;
+pub use sweep_dir::SweepDirError;
+pub use parquet::errors::ParquetError;
+pub use table::TableIo;
+
+/// Everything that can go wrong reading or writing files.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error(transparent)]
+    Study(#[from] StudyError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A malformed COMTRADE record (names the file, line or record, and field).
+    #[error(transparent)]
+    Comtrade(#[from] gfmswing_relay::comtrade::ComtradeError),
+    #[error(transparent)]
+    Replay(#[from] ReplayError),
+    #[error(transparent)]
+    Sweep(#[from] SweepDirError),
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: {source}", path.display())]
+    Parquet {
+        path: PathBuf,
+        #[source]
+        source: parquet::errors::ParquetError,
+    },
+    /// A figure could not be drawn into its file (the renderer's message).
+    #[error("{}: drawing failed: {message}", path.display())]
+    Draw { path: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Json {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+impl StoreError {
+    /// The process exit code a CLI should use: 2 for bad input, 1 otherwise.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            StoreError::Study(e) => e.exit_code(),
+            StoreError::Config(_)
+            | StoreError::Comtrade(_)
+            | StoreError::Replay(_)
+            | StoreError::Sweep(_) => 2,
+            StoreError::Io { .. }
+            | StoreError::Parquet { .. }
+            | StoreError::Draw { .. }
+            | StoreError::Json { .. } => 1,
+        }
+    }
+
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> StoreError {
+        StoreError::Io {
+            path: path.into(),
+            source,
+        }
+    }
+
+    pub(crate) fn parquet(
+        path: impl Into<PathBuf>,
+        source: parquet::errors::ParquetError,
+    ) -> StoreError {
+        StoreError::Parquet {
+            path: path.into(),
+            source,
+        }
+    }
+}

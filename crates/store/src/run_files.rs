@@ -1,0 +1,145 @@
+//! A run's folder: the trace (`trace.csv`, `trace.parquet`), the three-phase waveforms
+//! (`waveforms.parquet`, `waveforms.csv`), the relay's event logs (`events.csv`, one
+//! `events_<scheme>.csv` per scheme when several are judged) and `summary.json`.
+//!
+//! [`write_run_data`] writes everything but the summary, which [`write_summary`] writes last,
+//! after the figures: a folder with a `summary.json` is complete.
+
+use std::path::Path;
+
+use gfmswing_relay::{events_csv, phasors_to_samples, RelayOutcome, SchemeKind};
+use gfmswing_sim::Trace;
+use gfmswing_study::run::{nominal_frame, RunResult};
+use gfmswing_study::scenario::Scenario;
+use gfmswing_study::table::{Column, Table};
+
+use crate::{atomic_write, ensure_dir, write_json, StoreError, TableIo};
+
+/// Three-phase waveforms at `samples_per_cycle`, rebuilt from the trace (linear interpolation
+/// of the nominal-frame phasors between rows), as a table.
+pub fn waveform_table(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32) -> Table {
+    let (v, i) = nominal_frame(tr);
+    let rec = phasors_to_samples(&tr.t, &v, &i, f_nominal_hz, samples_per_cycle);
+    let mut t = Table::default();
+    t.push(
+        "t_s",
+        Column::F64((0..rec.len()).map(|k| rec.time(k)).collect()),
+    );
+    for (name, col) in [
+        ("va_pu", &rec.va),
+        ("vb_pu", &rec.vb),
+        ("vc_pu", &rec.vc),
+        ("ia_pu", &rec.ia),
+        ("ib_pu", &rec.ib),
+        ("ic_pu", &rec.ic),
+    ] {
+        t.push(name, Column::F64(col[..rec.len()].to_vec()));
+    }
+    t
+}
+
+/// The trace as a table (the columns of `trace.csv` and `trace.parquet`).
+pub fn trace_table(tr: &Trace) -> Table {
+    let f = |g: &dyn Fn(usize) -> f64| Column::F64((0..tr.len()).map(g).collect());
+    let mut t = Table::default();
+    t.push("t_s", Column::F64(tr.t.clone()));
+    t.push("delta_deg", f(&|k| tr.delta[k].to_degrees()));
+    t.push("omega_pu", f(&|k| tr.omega0 + tr.dw[k]));
+    t.push("p_pu", Column::F64(tr.p.clone()));
+    t.push("i_pu", f(&|k| tr.i[k].norm()));
+    t.push("r_pu", f(&|k| tr.z_app(k).re));
+    t.push("x_pu", f(&|k| tr.z_app(k).im));
+    t.push("vi_r_pu", f(&|k| tr.z_vi[k].re));
+    t.push("vi_x_pu", f(&|k| tr.z_vi[k].im));
+    t.push("dv_pu", Column::F64(tr.dv.clone()));
+    t.push("vb_re_pu", f(&|k| tr.v_b[k].re));
+    t.push("vb_im_pu", f(&|k| tr.v_b[k].im));
+    t.push("i_re_pu", f(&|k| tr.i[k].re));
+    t.push("i_im_pu", f(&|k| tr.i[k].im));
+    t.push("theta_g_rad", Column::F64(tr.theta_g.clone()));
+    t.push("faulted", Column::Bool(tr.faulted.clone()));
+    t
+}
+
+/// The event-log file of a scheme when several are judged: `events_<scheme>.csv`.
+pub fn scheme_events_file(scheme: SchemeKind) -> String {
+    format!("events_{}.csv", scheme.name())
+}
+
+/// With several schemes, each one's `events_<scheme>.csv`; the files of schemes not judged
+/// now (left by an earlier run into the same folder) are removed, so the folder agrees with
+/// `summary.json`.
+pub fn write_scheme_events(
+    out: &Path,
+    runs: &[(SchemeKind, &RelayOutcome)],
+) -> Result<(), StoreError> {
+    for k in SchemeKind::ALL {
+        let path = out.join(scheme_events_file(k));
+        match runs.iter().find(|(s, _)| *s == k) {
+            Some((_, o)) if runs.len() > 1 => {
+                atomic_write(&path, events_csv(&o.events).as_bytes())?;
+            }
+            _ if path.exists() => {
+                std::fs::remove_file(&path).map_err(|e| StoreError::io(&path, e))?;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+
+/// Write `table` as `<stem>.csv` and/or `<stem>.parquet` into `out`.
+pub fn write_table(
+    out: &Path,
+    stem: &str,
+    table: &Table,
+    csv: bool,
+    parquet: bool,
+) -> Result<(), StoreError> {
+    if csv {
+        atomic_write(&out.join(format!("{stem}.csv")), table.to_csv().as_bytes())?;
+    }
+    if parquet {
+        let p = out.join(format!("{stem}.parquet"));
+        let bytes = table.to_parquet().map_err(|e| StoreError::parquet(&p, e))?;
+        atomic_write(&p, &bytes)?;
+    }
+    Ok(())
+}
+
+/// Write a run's tables, waveforms, event logs and (if asked) COMTRADE record into `out`.
+/// The summary comes last ([`write_summary`]).
+pub fn write_run_data(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), StoreError> {
+    ensure_dir(out)?;
+    let o = &sc.outputs;
+    write_table(out, "trace", &trace_table(&r.trace), o.csv, o.parquet)?;
+    if o.waveforms {
+        let w = waveform_table(
+            &r.trace,
+            sc.relay.f_nominal_hz,
+            o.waveform_samples_per_cycle,
+        );
+        write_table(out, "waveforms", &w, o.waveforms_csv, true)?;
+    }
+    atomic_write(
+        &out.join("events.csv"),
+        events_csv(&r.relay.events).as_bytes(),
+    )?;
+    write_scheme_events(
+        out,
+        &r.schemes
+            .iter()
+            .map(|s| (s.scheme, &s.relay))
+            .collect::<Vec<_>>(),
+    )?;
+    if let Some(ex) = &sc.comtrade {
+        crate::comtrade_io::write_run_record(sc, r, ex, out)?;
+    }
+    Ok(())
+}
+
+/// Write `summary.json`: the last file of a run.
+pub fn write_summary(r: &RunResult, out: &Path) -> Result<(), StoreError> {
+    write_json(&out.join("summary.json"), &r.summary)
+}
