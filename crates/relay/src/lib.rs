@@ -15,8 +15,6 @@
 //! * [`mod@relay`] — [`Relay`] steps scheme and zones and logs [`RelayEvent`]s;
 //!   [`run_phasors`] and [`run_samples`] drive it over a record.
 //! * [`mod@verdict`] — judge a [`RelayOutcome`] against the simulation's [`GroundTruth`].
-//! * [`comtrade`] — read and write COMTRADE records (IEEE C37.111-1991/1999/2013), so
-//!   recorded or exported events can be replayed through the sampled path.
 //!
 //! ```
 //! use gfmswing_relay::{run_phasors, RelaySettings};
@@ -34,7 +32,6 @@
 //! ```
 
 pub mod characteristic;
-pub mod comtrade;
 pub mod frontend;
 pub mod relay;
 pub mod scheme;

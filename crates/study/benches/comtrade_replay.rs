@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use divan::Bencher;
-use gfmswing_relay::comtrade::{
+use gfmswing_comtrade::{
     uniform_timestamps, write_cfg, write_dat, Config, Data, DataFormat, Revision, SampleRate,
     TimeInfo,
 };

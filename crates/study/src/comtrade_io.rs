@@ -2,17 +2,17 @@
 //! record a test set can play into a real relay, and replay a record — exported, recorded in
 //! the field or simulated elsewhere — through the relay's sampled front end and logic.
 //!
-//! The format itself lives in `gfmswing_relay::comtrade`; this module knows about traces,
+//! The format itself lives in the `gfmswing-comtrade` crate; this module knows about traces,
 //! per-unit bases, channel maps and output folders.
 
 use std::path::{Path, PathBuf};
 
-use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
-use gfmswing_relay::comtrade::{
+use gfmswing_comtrade::{
     parse_cff, parse_cfg, parse_dat, uniform_timestamps, write_cfg, write_dat, AnalogChannel,
     Config, Data, DataFormat, ReadOptions, Revision, SampleRate, Scale, StatusChannel, TimeInfo,
     Timestamp,
 };
+use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
 use gfmswing_relay::relay::MAX_UPSAMPLING;
 use gfmswing_relay::{
     events_csv, phasors_to_samples, run_samples, RelayEvent, RelayOutcome, RelaySettings,

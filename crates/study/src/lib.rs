@@ -31,7 +31,7 @@ pub enum StudyError {
     Sim(#[from] gfmswing_sim::SimError),
     /// A malformed COMTRADE record (names the file, line or record, and field).
     #[error(transparent)]
-    Comtrade(#[from] gfmswing_relay::comtrade::ComtradeError),
+    Comtrade(#[from] gfmswing_comtrade::ComtradeError),
 }
 
 impl StudyError {

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gfmswing_relay::comtrade::{parse_cfg, parse_dat, ReadOptions};
+use gfmswing_comtrade::{parse_cfg, parse_dat, ReadOptions};
 use gfmswing_relay::{run_samples, RelayEvent};
 use gfmswing_study::comtrade_io::{
     bus_b_samples, export_record, replay_record, write_run_record, ChannelMap, DIGITAL_CHANNELS,

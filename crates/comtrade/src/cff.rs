@@ -255,7 +255,7 @@ pub fn write_cff(cfg: &Config, data: &Data, inf: &str, hdr: &str) -> Result<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::comtrade::parse_cfg;
+    use crate::parse_cfg;
 
     const CFG: &str = "S,D,2013\r\n2,1A,1D\r\n1,VA,A,,V,0.5,0,0,-10,10,1,1,P\r\n1,TRIP,,,0\r\n50\r\n1\r\n1000,2\r\n\
                        01/01/2000,00:00:00.000000\r\n01/01/2000,00:00:00.000000\r\n{FT}\r\n1\r\n0,0\r\n0,0\r\n";

@@ -29,8 +29,7 @@ impl fmt::Display for Location {
 ///
 /// Displayed as `FILE:LINE: field `FIELD`: MESSAGE`, e.g.
 /// ``rec.cfg:4: field `a` (analog channel 2): expected a real number, found "x"``.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{file}{location}: field `{field}`: {message}")]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ComtradeError {
     pub file: String,
     pub location: Location,
@@ -62,6 +61,18 @@ impl ComtradeError {
         }
     }
 }
+
+impl fmt::Display for ComtradeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}{}: field `{}`: {}",
+            self.file, self.location, self.field, self.message
+        )
+    }
+}
+
+impl std::error::Error for ComtradeError {}
 
 /// Shorthand for the parsers.
 pub type Result<T> = std::result::Result<T, ComtradeError>;

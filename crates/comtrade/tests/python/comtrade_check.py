@@ -1,4 +1,4 @@
-"""Cross-check of gfmswing's COMTRADE reader and writer against the Python `comtrade`
+"""Cross-check of the gfmswing-comtrade reader and writer against the Python `comtrade`
 package (version 0.2.0, which only reads).
 
     python3 comtrade_check.py read DIR    # load every .cfg/.cff in DIR with `comtrade`,

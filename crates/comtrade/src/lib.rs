@@ -1,11 +1,13 @@
-//! COMTRADE records (IEEE C37.111-1991, -1999 and -2013 / IEC 60255-24): the configuration
-//! file (`.cfg`), the data file (`.dat`) in ASCII, BINARY, BINARY32 and FLOAT32, and the
-//! single-file combined format (`.cff`). See `docs/comtrade.md`.
+//! COMTRADE records (IEEE C37.111-1991, -1999 and -2013 / IEC 60255-24), the common format
+//! for transient data recorded or simulated in power systems: the configuration file
+//! (`.cfg`), the data file (`.dat`) in ASCII, BINARY, BINARY32 and FLOAT32, and the
+//! single-file combined format (`.cff`), read in any revision and written in any revision.
 //!
 //! Everything works on bytes in memory; reading and writing files is the caller's business.
 //! The parsers never panic and allocate no more than the input's size implies (a header that
 //! claims 10¹⁸ samples over a short data file is an error, not an allocation); every error
 //! names the file, the line (or the record and byte offset of binary data) and the field.
+//! The crate has no dependencies beyond `std`.
 //!
 //! * [`parse_cfg`] / [`write_cfg`] — the configuration: channels, scaling `a·x + b`, ratios,
 //!   sampling rates, the start and trigger times, the data format, the time multiplier and
@@ -16,18 +18,32 @@
 //! * [`parse_cff`] / [`write_cff`] — one file holding `CFG`, `INF`, `HDR` and `DAT` sections.
 //! * [`Scale::fit`] picks `a`, `b`, `min`, `max` for a channel; [`uniform_timestamps`] the
 //!   data-file time stamps and `timemult` for a uniformly sampled record.
+//! * [`Data::sample_times`] — the time of every sample from the sampling rates, or from the
+//!   time stamps when they are critical.
+//!
+//! Read a record, then write its data again as BINARY32:
 //!
 //! ```
-//! use gfmswing_relay::comtrade::*;
+//! use gfmswing_comtrade::{parse_cfg, parse_dat, write_cfg, write_dat, DataFormat, ReadOptions};
 //!
-//! let cfg_text = "STATION,RELAY,2013\r\n1,1A,0D\r\n1,VA,A,,kV,0.01,0,0,-1000,1000,4000,1,P\r\n\
+//! // Revision 2013: one analog channel (kV, 0.01 per count), no status channel, 1 kHz.
+//! let cfg_text = "STATION,REC1,2013\r\n1,1A,0D\r\n1,VA,A,,kV,0.01,0,0,-1000,1000,4000,1,P\r\n\
 //!                 50\r\n1\r\n1000,3\r\n01/01/2000,00:00:00.000000\r\n01/01/2000,00:00:00.001000\r\n\
 //!                 ASCII\r\n1\r\n0,0\r\n0,0\r\n";
-//! let cfg = parse_cfg("r.cfg", cfg_text.as_bytes()).unwrap();
-//! let data = parse_dat(&cfg, "r.dat", b"1,0,100\r\n2,1000,-250\r\n3,2000,0\r\n", &ReadOptions::default()).unwrap();
+//! let cfg = parse_cfg("r.cfg", cfg_text.as_bytes())?;
+//! let dat = b"1,0,100\r\n2,1000,-250\r\n3,2000,0\r\n";
+//! let data = parse_dat(&cfg, "r.dat", dat, &ReadOptions::default())?;
 //! assert_eq!(data.analog[0], [1.0, -2.5, 0.0]); // 0.01 · x + 0 kV
-//! assert_eq!(data.sample_times(&cfg, "r.dat").unwrap(), [0.0, 0.001, 0.002]);
+//! assert_eq!(data.sample_times(&cfg, "r.dat")?, [0.0, 0.001, 0.002]);
 //! assert!((cfg.trigger_s() - 0.001).abs() < 1e-12);
+//! assert_eq!(write_cfg(&cfg)?, cfg_text);
+//!
+//! let mut binary = cfg.clone();
+//! binary.format = DataFormat::Binary32;
+//! let bytes = write_dat(&binary, &data)?;
+//! assert_eq!(bytes.len(), 3 * binary.record_bytes());
+//! assert_eq!(parse_dat(&binary, "r.dat", &bytes, &ReadOptions::default())?, data);
+//! # Ok::<(), gfmswing_comtrade::ComtradeError>(())
 //! ```
 
 mod cff;
@@ -41,6 +57,11 @@ pub use cfg::{parse_cfg, write_cfg};
 pub use dat::{parse_dat, uniform_timestamps, write_dat, Scale};
 pub use error::{ComtradeError, Location};
 pub use time::Timestamp;
+
+// The README's example is compiled and run as a doctest too.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
 
 /// Revision of the standard a file follows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -15,7 +15,7 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use gfmswing_relay::comtrade::*;
+use gfmswing_comtrade::*;
 use serde_json::Value;
 
 fn script() -> PathBuf {

@@ -609,7 +609,7 @@ pub fn write_dat(cfg: &Config, data: &Data) -> Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::comtrade::{parse_cfg, AnalogChannel, SampleRate, StatusChannel, Timestamp};
+    use crate::{parse_cfg, AnalogChannel, SampleRate, StatusChannel, Timestamp};
 
     fn cfg(
         format: DataFormat,

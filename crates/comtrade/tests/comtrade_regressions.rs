@@ -1,7 +1,7 @@
 //! Regression inputs for the COMTRADE parsers: each hostile input below once was, or could
 //! have been, a panic, a hang or an unbounded allocation. New crashes found by the fuzzer
-//! (`crates/relay/fuzz`, see docs/comtrade.md) or by `comtrade_robust.rs` get a test here,
-//! with the input's bytes, before they are fixed.
+//! (`fuzz/`, see the crate README) or by `comtrade_robust.rs` get a test here, with
+//! the input's bytes, before they are fixed.
 //!
 //! Fuzzing so far (25 min and 2.8 million inputs up to 4 KiB, then 15 min and 7.5 million
 //! inputs up to 8 KiB with `fuzz/comtrade.dict`, from `fuzz/seeds`) found no crash; the inputs
@@ -10,7 +10,7 @@
 
 use std::time::{Duration, Instant};
 
-use gfmswing_relay::comtrade::*;
+use gfmswing_comtrade::*;
 
 const HEAD: &str = "S,D,2013\n";
 

@@ -1,11 +1,11 @@
 //! Malformed COMTRADE input never panics (the CI-run companion of the cargo-fuzz target in
-//! `crates/relay/fuzz`): random bytes, and valid records with flipped, inserted and deleted
+//! `fuzz/`): random bytes, and valid records with flipped, inserted and deleted
 //! bytes, dropped, repeated and swapped lines, garbled fields and truncations, go through
 //! the `.cfg`, `.dat` and `.cff` parsers, which must return `Ok` or an error that names the
 //! file — and, when it points into a text file, a line that exists. Valid records must
 //! round-trip through the writer.
 
-use gfmswing_relay::comtrade::*;
+use gfmswing_comtrade::*;
 use proptest::prelude::*;
 
 /// One valid record per revision × format, as (cfg, dat) bytes.
