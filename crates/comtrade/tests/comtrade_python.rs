@@ -1,4 +1,6 @@
-//! Cross-check against the Python `comtrade` package (0.2.0, installed by `.ci/run`):
+//! Cross-check against the Python `comtrade` package 0.2.0, which the test installs itself
+//! into a virtual environment under the target directory (`pyoracle`; it needs `python3`
+//! and access to the package index, and fails with what to install if either is missing):
 //!
 //! 1. records this crate writes — every revision and data format, `.cfg`+`.dat` and `.cff`,
 //!    several sampling rates, critical time stamps with a time multiplier, nanosecond time
@@ -22,28 +24,17 @@ fn script() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/comtrade_check.py")
 }
 
-/// Run the helper; fail clearly if python3 or the package is missing.
+/// The package the cross-check is written against.
+const ORACLE: &str = "comtrade==0.2.0";
+
+/// Run the helper with the environment's interpreter; fail clearly if it cannot be had.
 fn python(args: &[&str]) -> String {
-    let probe = Command::new("python3")
-        .args(["-c", "import comtrade; print(comtrade.__version__)"])
-        .output();
-    match probe {
-        Err(e) => panic!("python3 is needed for the COMTRADE cross-check and could not be run: {e}"),
-        Ok(o) if !o.status.success() => panic!(
-            "the Python package `comtrade` is missing (install it with `python3 -m pip install comtrade==0.2.0`, as .ci/run does): {}",
-            String::from_utf8_lossy(&o.stderr)
-        ),
-        Ok(o) => assert_eq!(
-            String::from_utf8_lossy(&o.stdout).trim(),
-            "0.2.0",
-            "the cross-check is written against comtrade 0.2.0"
-        ),
-    }
-    let out = Command::new("python3")
+    let py = pyoracle::python(&[ORACLE]).unwrap_or_else(|e| panic!("{e}"));
+    let out = Command::new(&py)
         .arg(script())
         .args(args)
         .output()
-        .expect("run python3");
+        .unwrap_or_else(|e| panic!("run {}: {e}", py.display()));
     assert!(
         out.status.success(),
         "comtrade_check.py {args:?} failed:\n{}",
