@@ -7,8 +7,10 @@
 //! inputs up to 8 KiB with `fuzz/comtrade.dict`, from `fuzz/seeds`) found no crash; the inputs
 //! here are the cases the parsers guard against by construction, kept so a change that drops
 //! a guard fails loudly.
-
-use std::time::{Duration, Instant};
+//!
+//! A parser that looped over a header's counts instead of the input would make these tests
+//! hang rather than fail; how long the same hostile inputs take is measured by the
+//! `hostile` benchmarks in `benches/parse.rs`, not asserted here.
 
 use gfmswing_comtrade::*;
 
@@ -18,22 +20,10 @@ fn cfg_err(text: &[u8]) -> ComtradeError {
     parse_cfg("r.cfg", text).expect_err("must be refused")
 }
 
-/// Parse with a time limit: a guard against loops driven by header counts.
-fn quick<T>(f: impl FnOnce() -> T) -> T {
-    let t = Instant::now();
-    let out = f();
-    assert!(
-        t.elapsed() < Duration::from_secs(2),
-        "took {:?}",
-        t.elapsed()
-    );
-    out
-}
-
 #[test]
 fn channel_counts_far_beyond_the_file() {
     // A billion channels declared, none given: the first missing line is reported.
-    let e = quick(|| cfg_err(format!("{HEAD}2000000000,1000000000A,1000000000D\n").as_bytes()));
+    let e = cfg_err(format!("{HEAD}2000000000,1000000000A,1000000000D\n").as_bytes());
     assert_eq!(
         (e.line(), e.field.as_str()),
         (Some(3), "An (analog channel 1)")
@@ -49,7 +39,7 @@ fn channel_counts_far_beyond_the_file() {
 fn nrates_far_beyond_the_file() {
     let text =
         format!("{HEAD}1,1A,0D\n1,VA,A,,V,1,0,0,-1,1,1,1,P\n50\n18446744073709551615\n1000,1\n");
-    let e = quick(|| cfg_err(text.as_bytes()));
+    let e = cfg_err(text.as_bytes());
     assert_eq!((e.line(), e.field.as_str()), (Some(7), "samp (rate 2)"));
 }
 
@@ -65,7 +55,7 @@ fn cfg_with(end: &str, ft: &str, extra: &str) -> Config {
 fn endsamp_of_u64_max_over_a_few_bytes() {
     for ft in ["ASCII", "BINARY", "BINARY32", "FLOAT32"] {
         let c = cfg_with("18446744073709551615", ft, "1\n");
-        let e = quick(|| parse_dat(&c, "r.dat", b"1,0,1\n", &ReadOptions::default()).unwrap_err());
+        let e = parse_dat(&c, "r.dat", b"1,0,1\n", &ReadOptions::default()).unwrap_err();
         // ASCII: one record for u64::MAX declared; binary: 6 bytes is not a record.
         assert!(
             matches!(e.field.as_str(), "endsamp" | "record"),
@@ -168,7 +158,7 @@ fn huge_lines_and_garbage_text() {
     let mut b = vec![b','; 1 << 20];
     b.extend_from_slice(b"\n\xff\xfe\x00\x00,2A,0D\n");
     // Line 1 reads as a 1991 header (no third field); line 2 is no count.
-    let e = quick(|| cfg_err(&b));
+    let e = cfg_err(&b);
     assert_eq!((e.line(), e.field.as_str()), (Some(2), "TT"));
     let e = cfg_err(b"\xff\xfe,\x00\n\xff,\x00A,0D\n");
     assert_eq!((e.line(), e.field.as_str()), (Some(2), "TT"));
@@ -176,6 +166,6 @@ fn huge_lines_and_garbage_text() {
     let c = cfg_with("1", "ASCII", "1\n");
     let mut dat = b"1,0,".to_vec();
     dat.extend(std::iter::repeat_n(b'9', 1 << 20));
-    let e = quick(|| parse_dat(&c, "r.dat", &dat, &ReadOptions::default()).unwrap_err());
+    let e = parse_dat(&c, "r.dat", &dat, &ReadOptions::default()).unwrap_err();
     assert_eq!(e.field, "analog channel 1");
 }

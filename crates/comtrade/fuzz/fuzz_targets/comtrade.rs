@@ -9,9 +9,7 @@
 //! * otherwise: the rest is a `.cff`.
 #![no_main]
 
-use gfmswing_comtrade::{
-    parse_cff, parse_cfg, parse_dat, write_cfg, write_dat, ReadOptions,
-};
+use gfmswing_comtrade::{parse_cff, parse_cfg, parse_dat, write_cfg, write_dat, ReadOptions};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
