@@ -35,7 +35,7 @@ pub enum StoreError {
     Config(#[from] ConfigError),
     /// A malformed COMTRADE record (names the file, line or record, and field).
     #[error(transparent)]
-    Comtrade(#[from] gfmswing_relay::comtrade::ComtradeError),
+    Comtrade(#[from] gfmswing_comtrade::ComtradeError),
     #[error(transparent)]
     Replay(#[from] ReplayError),
     #[error(transparent)]

@@ -2,7 +2,7 @@
 //! validated here with the rest of the scenario; `gfmswing-store` writes the record.
 
 use gfmswing_params::{ConfigError, Resolved};
-use gfmswing_relay::comtrade::DataFormat;
+use gfmswing_comtrade::DataFormat;
 
 /// `outputs.comtrade_format` values.
 pub const FORMATS: &[&str] = &["ascii", "binary", "binary32", "float32"];
