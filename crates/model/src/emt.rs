@@ -450,12 +450,329 @@ mod tests {
         }
     }
 
+    // ---- The inner loops as linear systems (replaces a test that recomputed
+    // `bandwidths()`'s own formula). The object under test is `EmtModel::rates`: it is
+    // linearised numerically, or stepped in time, with the states outside the loop held; the
+    // expectations are transfer functions derived by hand from docs/equations.md M22–M25
+    // (written out below) and the approximate closed forms of `bandwidths()`.
+
+    const ZERO: Complex64 = Complex64 { re: 0.0, im: 0.0 };
+
+    /// Table I, no limiter (nothing nonlinear acts at the operating point), Case A's
+    /// equilibrium: the model, its steady state and the healthy network.
+    fn at_rest() -> (EmtModel, EmtState, EmtNet) {
+        let r = gfmswing_params::Resolved::from_toml(
+            &crate::system::schema(),
+            "t.toml",
+            "limiter.kind = 'none'\n",
+        )
+        .unwrap();
+        let sys = System::from_resolved(&r).unwrap();
+        let m = EmtModel {
+            sys,
+            p: EmtParams::default(),
+        };
+        let (d0, x0) = sys.equilibrium(&sys.initial_conditions()).unwrap();
+        let net = EmtNet {
+            v_grid: Complex64::new(1.0, 0.0),
+            p0_pu: sys.apcl.p0_pu,
+            fault: None,
+        };
+        (m, m.initial_state(d0, x0), net)
+    }
+
+    /// Indices into `EmtState::to_array`.
+    const XI: usize = 4;
+    const GAMMA: usize = 6;
+    const I_F: usize = 10;
+    const V_O: usize = 12;
+
+    /// `rates` restricted to the real states `sub` (all other states held at `s0`), with an
+    /// input `u` applied by `apply`; returns the derivatives of `sub`.
+    fn sub_rates(
+        m: &EmtModel,
+        s0: &EmtState,
+        net: &EmtNet,
+        sub: &[usize],
+        apply: &dyn Fn(&mut EmtModel, &mut [f64; N], f64),
+        x: &[f64],
+        u: f64,
+    ) -> Vec<f64> {
+        let mut a = s0.to_array();
+        for (k, &i) in sub.iter().enumerate() {
+            a[i] = x[k];
+        }
+        let mut mm = *m;
+        apply(&mut mm, &mut a, u);
+        let d = mm.rates(&EmtState::from_array(&a), net).0.to_array();
+        sub.iter().map(|&i| d[i]).collect()
+    }
+
+    /// A linearisation `dx/dt = A x + b u`, outputs the d and q parts (GFM frame, rotated by
+    /// −θ from the global frame) of the complex state at `out`.
+    struct Lin {
+        a: Vec<Vec<f64>>,
+        b: Vec<f64>,
+        c: [Vec<f64>; 2],
+    }
+
+    /// Central differences (the rates are linear in these states: exact up to rounding).
+    fn linearise(
+        m: &EmtModel,
+        s0: &EmtState,
+        net: &EmtNet,
+        sub: &[usize],
+        apply: &dyn Fn(&mut EmtModel, &mut [f64; N], f64),
+        out: usize,
+    ) -> Lin {
+        let x0: Vec<f64> = sub.iter().map(|&i| s0.to_array()[i]).collect();
+        let f = |x: &[f64], u: f64| sub_rates(m, s0, net, sub, apply, x, u);
+        let h = 1e-4;
+        let n = sub.len();
+        let mut a = vec![vec![0.0; n]; n];
+        for j in 0..n {
+            let (mut xp, mut xm) = (x0.clone(), x0.clone());
+            xp[j] += h;
+            xm[j] -= h;
+            let (fp, fm) = (f(&xp, 0.0), f(&xm, 0.0));
+            for i in 0..n {
+                a[i][j] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        let (fp, fm) = (f(&x0, h), f(&x0, -h));
+        let b = (0..n).map(|i| (fp[i] - fm[i]) / (2.0 * h)).collect();
+        let (sn, cs) = s0.swing.delta.sin_cos();
+        let k = sub.iter().position(|&i| i == out).unwrap();
+        let (mut cd, mut cq) = (vec![0.0; n], vec![0.0; n]);
+        // e^{−jθ}(x + jy) = (x cos θ + y sin θ) + j(y cos θ − x sin θ).
+        (cd[k], cd[k + 1], cq[k], cq[k + 1]) = (cs, sn, -sn, cs);
+        Lin { a, b, c: [cd, cq] }
+    }
+
+    impl Lin {
+        /// `(G_d(jω), G_q(jω))`: the d and q outputs per unit of the (d-axis) input.
+        fn response(&self, w: f64) -> (Complex64, Complex64) {
+            let n = self.b.len();
+            let mut m: Vec<Vec<Complex64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| {
+                            let diag = if i == j { Complex64::new(0.0, w) } else { ZERO };
+                            diag - self.a[i][j]
+                        })
+                        .collect()
+                })
+                .collect();
+            let mut x: Vec<Complex64> = self.b.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+            // Gaussian elimination with partial pivoting.
+            for col in 0..n {
+                let p = (col..n)
+                    .max_by(|&i, &j| m[i][col].norm().total_cmp(&m[j][col].norm()))
+                    .unwrap();
+                m.swap(col, p);
+                x.swap(col, p);
+                let (top, rest) = m.split_at_mut(col + 1);
+                let pivot = &top[col];
+                for (r, row) in rest.iter_mut().enumerate() {
+                    let f = row[col] / pivot[col];
+                    for (a, p) in row[col..].iter_mut().zip(&pivot[col..]) {
+                        *a -= f * p;
+                    }
+                    let v = x[col];
+                    x[col + 1 + r] -= f * v;
+                }
+            }
+            for r in (0..n).rev() {
+                let mut s = x[r];
+                for k in r + 1..n {
+                    s -= m[r][k] * x[k];
+                }
+                x[r] = s / m[r][r];
+            }
+            let dot = |c: &[f64]| c.iter().zip(&x).map(|(c, x)| x * *c).sum::<Complex64>();
+            (dot(&self.c[0]), dot(&self.c[1]))
+        }
+    }
+
+    /// The ω where `|g(ω)|` falls through `level` in `[lo, hi]` (bisection in log ω).
+    fn crossing(g: impl Fn(f64) -> f64, level: f64, mut lo: f64, mut hi: f64) -> f64 {
+        assert!(g(lo) > level && g(hi) < level);
+        while hi / lo > 1.0 + 1e-12 {
+            let mid = (lo * hi).sqrt();
+            if g(mid) > level {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
+    /// Current loop, PCC voltage held (a stiff source), d-axis reference stepped through the
+    /// voltage integrator (Δi_ref = k_iv Δξ). Hand derivation from M23 and M25 in the GFM
+    /// frame at rest (Δω = 0): the decoupling term jω l_f i_f cancels the filter's cross term,
+    /// so each axis obeys `(l_f/ω_n) s Δi = (k_pc + k_ic/s)(Δi_ref − Δi) − r_f Δi`:
+    /// `H_c(s) = (k_pc s + k_ic)/((l_f/ω_n) s² + (k_pc + r_f) s + k_ic)`, and no q response.
+    /// The model's linearisation must equal H_c (to rounding), and its −3 dB bandwidth must
+    /// equal `bandwidths()`'s `k_pc ω_n/l_f` to 0.5 %: the approximation drops r_f
+    /// (r_f/k_pc = 0.24 %) and the PI zero −k_ic/k_pc = −11.26 rad/s, which all but cancels
+    /// the slow pole (−11.26 rad/s too).
     #[test]
-    fn darco_bandwidths() {
-        let (wc, wv) = EmtParams::default().bandwidths(2.0 * std::f64::consts::PI * 50.0);
-        assert!(
-            (wc - 1.27 * 314.159_265 / 0.08).abs() < 1e-3
-                && (wv - 0.59 * 314.159_265 / 0.074).abs() < 1e-3
+    fn current_loop_is_the_hand_derived_first_order_loop() {
+        let (m, s0, net) = at_rest();
+        let p = m.p;
+        let wn = m.sys.omega_n();
+        let step_ref = |_: &mut EmtModel, a: &mut [f64; N], u: f64| a[XI] += u / p.kiv;
+        let lin = linearise(
+            &m,
+            &s0,
+            &net,
+            &[GAMMA, GAMMA + 1, I_F, I_F + 1],
+            &step_ref,
+            I_F,
         );
+        let h_c = |w: f64| {
+            let s = Complex64::new(0.0, w);
+            (s * p.kpc + p.kic) / (s * s * (p.lf_pu / wn) + s * (p.kpc + p.rf_pu) + p.kic)
+        };
+        let (mut worst, mut cross) = (0.0_f64, 0.0_f64);
+        for w in [1.0, 11.0, 100.0, 1e3, 5e3, 2e4, 1e5] {
+            let (gd, gq) = lin.response(w);
+            worst = worst.max((gd - h_c(w)).norm() / h_c(w).norm());
+            cross = cross.max(gq.norm());
+        }
+        let bw = crossing(|w| lin.response(w).0.norm(), 0.5_f64.sqrt(), 100.0, 1e5);
+        let approx = p.bandwidths(wn).0;
+        eprintln!(
+            "current loop: |G − H_c|/|H_c| ≤ {worst:.1e}, |G_qd| ≤ {cross:.1e}, −3 dB at \
+             {bw:.1} rad/s vs k_pc ω_n/l_f = {approx:.1} ({:+.3} %)",
+            100.0 * (bw / approx - 1.0)
+        );
+        assert!(worst < 1e-8, "model ≠ hand-derived H_c: {worst}");
+        assert!(cross < 1e-8, "d → q coupling {cross}: decoupling broken");
+        assert!((bw / approx - 1.0).abs() < 5e-3, "{bw} vs {approx}");
+    }
+
+    /// The same loop in the time domain: a 0.01 pu d-axis current-reference step, the
+    /// model's rates stepped by RK4 (1 µs) with the PCC voltage held. A first-order loop of
+    /// bandwidth ω_c reaches 1 − 1/e of the step at t = 1/ω_c; with `bandwidths()`'s ω_c that
+    /// holds to 0.5 % (see above). The q axis stays at rest, and the response never
+    /// overshoots (H_c's fast pole is real).
+    #[test]
+    fn current_loop_step_response_rises_with_the_stated_bandwidth() {
+        let (m, s0, net) = at_rest();
+        let p = m.p;
+        let sub = [GAMMA, GAMMA + 1, I_F, I_F + 1];
+        let du = 0.01;
+        let step_ref = |_: &mut EmtModel, a: &mut [f64; N], u: f64| a[XI] += u / p.kiv;
+        let f = |x: &[f64]| sub_rates(&m, &s0, &net, &sub, &step_ref, x, du);
+        let back = Complex64::from_polar(1.0, -s0.swing.delta);
+        let i_of = |x: &[f64]| Complex64::new(x[2], x[3]) * back;
+        let mut x: Vec<f64> = sub.iter().map(|&i| s0.to_array()[i]).collect();
+        let i0 = i_of(&x);
+        let h = 1e-6;
+        let (mut t, mut t63, mut worst_q, mut peak) = (0.0, f64::NAN, 0.0_f64, 0.0_f64);
+        let mut prev = 0.0;
+        while t < 2e-3 {
+            let k1 = f(&x);
+            let y = |k: &[f64], s: f64| x.iter().zip(k).map(|(a, b)| a + s * b).collect::<Vec<_>>();
+            let k2 = f(&y(&k1, 0.5 * h));
+            let k3 = f(&y(&k2, 0.5 * h));
+            let k4 = f(&y(&k3, h));
+            for i in 0..x.len() {
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            t += h;
+            let di = (i_of(&x) - i0) / du;
+            worst_q = worst_q.max(di.im.abs());
+            peak = peak.max(di.re);
+            let target = 1.0 - (-1.0_f64).exp();
+            if t63.is_nan() && di.re >= target {
+                t63 = t - h * (di.re - target) / (di.re - prev);
+            }
+            prev = di.re;
+        }
+        let approx = p.bandwidths(m.sys.omega_n()).0;
+        eprintln!(
+            "current step: t63 = {:.2} µs, 1/(k_pc ω_n/l_f) = {:.2} µs, q ≤ {worst_q:.1e}, \
+             peak {peak:.6}",
+            t63 * 1e6,
+            1e6 / approx
+        );
+        assert!((t63 * approx - 1.0).abs() < 5e-3, "t63 = {t63}");
+        assert!(worst_q < 1e-8, "q response {worst_q}");
+        assert!(peak <= 1.0 + 1e-6 && peak > 0.999, "peak {peak}");
+    }
+
+    /// Voltage loop (M22) around the current loop, the network current held (i_a as a stiff
+    /// current sink), input the set-point E_ref (d axis). Hand derivation, complex phasors in
+    /// the GFM frame: `(c_f/ω_n) s Δv = Δi_f − j c_f Δv` (M25),
+    /// `Δi_ref = K(s)(Δv_ref − Δv) + j c_f Δv` with `K = k_pv + k_iv/s` (M22), and the
+    /// current loop with v_o now free,
+    /// `Δi_f = H_c Δi_ref − (s/D_c) Δv` (k_ffv = 0, `D_c` the denominator of H_c), so
+    /// `T(s) = H_c K / ((c_f/ω_n) s + j c_f (1 − H_c) + s/D_c + H_c K)`. The complex
+    /// transfer T splits into the real d→d and d→q responses
+    /// `G_dd(jω) = (T(jω) + conj T(−jω))/2`, `G_qd(jω) = (T(jω) − conj T(−jω))/(2j)`;
+    /// the model's linearisation must equal both (to rounding).
+    #[test]
+    fn voltage_loop_is_the_hand_derived_cascade() {
+        let (m, s0, net) = at_rest();
+        let p = m.p;
+        let wn = m.sys.omega_n();
+        let set_point = |mm: &mut EmtModel, _: &mut [f64; N], u: f64| mm.sys.e_ref_pu += u;
+        let sub: Vec<usize> = [XI, GAMMA, I_F, V_O]
+            .iter()
+            .flat_map(|&i| [i, i + 1])
+            .collect();
+        let lin = linearise(&m, &s0, &net, &sub, &set_point, V_O);
+        let j = Complex64::new(0.0, 1.0);
+        let t_of = |w: f64| {
+            let s = Complex64::new(0.0, w);
+            let d_c = s * s * (p.lf_pu / wn) + s * (p.kpc + p.rf_pu) + p.kic;
+            let h_c = (s * p.kpc + p.kic) / d_c;
+            let k = s.inv() * p.kiv + p.kpv;
+            h_c * k / (s * (p.cf_pu / wn) + j * p.cf_pu * (1.0 - h_c) + s / d_c + h_c * k)
+        };
+        let mut worst = 0.0_f64;
+        for w in [1.0, 30.0, 300.0, 1e3, 2.5e3, 5e3, 2e4, 1e5] {
+            let (gd, gq) = lin.response(w);
+            let (tp, tm) = (t_of(w), t_of(-w).conj());
+            let (hd, hq) = ((tp + tm) / 2.0, (tp - tm) / (2.0 * j));
+            worst = worst.max((gd - hd).norm().max((gq - hq).norm()));
+        }
+        let bw = crossing(|w| lin.response(w).0.norm(), 0.5_f64.sqrt(), 10.0, 1e5);
+        // Loop gain of the complex loop: T = L/(1 + L).
+        let l_of = |w: f64| {
+            let t = t_of(w);
+            (t / (1.0 - t)).norm()
+        };
+        let x_over = crossing(l_of, 1.0, 10.0, 1e5);
+        eprintln!(
+            "voltage loop: model vs hand cascade ≤ {worst:.1e}; −3 dB at {bw:.0} rad/s, loop \
+             crossover {x_over:.0} rad/s; bandwidths() states k_pv ω_n/c_f = {:.0} rad/s",
+            p.bandwidths(wn).1
+        );
+        assert!(worst < 1e-8, "model ≠ hand-derived cascade: {worst}");
+    }
+
+    /// `bandwidths()` and docs/equations.md M20 call `k_pv ω_n/c_f ≈ 2500 rad/s` the voltage
+    /// loop's closed-loop bandwidth. It is not, for this parameter set: with k_ffv = 0 the
+    /// current loop loads the PCC with an admittance ≈ 1/k_pc = 0.79 pu over 11–5000 rad/s,
+    /// larger than k_pv = 0.59, which the formula neglects. The cascade verified above has its
+    /// −3 dB point near 830 rad/s and its loop crossover near 1600 rad/s. This test asserts the
+    /// documented claim (within 20 %) and fails today.
+    #[test]
+    #[ignore = "known defect: the documented voltage-loop bandwidth k_pv ω_n/c_f (M20) is ~3× the model's; see voltage_loop_is_the_hand_derived_cascade"]
+    fn voltage_loop_bandwidth_is_kpv_wn_over_cf() {
+        let (m, s0, net) = at_rest();
+        let set_point = |mm: &mut EmtModel, _: &mut [f64; N], u: f64| mm.sys.e_ref_pu += u;
+        let sub: Vec<usize> = [XI, GAMMA, I_F, V_O]
+            .iter()
+            .flat_map(|&i| [i, i + 1])
+            .collect();
+        let lin = linearise(&m, &s0, &net, &sub, &set_point, V_O);
+        let bw = crossing(|w| lin.response(w).0.norm(), 0.5_f64.sqrt(), 10.0, 1e5);
+        let approx = m.p.bandwidths(m.sys.omega_n()).1;
+        assert!((bw / approx - 1.0).abs() < 0.2, "−3 dB at {bw} vs {approx}");
     }
 }
