@@ -1,92 +1,180 @@
 //! The phasor engine against theory: closed-form trajectories, energy conservation, small-
 //! signal frequency, and RK4's order on the real model.
 
+use std::f64::consts::FRAC_PI_2;
+
 use gfmswing_model::{Event, System};
 use gfmswing_params::Resolved;
-use gfmswing_sim::{run_phasor, Solver};
-use gfmswing_theory::{Strategy, Trajectory};
+use gfmswing_sim::{run_phasor, Solver, Trace};
+use num_complex::Complex64;
 
 fn system(text: &str) -> System {
     let r = Resolved::from_toml(&gfmswing_model::system::schema(), "test.toml", text).unwrap();
     System::from_resolved(&r).unwrap()
 }
 
-fn theory_of(sys: &System, s: Strategy) -> Trajectory {
-    let lims = gfmswing_model::LimiterSettings::table_one().vi_pair(sys.network.z_sigma(), 1.0);
-    Trajectory::new(sys.network, sys.e_ref_pu, s, lims, 0.0)
+const J: Complex64 = Complex64 { re: 0.0, im: 1.0 };
+
+fn polar(mag: f64, deg: f64) -> Complex64 {
+    Complex64::from_polar(mag, deg.to_radians())
 }
 
-/// Case A's phase jump: simulated (δ, Z_app) pairs lie on the closed-form curve, exactly for
-/// none and variable VI (the network is algebraic in δ).
-#[test]
-fn none_and_variable_pairs_lie_on_closed_form_trajectory() {
-    let ev = [Event::PhaseJump {
+/// Table I written out here (docs/equations.md §2.1, default `zone_consistent` reading):
+/// `(Z_tr, Z_l, Z_g)`, |E| = |V_g| = 1, I_th = 1, I_max = 1.2. The expected values below are
+/// computed from these numbers and the paper's closed forms, not from the model's code.
+fn table_one() -> (Complex64, Complex64, Complex64) {
+    (polar(0.16, 88.57), polar(0.6, 84.29), polar(0.3, 84.29))
+}
+const I_TH: f64 = 1.0;
+const I_MAX: f64 = 1.2;
+
+/// The system under test is Table I (guards the hand-written constants above).
+fn assert_is_table_one(sys: &System) {
+    let (z_tr, z_l, z_g) = table_one();
+    let n = sys.network;
+    assert!((n.z_tr - z_tr).norm() + (n.z_line - z_l).norm() + (n.z_grid - z_g).norm() < 1e-15);
+    assert!(n.v_grid == 1.0 && sys.e_ref_pu == 1.0);
+    assert_eq!(
+        sys.limiter.thresholds().unwrap_or((I_TH, I_MAX)),
+        (I_TH, I_MAX)
+    );
+}
+
+fn case_a_jump() -> [Event; 1] {
+    [Event::PhaseJump {
         t_s: 1.0,
         jump_rad: -1.59,
-    }];
-    for (kind, s) in [("none", Strategy::None), ("variable", Strategy::Variable)] {
-        let sys = system(&format!("limiter.kind = '{kind}'\n"));
-        let tr = run_phasor(
-            &sys,
-            &ev,
-            &Solver {
-                step_s: 0.001,
-                t_end_s: 6.0,
-            },
-        )
-        .unwrap();
-        let th = theory_of(&sys, s);
-        let worst = (0..tr.len())
-            .map(|k| (tr.z_app(k) - th.point(tr.delta[k]).z_app).norm())
-            .fold(0.0, f64::max);
-        assert!(worst < 1e-9, "{kind}: worst |ΔZ| = {worst}");
-        let limited = tr.z_vi.iter().filter(|z| z.norm() > 0.0).count();
-        assert!(
-            kind == "none" || limited > 500,
-            "the VI acted on {limited} rows"
-        );
+    }]
+}
+
+fn run(sys: &System) -> Trace {
+    run_phasor(
+        sys,
+        &case_a_jump(),
+        &Solver {
+            step_s: 0.001,
+            t_end_s: 6.0,
+        },
+    )
+    .unwrap()
+}
+
+/// Case A's phase jump, no limiter: at every simulated row the relay's (δ, Z_app) pair is
+/// the network's, computed here from first principles — `I = (E − V_g∠−δ)/Z_Σ`,
+/// `V_B = V_g∠−δ + (Z_l + Z_g) I` (bus B seen from the grid side, M2), `Z_app = V_B/I` —
+/// and lies on paper eq. 13, `Z_app = (Z_g + Z_l − Z_Σ/2) − j (Z_Σ/2) cot(δ/2)`.
+/// The engine builds V_B from the PCC side (`V_PCC − Z_tr I`), so the two agree only if
+/// the current, the network and the bus-B bookkeeping are all right.
+#[test]
+fn unlimited_pairs_lie_on_eq13() {
+    let sys = system("limiter.kind = 'none'\n");
+    assert_is_table_one(&sys);
+    let (z_tr, z_l, z_g) = table_one();
+    let z_s = z_tr + z_l + z_g;
+    let tr = run(&sys);
+    let (mut worst_i, mut worst_kvl, mut worst_13) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for k in 0..tr.len() {
+        let d = tr.delta[k];
+        let v_g = Complex64::from_polar(1.0, -d);
+        let i = (1.0 - v_g) / z_s;
+        let z_app = (v_g + (z_l + z_g) * i) / i;
+        let eq13 = (z_g + z_l - z_s / 2.0) - J * (z_s / 2.0) / (d / 2.0).tan();
+        worst_i = worst_i.max((tr.i[k] - i).norm());
+        worst_kvl = worst_kvl.max((tr.z_app(k) - z_app).norm() / z_app.norm());
+        worst_13 = worst_13.max((tr.z_app(k) - eq13).norm() / eq13.norm());
     }
+    let span = tr.delta.iter().fold(0.0_f64, |m, d| m.max(*d)).to_degrees();
+    let low = tr.delta.iter().fold(9.0_f64, |m, d| m.min(*d)).to_degrees();
+    eprintln!(
+        "none: {} rows, δ in [{low:.2}°, {span:.1}°]: |ΔI| ≤ {worst_i:.1e}, |ΔZ|/|Z| ≤ \
+         {worst_kvl:.1e} (circuit), {worst_13:.1e} (eq. 13)",
+        tr.len()
+    );
+    assert!(span > 100.0, "a large swing was exercised ({span}°)");
+    assert!(worst_i < 1e-12 && worst_kvl < 1e-12 && worst_13 < 1e-12);
+}
+
+/// Case A's phase jump, variable VI: at every simulated row the pair lies on the paper's
+/// closed form, written out here. With |E| = |V_g| = 1, |ΔE| = |1 − e^{−jδ}| = 2 sin(δ/2)
+/// and arg ΔE = π/2 − δ/2. Below I_th (|ΔE| ≤ I_th |Z_Σ|) eq. 13 holds. Above it, eq. 7–9
+/// give `k_VI √(1+α²) = ΔV/((I_max − I_th) I_max)` with ΔV = |E| = 1 (so k′ = 1/0.24 for any
+/// α), the VI angle equals φ, magnitudes add and `k′I² + (|Z_Σ| − k′I_th) I − |ΔE| = 0`
+/// (DESIGN §3.2); the current angle is eq. 23, `θ_i = π/2 − δ/2 − φ`, and
+/// `Z_app = (Z_l + Z_g) + (V_g/|I|)∠(−δ − θ_i)` (eq. 22). The engine solves the VI loop by
+/// a safeguarded Newton iteration on the general circuit (M3), not by this quadratic.
+#[test]
+fn variable_vi_pairs_lie_on_eq22_with_the_quadratic_current() {
+    let sys = system("limiter.kind = 'variable'\n");
+    assert_is_table_one(&sys);
+    let (z_tr, z_l, z_g) = table_one();
+    let z_s = z_tr + z_l + z_g;
+    let (zn, phi) = (z_s.norm(), z_s.arg());
+    let kp = 1.0 / ((I_MAX - I_TH) * I_MAX);
+    let tr = run(&sys);
+    let (mut worst_i, mut worst_z, mut limited) = (0.0_f64, 0.0_f64, 0);
+    for k in 0..tr.len() {
+        let d = tr.delta[k];
+        let de = 2.0 * (d / 2.0).sin().abs();
+        let (i_mag, z_app) = if de <= I_TH * zn {
+            let eq13 = (z_g + z_l - z_s / 2.0) - J * (z_s / 2.0) / (d / 2.0).tan();
+            (de / zn, eq13)
+        } else {
+            limited += 1;
+            let b = zn - kp * I_TH;
+            let i = (-b + (b * b + 4.0 * kp * de).sqrt()) / (2.0 * kp);
+            let theta_i = FRAC_PI_2 - d / 2.0 - phi;
+            (i, z_l + z_g + Complex64::from_polar(1.0 / i, -d - theta_i))
+        };
+        worst_i = worst_i.max((tr.i[k].norm() - i_mag).abs());
+        worst_z = worst_z.max((tr.z_app(k) - z_app).norm() / z_app.norm());
+    }
+    eprintln!(
+        "variable: {} rows, VI acting on {limited}: ||I| − quadratic| ≤ {worst_i:.1e}, \
+         |ΔZ|/|Z| ≤ {worst_z:.1e}",
+        tr.len()
+    );
+    assert!(limited > 500, "the VI acted on {limited} rows");
+    assert!(worst_i < 1e-12 && worst_z < 1e-12, "{worst_i} {worst_z}");
 }
 
 /// Adaptive VI. While the VI acts, eq. 22–23 hold exactly for the simulated current: the
 /// point sits at the angle of eq. 24 on a circle about D of radius V_g/|I| — only |I| lags
-/// I_max while the PI catches up. That lag (the distance to the eq. 24 arc) shrinks as the
-/// swing slows (larger H), as a PI tracking a slower ramp should.
+/// I_max while the PI catches up. That lag — the distance to the settled closed form, the
+/// eq. 24 arc `D + (V_g/I_max)∠(−δ/2 − π/2 + φ)` where |ΔE| > I_max|Z_Σ| (eq. 21) and
+/// eq. 13 elsewhere, written out here — shrinks as the swing slows (larger H), as a PI
+/// tracking a slower ramp should.
 #[test]
 fn adaptive_pairs_approach_the_arc_as_the_swing_slows() {
-    let ev = [Event::PhaseJump {
-        t_s: 1.0,
-        jump_rad: -1.59,
-    }];
+    let (z_tr, z_l, z_g) = table_one();
+    let z_s = z_tr + z_l + z_g;
+    let (zn, phi) = (z_s.norm(), z_s.arg());
+    let d_c = z_l + z_g;
+    let settled = |d: f64| {
+        if 2.0 * (d / 2.0).sin().abs() <= I_MAX * zn {
+            (z_g + z_l - z_s / 2.0) - J * (z_s / 2.0) / (d / 2.0).tan()
+        } else {
+            d_c + Complex64::from_polar(1.0 / I_MAX, -d / 2.0 - FRAC_PI_2 + phi)
+        }
+    };
     let mut lag = vec![];
     for h_s in [7.0, 40.0, 1000.0] {
         let sys = system(&format!(
             "limiter.kind = 'adaptive'\ncontrols.h_s = {h_s}\n"
         ));
-        let tr = run_phasor(
-            &sys,
-            &ev,
-            &Solver {
-                step_s: 0.001,
-                t_end_s: 6.0,
-            },
-        )
-        .unwrap();
-        let th = theory_of(&sys, Strategy::Adaptive);
-        let d_c = sys.network.z_line_grid();
-        let phi = sys.network.z_sigma().arg();
+        assert_is_table_one(&sys);
+        let tr = run(&sys);
         let (mut acting, mut worst) = (0, 0.0_f64);
         for k in 0..tr.len() {
             // Skip the PI's response to the jump itself (a step, the same for every H).
             if tr.t[k] > 1.3 {
-                worst = worst.max((tr.z_app(k) - th.point(tr.delta[k]).z_app).norm());
+                worst = worst.max((tr.z_app(k) - settled(tr.delta[k])).norm());
             }
             if tr.z_vi[k].norm() > 0.0 {
                 acting += 1;
                 let rel = tr.z_app(k) - d_c;
-                let want = gfmswing_model::polar_deg(
+                let want = Complex64::from_polar(
                     1.0 / tr.i[k].norm(),
-                    (-tr.delta[k] / 2.0 - std::f64::consts::FRAC_PI_2 + phi).to_degrees(),
+                    -tr.delta[k] / 2.0 - FRAC_PI_2 + phi,
                 );
                 assert!(
                     (rel - want).norm() < 1e-9,
@@ -98,6 +186,7 @@ fn adaptive_pairs_approach_the_arc_as_the_swing_slows() {
         assert!(acting > 300, "H = {h_s}: VI acted on {acting} rows");
         lag.push(worst);
     }
+    eprintln!("adaptive: lag behind the settled closed form by H = 7, 40, 1000: {lag:?}");
     assert!(
         lag[0] > lag[1] && lag[1] > lag[2] && lag[2] < 3e-3,
         "lag by H: {lag:?}"
@@ -169,12 +258,17 @@ fn small_signal_frequency_matches_jacobian_eigenvalue() {
     };
     let (tr_a, det) = (a11 + a22, a11 * a22 - a12 * a21);
     let im = (det - tr_a * tr_a / 4.0).sqrt();
-    // Closed form.
-    let k = {
-        let p = |d: f64| sys.solve(d, &c, 0.0).0.p();
-        (p(d0 + h) - p(d0 - h)) / (2.0 * h)
-    };
+    // Closed form, from Table I by hand (eq. 28–30 with |E| = |V_g| = 1, no VI):
+    // P(δ) = (cos φ − cos(φ + δ))/|Z_Σ|, so δ0 = arccos(cos φ − P0|Z_Σ|) − φ and
+    // K = dP/dδ(δ0) = sin(φ + δ0)/|Z_Σ|.
+    let (z_tr, z_l, z_g) = table_one();
+    let z_s = z_tr + z_l + z_g;
+    let (zn, phi) = (z_s.norm(), z_s.arg());
+    let d0_cf = (phi.cos() - 0.45 * zn).acos() - phi;
+    assert!((d0 - d0_cf).abs() < 1e-12, "δ0 {d0} vs {d0_cf}");
+    let k = (phi + d0_cf).sin() / zn;
     let (hh, dp, wn) = (apcl.h_s, apcl.d_p, sys.omega_n());
+    assert!(hh == 7.0 && dp == 0.05, "Case A's APCL");
     let im_cf = (wn * k / (2.0 * hh) - (1.0 / (4.0 * hh * dp)).powi(2)).sqrt();
     assert!((im - im_cf).abs() < 1e-6 * im_cf, "{im} vs {im_cf}");
     // Simulation: a 0.01 rad jump stays linear (and inside the Δω limit).
@@ -200,9 +294,13 @@ fn small_signal_frequency_matches_jacobian_eigenvalue() {
     assert!(zc.len() >= 3, "{zc:?}");
     let period = (zc[zc.len() - 1] - zc[0]) / (zc.len() - 1) as f64;
     let w_sim = 2.0 * std::f64::consts::PI / period;
+    eprintln!(
+        "small signal: Jacobian {im:.6} rad/s, closed form {im_cf:.6} rad/s, simulated \
+         {w_sim:.6} rad/s"
+    );
     assert!(
-        (w_sim - im).abs() < 5e-3 * im,
-        "simulated {w_sim} rad/s vs eigenvalue {im} rad/s"
+        (w_sim - im_cf).abs() < 5e-3 * im_cf,
+        "simulated {w_sim} rad/s vs closed form {im_cf} rad/s"
     );
 }
 
