@@ -15,13 +15,14 @@ fn system(text: &str) -> System {
 /// Run the EMT model with δ frozen (the quasi-static premise) at `delta` under `fault`, from
 /// Case A's steady state, for `t` seconds; returns the final state and outputs (GFM frame
 /// for the phasors returned alongside: `(i_o, v_o, i_f)`). With `settles`, every non-swing
-/// derivative must then be below 1e-6.
+/// derivative must then be below 1e-6. `each` sees the time and state after every step.
 fn settle_frozen(
     sys: &System,
     delta: f64,
     fault: Option<Fault>,
     t: f64,
     settles: bool,
+    each: &mut dyn FnMut(f64, &EmtState),
 ) -> (EmtState, EmtOutputs, [Complex64; 3]) {
     let m = EmtModel {
         sys: *sys,
@@ -41,12 +42,13 @@ fn settle_frozen(
     };
     let h = 5e-5;
     let mut x = s.to_array();
-    for _ in 0..(t / h).round() as usize {
+    for k in 1..=(t / h).round() as usize {
         x = rk4_step(&x, h, &mut |a: &[f64; N]| {
             let mut d = m.rates(&EmtState::from_array(a), &net).0;
             d.swing = Default::default();
             d.to_array()
         });
+        each(k as f64 * h, &EmtState::from_array(&x));
     }
     let s = EmtState::from_array(&x);
     let (d, out) = m.rates(&s, &net);
@@ -185,13 +187,15 @@ fn frozen_delta_steady_state_matches_quasi_static() {
         let (worst_exact, mut worst_ratio) = (std::cell::Cell::new(0.0_f64), 0.0_f64);
         for (deg, fault) in points {
             // q-priority's saturated equilibrium on a strongly inductive network is unstable
-            // in the EMT (see `q_priority_limit_cycle_on_an_inductive_fault`).
+            // in the EMT, a known defect (see `q_priority_settles_on_an_inductive_network`,
+            // ignored, and `q_priority_stays_bounded_on_an_inductive_network`).
             if text.contains("sat_q") && (deg == 180.0 || fault == line(0.5, 0.0)) {
                 continue;
             }
             let delta = f64::to_radians(deg);
             let t_settle = if text.contains("1.03") { 10.0 } else { 3.0 };
-            let (_, _, [i_o, v_o, i_f]) = settle_frozen(&sys, delta, fault, t_settle, true);
+            let (_, _, [i_o, v_o, i_f]) =
+                settle_frozen(&sys, delta, fault, t_settle, true, &mut |_, _| {});
             let th = sys.thevenin_at(delta, &conditions(&sys, fault));
             let q = lim.settled(sys.e_ref(), th);
             let d_net = (i_o - q.i).norm();
@@ -245,37 +249,99 @@ fn frozen_delta_steady_state_matches_quasi_static() {
     }
 }
 
-/// q-priority on a bolted line fault (Z_th ≈ 0.46 pu, 86°): the QS equilibrium puts almost
-/// all the current on q (I ≈ 0.09 − j1.20) and the d channel at its small remaining limit
-/// √(I_max² − I_q²). The free q loop then sees the network through that limit, a gain
-/// `dV_q/dI_q ≈ R − X I_q/I_d` of ≈ 6 pu instead of ≈ R, and the EMT does not settle: it
-/// keeps a bounded oscillation of a few hundred Hz around the equilibrium, independent of
-/// the step (50 µs or 10 µs) and of the anti-windup gain (0.1–5). Recorded, not hidden.
+/// The two strongly inductive operating points where the q-priority saturation is known not
+/// to settle in the EMT: a bolted line fault at m = 0.5 (δ frozen at 30°; Z_th ≈ 0.46 pu,
+/// 86°) and the healthy network at δ = 180°.
+fn q_priority_inductive_points() -> [(f64, Option<Fault>); 2] {
+    [
+        (
+            30.0,
+            Some(Fault {
+                site: FaultSite::Line { m: 0.5 },
+                r_f_pu: 0.0,
+            }),
+        ),
+        (180.0, None),
+    ]
+}
+
+/// **Known defect** (docs/equations.md M42, "EMT finding"). What q-priority saturation should
+/// do on a strongly inductive network, and does for the other limiters at the same points
+/// (`frozen_delta_steady_state_matches_quasi_static`): settle, with every non-swing
+/// derivative < 1e-6 after 3 s, the filter current at exactly I_max (to 1e-6), and the EMT
+/// state on the quasi-static rest point of M42 with the capacitor folded into the network
+/// (to 1e-6). Today it does not: the QS rest point puts almost all the current on q
+/// (I ≈ 0.09 − j1.20) and the d channel at its small remaining limit √(I_max² − I_q²); the
+/// free q loop then sees the network through that limit, a gain `dV_q/dI_q ≈ R − X I_q/I_d`
+/// of ≈ 6 pu instead of ≈ R, and the EMT keeps a bounded oscillation about the rest point
+/// (|i_f| between ≈ 1.16 and 1.22 pu; in i_d ≈ 0.02 pu at 317 Hz and 635 Hz on the fault,
+/// at 575 Hz at δ = 180°, from a DFT over the fourth second), independent of the step
+/// (50 µs or 10 µs) and of the anti-windup gain (0.1–5). Run with `--ignored`: it fails
+/// until the q-priority limiter (or its loop gains) is fixed.
 #[test]
-fn q_priority_limit_cycle_on_an_inductive_fault() {
+#[ignore = "known defect: q-priority EMT limit cycle on an inductive fault, see docs/equations.md M42 (EMT finding)"]
+fn q_priority_settles_on_an_inductive_network() {
     let sys = system("limiter.kind = 'sat_q'\n");
-    let fault = Some(Fault {
-        site: FaultSite::Line { m: 0.5 },
-        r_f_pu: 0.0,
-    });
-    let (s, _, [_, _, i_f]) = settle_frozen(&sys, 30f64.to_radians(), fault, 3.0, false);
-    let m = EmtModel {
-        sys,
-        p: EmtParams::default(),
-    };
-    let net = gfmswing_model::emt::EmtNet {
-        v_grid: Complex64::new(1.0, 0.0),
-        p0_pu: 0.45,
-        fault,
-    };
-    let rate = m.rates(&s, &net).0.v_o.norm();
-    assert!(
-        rate > 10.0,
-        "settled (|dv_o/dt| = {rate}): the limit cycle is gone"
-    );
-    assert!(
-        (i_f.norm() - 1.2).abs() < 0.06,
-        "bounded near I_max: {}",
-        i_f.norm()
-    );
+    let cf = EmtParams::default().cf_pu;
+    let j = Complex64::new(0.0, 1.0);
+    for (deg, fault) in q_priority_inductive_points() {
+        let delta = f64::to_radians(deg);
+        let (_, _, [i_o, v_o, i_f]) = settle_frozen(&sys, delta, fault, 3.0, true, &mut |_, _| {});
+        assert!(
+            (i_f.norm() - 1.2).abs() < 1e-6,
+            "δ = {deg}°: |i_f| = {}",
+            i_f.norm()
+        );
+        let th = sys.thevenin_at(delta, &conditions(&sys, fault));
+        let qc = sys.limiter.settled(sys.e_ref(), through_capacitor(th, cf));
+        let e = (i_f - qc.i)
+            .norm()
+            .max((v_o - qc.v_pcc).norm())
+            .max((i_o - (qc.i - j * cf * qc.v_pcc)).norm());
+        assert!(e < 1e-6, "δ = {deg}°: capacitor-aware QS off by {e}");
+    }
+}
+
+/// What must hold for q-priority on the same strongly inductive points even with the known
+/// limit cycle (see `q_priority_settles_on_an_inductive_network`): over the fourth second of
+/// a δ-frozen run the state stays finite, the filter current — the one the saturation
+/// clips — stays within 5 % of I_max (the clipped reference is ≤ I_max; the rest is the
+/// current loop's tracking error; measured ≤ 2.1 %), the PCC voltage stays below E_ref
+/// (measured ≤ 0.78 pu), and the oscillation is centred on the quasi-static rest point
+/// (capacitor-aware M42): its time-mean filter current within 0.05 pu of it (measured
+/// 0.022 pu on the fault, 0.009 pu at 180°). It does not assert that the cycle exists.
+#[test]
+fn q_priority_stays_bounded_on_an_inductive_network() {
+    let sys = system("limiter.kind = 'sat_q'\n");
+    let cf = EmtParams::default().cf_pu;
+    for (deg, fault) in q_priority_inductive_points() {
+        let delta = f64::to_radians(deg);
+        let back = Complex64::from_polar(1.0, -delta);
+        let (mut i_f, mut v_max, mut finite) = (vec![], 0.0_f64, true);
+        settle_frozen(&sys, delta, fault, 4.0, false, &mut |t, s| {
+            finite &= s.to_array().iter().all(|v| v.is_finite());
+            if t > 3.0 {
+                i_f.push(s.i_f * back);
+                v_max = v_max.max(s.v_o.norm());
+            }
+        });
+        let peak = i_f.iter().map(|i| i.norm()).fold(0.0, f64::max);
+        let mean = i_f.iter().sum::<Complex64>() / i_f.len() as f64;
+        let th = sys.thevenin_at(delta, &conditions(&sys, fault));
+        let qc = sys.limiter.settled(sys.e_ref(), through_capacitor(th, cf));
+        let off = (mean - qc.i).norm();
+        eprintln!(
+            "sat_q at δ = {deg}°, {fault:?}: max |i_f| = {peak:.4} ({:+.2} % of I_max), \
+             max |v_o| = {v_max:.3}, mean i_f − QS = {off:.4} pu",
+            100.0 * (peak / 1.2 - 1.0)
+        );
+        assert!(finite, "δ = {deg}°: diverged");
+        assert!(peak < 1.05 * 1.2, "δ = {deg}°: |i_f| reached {peak}");
+        assert!(v_max < 1.0, "δ = {deg}°: |v_o| reached {v_max}");
+        assert!(
+            off < 0.05,
+            "δ = {deg}°: mean i_f {} pu from the QS point",
+            off
+        );
+    }
 }
