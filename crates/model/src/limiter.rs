@@ -532,6 +532,49 @@ mod tests {
         }
     }
 
+    /// The VI the solver returns is the one eq. 1–2 give at the current it returns, and that
+    /// current closes KVL — the fixed point itself, checked where the Newton iteration has
+    /// work to do (VI angle ≠ arg Z_Σ: its start point, the aligned-angle quadratic, is not
+    /// the root) and on faulted networks. (KVL with the returned Z_VI alone proves nothing:
+    /// the current is computed from it.)
+    #[test]
+    fn variable_vi_solution_is_self_consistent_for_any_alpha() {
+        let n = Network::table_one(LineReading::ZoneConsistent);
+        let e = Complex64::new(1.0, 0.0);
+        let (mut worst, mut checked) = (0.0_f64, 0);
+        for alpha in [0.0, 0.5, 3.0, table_alpha(), 30.0] {
+            let k = k_vi(1.0, 1.2, 1.0, alpha);
+            let lim = CurrentLimiter::VariableVi {
+                i_th: 1.0,
+                i_max: 1.2,
+                alpha,
+                k_vi: k,
+            };
+            let mut ths: Vec<Thevenin> = (140..=220)
+                .map(|d| n.thevenin_healthy((d as f64).to_radians()))
+                .collect();
+            ths.extend(
+                (0..36).map(|d| n.thevenin_faulted((d as f64 * 10.0).to_radians(), 0.3, 0.02)),
+            );
+            for th in ths {
+                let p = lim.settled(e, th);
+                if (e - th.v).norm() <= th.z.norm() {
+                    continue; // below I_th: no VI
+                }
+                let z_vi = vi_impedance(k, alpha, p.i.norm(), 1.0);
+                let kvl = (e - th.v - (th.z + z_vi) * p.i).norm();
+                worst = worst.max((p.z_vi - z_vi).norm()).max(kvl);
+                // Above I_th (where the VI acts); not necessarily below I_max: eq. 7–8 only
+                // guarantee I_max behind Z_th = 0, and with α ≠ tan φ the drops add as
+                // vectors, not magnitudes (|I| reaches 1.24 at α = 0, δ = 180°).
+                checked += 1;
+                assert!(p.i.norm() > 1.0, "{}", p.i.norm());
+            }
+        }
+        eprintln!("variable VI fixed point: {checked} points, worst residual {worst:.1e}");
+        assert!(checked > 300 && worst < 1e-12, "{checked} points, {worst}");
+    }
+
     #[test]
     fn adaptive_settled_current_is_i_max_when_limited() {
         let n = Network::table_one(LineReading::ZoneConsistent);

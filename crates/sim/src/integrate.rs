@@ -103,6 +103,38 @@ mod tests {
         assert!((x[1] - 0.87).abs() < 1e-11, "{}", x[1]);
     }
 
+    /// **Known defect** in [`rk4_located`]. The test above cannot see where the crossing is
+    /// put: its `y` integrates the same indicator as `x`, with the same stage weights, so it
+    /// reads 0.87 whatever sub-step the bisection picks. Here `y' = x` (as δ integrates Δω):
+    /// `x(t) = t − 0.37` up to t = 0.87, then 0.5, so `y(1) = 0.87²/2 − 0.37·0.87 + 0.5·0.13
+    /// = 0.12155`, and RK4 is exact on each polynomial piece once the crossing is located.
+    /// Today the bisection accepts any sub-step whose *end* point is inside the bounds, but
+    /// the right-hand side holds a state at its bound in the later stages, so a sub-step
+    /// that crosses mid-way can end inside: for a constant rate the accepted sub-step is
+    /// 1.2× the true time to the bound (stages 2–3 below it, stage 4 above and held, end
+    /// point `x + (5/6)·m·u`). The crossing lands up to 20 % of the step late and y is off by
+    /// `0.02·u·t_c²` (9.8e-5 here: h = 0.1, t_c = 0.07) — second order in h per crossing.
+    /// A fix: accept a sub-step only if its stage states stay inside the bounds too.
+    #[test]
+    #[ignore = "known defect: rk4_located places a bound crossing up to 20 % of the step late (end-point-only bisection test); see the doc comment"]
+    fn located_crossing_time_is_exact() {
+        let b = [(f64::NEG_INFINITY, 0.5), (f64::NEG_INFINITY, f64::INFINITY)];
+        let mut f = |s: &[f64; 2]| {
+            if s[0] >= 0.5 {
+                [0.0, s[0]]
+            } else {
+                [1.0, s[0]]
+            }
+        };
+        let mut x = [-0.37, 0.0];
+        for _ in 0..10 {
+            x = rk4_located(&x, 0.1, &b, &mut f);
+        }
+        let exact = 0.87_f64.powi(2) / 2.0 - 0.37 * 0.87 + 0.5 * 0.13;
+        assert_eq!(x[0], 0.5);
+        assert!((x[1] - exact).abs() < 1e-11, "y(1) = {} vs {exact}", x[1]);
+    }
+
     #[test]
     fn rk4_is_fourth_order() {
         let err = |h: f64| {

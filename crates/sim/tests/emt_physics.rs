@@ -96,7 +96,9 @@ fn emt_matches_phasor_in_a_slow_swing() {
 }
 
 /// A bolted fault at the PCC under variable VI: the inverter current settles at I_max
-/// (eq. 8–9) within 2 %.
+/// (eq. 8–9). The capacitor is shorted, so what remains after 1 s is the current PI's
+/// integral transient (k_pc/k_ic = 89 ms, ≈ e^{−11}): 1e-4 relative, as for the saturations
+/// in emt_saturation.rs (measured 2.5e-8).
 #[test]
 fn bolted_pcc_fault_held_at_i_max_by_variable_vi() {
     let sys = system("limiter.kind = 'variable'");
@@ -109,7 +111,7 @@ fn bolted_pcc_fault_held_at_i_max_by_variable_vi() {
     let tr = emt(&sys, &ev, 1.49);
     let i_end = tr.i.last().unwrap().norm();
     assert!(
-        (i_end - 1.2).abs() < 0.02 * 1.2,
+        (i_end - 1.2).abs() < 1e-4 * 1.2,
         "current at the end of the fault {i_end}"
     );
     // The phasor model holds it exactly.
