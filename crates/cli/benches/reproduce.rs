@@ -1,10 +1,12 @@
-//! The full paper reproduction (every case, both fidelities, all 18 margin bisections, the
-//! HTML report), wall time on all cores. Run: `cargo bench -p gfmswing-study --bench reproduce`.
+//! The full paper reproduction (every case, both fidelities, all 18 margin bisections, every
+//! run's folder and the HTML report), wall time on all cores.
+//! Run: `cargo bench -p gfmswing --bench reproduce`.
 
 use std::path::Path;
 
-use gfmswing_study::report::render;
-use gfmswing_study::reproduce::{reproduce, Options};
+use gfmswing::commands::{reproduce_and_write, ReproduceOutputs};
+use gfmswing_study::reproduce::Options;
+use gfmswing_study::{Fidelity, NO_PROGRESS};
 
 fn main() {
     divan::main();
@@ -13,18 +15,14 @@ fn main() {
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn full_reproduction_both_fidelities() -> usize {
     let out = std::env::temp_dir().join(format!("gfmswing-bench-{}", std::process::id()));
-    let fids = vec!["phasor".to_string(), "emt".to_string()];
     let opts = Options {
         cases_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper"),
-        out: out.clone(),
-        fidelities: fids.clone(),
+        fidelities: Fidelity::ALL.to_vec(),
         margins: true,
-        case_plots: false,
         maps_dir: None,
-        progress: false,
     };
-    let rep = reproduce(&opts).expect("reproduction runs");
-    let html = render(&rep, &fids).expect("report renders");
+    let outputs = ReproduceOutputs { case_plots: false };
+    let rep = reproduce_and_write(&opts, outputs, &out, NO_PROGRESS).expect("reproduction runs");
     let _ = std::fs::remove_dir_all(&out);
-    html.len()
+    rep.runs.len()
 }

@@ -184,7 +184,7 @@ mod tests {
     #[test]
     fn disabled_zone_is_absent() {
         let s = ZoneSettings {
-            name: "zone1".into(),
+            zone: crate::event::ZoneId::Z1,
             enabled: false,
             reach_pu: 0.48,
             angle_deg: 84.29,

@@ -37,7 +37,7 @@ fn case_a_20s_points<const THREADS: usize>(bencher: Bencher, step_s: f64) {
     let indices: Vec<usize> = (0..POINTS).collect();
     bencher
         .counter(ItemsCount::new(POINTS))
-        .bench(|| run_points_in(&s, &indices, &pool));
+        .bench(|| run_points_in(&s, &indices, &pool, gfmswing_study::NO_PROGRESS));
 }
 
 /// The sweep's own cost per point: building the scenario from the base and the point's

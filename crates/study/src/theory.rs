@@ -131,3 +131,103 @@ pub fn blinder_crossings(t: &Trajectory, relay: &RelaySettings) -> Crossings {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gfmswing_model::LimiterKind;
+    use num_complex::Complex64;
+
+    const NONE: Strategy = Strategy::Gfm(LimiterKind::None);
+    const ADAPTIVE: Strategy = Strategy::Gfm(LimiterKind::Adaptive);
+
+    fn inputs() -> TheoryInputs {
+        TheoryInputs::load(None, None).unwrap()
+    }
+
+    /// For the unlimited straight-line trajectory (eq. 13) the blinder crossing has a
+    /// closed form: r_b is real-linear, so r_b(A − j(Z_Σ/2)u) = R gives u = cot(δ/2).
+    #[test]
+    fn unlimited_crossings_equal_geometric_intersection() {
+        let inp = inputs();
+        let n = inp.system.network;
+        let a = inp.relay.blinder_angle_deg.to_radians();
+        let zs = n.z_sigma();
+        let base = n.z_line_grid() - zs / 2.0;
+        let dir = -Complex64::new(0.0, 1.0) * zs / 2.0;
+        let rb_dir = blinder_resistance(dir, a);
+        let c = blinder_crossings(&inp.trajectory(NONE), &inp.relay);
+        for (level, b) in [
+            ("outer", inp.relay.outer),
+            ("middle", inp.relay.middle),
+            ("inner", inp.relay.inner),
+        ] {
+            for (side, r) in [("right", b.right_pu), ("left", b.left_pu)] {
+                // r_b(base + u·dir) = r_b(base) + u·r_b(dir)
+                let u = (r - blinder_resistance(base, a)) / rb_dir;
+                let delta = (2.0 * (1.0 / u).atan()).rem_euclid(2.0 * PI).to_degrees();
+                let got = &c[level][side];
+                assert_eq!(got.len(), 1, "{level} {side}: {got:?}");
+                assert!(
+                    (got[0] - delta).abs() < 1e-8,
+                    "{level} {side}: {} vs {delta}",
+                    got[0]
+                );
+            }
+        }
+    }
+
+    /// For the adaptive arc, intersect the circle |Z − D| = V_g/I_max with the blinder line
+    /// directly and convert the point back to δ through eq. 24.
+    #[test]
+    fn adaptive_crossings_equal_circle_line_intersection() {
+        let inp = inputs();
+        let n = inp.system.network;
+        let a = inp.relay.blinder_angle_deg.to_radians();
+        let t = inp.trajectory(ADAPTIVE);
+        let c = blinder_crossings(&t, &inp.relay);
+        let d = n.z_line_grid();
+        let rad = 1.0 / 1.2;
+        let u = Complex64::from_polar(1.0, a);
+        let phi = n.z_sigma().arg();
+        let d_lim = gfmswing_theory::critical::activation_angle(1.0, 1.0, n.z_sigma().norm(), 1.2).unwrap();
+        // OUT is crossed at 65° < δ_lim, on the straight part; MID and INN on the arc.
+        let mut on_arc = 0;
+        for (level, b) in [("middle", inp.relay.middle), ("inner", inp.relay.inner)] {
+            for (side, r) in [("right", b.right_pu), ("left", b.left_pu)] {
+                // Points r + s·u with |r + s u − D| = rad.
+                let w = Complex64::new(r, 0.0) - d;
+                let bq = (w * u.conj()).re;
+                let disc = bq * bq - (w.norm_sqr() - rad * rad);
+                let mut want = vec![];
+                for s in [-bq - disc.sqrt(), -bq + disc.sqrt()] {
+                    let z = Complex64::new(r, 0.0) + u * s;
+                    // eq. 24: arg(Z − D) = −δ/2 − π/2 + φ  →  δ = 2(φ − π/2 − arg)
+                    let delta = (2.0 * (phi - PI / 2.0 - (z - d).arg())).rem_euclid(4.0 * PI);
+                    // δ is unique mod 4π; only δ ∈ (δ_lim, 2π − δ_lim) is on the arc.
+                    for cand in [delta] {
+                        if cand > d_lim
+                            && cand < 2.0 * PI - d_lim
+                            && z.im <= b.forward_pu
+                            && z.im >= b.reverse_pu
+                        {
+                            want.push(cand.to_degrees());
+                        }
+                    }
+                }
+                let got = &c[level][side];
+                for w in &want {
+                    assert!(
+                        got.iter().any(|g| (g - w).abs() < 1e-8),
+                        "{level} {side}: want {w} in {got:?}"
+                    );
+                    on_arc += 1;
+                }
+            }
+        }
+        assert_eq!(
+            on_arc, 4,
+            "MID and INN are each crossed on both sides on the arc"
+        );
+    }
+}

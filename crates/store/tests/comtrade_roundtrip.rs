@@ -9,7 +9,8 @@ use std::path::{Path, PathBuf};
 
 use gfmswing_comtrade::{parse_cfg, parse_dat, ReadOptions};
 use gfmswing_relay::{run_samples, RelayEvent};
-use gfmswing_study::comtrade_io::{
+use gfmswing_relay::Element;
+use gfmswing_store::comtrade_io::{
     bus_b_samples, export_record, replay_record, write_run_record, ChannelMap, DIGITAL_CHANNELS,
 };
 use gfmswing_study::run::{run, RunResult};
@@ -68,11 +69,11 @@ fn replay_matches_the_direct_sampled_run_in_every_format() {
     let r = run(&base).unwrap();
     let direct = direct_events(&base, &r);
     assert!(
-        direct.iter().any(|e| e.element == "OST"),
+        direct.iter().any(|e| e.element == Element::Ost),
         "the case exercises OST"
     );
     assert!(
-        direct.iter().any(|e| e.element == "PSB"),
+        direct.iter().any(|e| e.element == Element::Psb),
         "the case exercises PSB"
     );
     let interval = base.relay.processing_interval_samples as f64
@@ -185,16 +186,16 @@ fn export_fields_digital_channels_and_determinism() {
             n if n.ends_with("PICKUP") => (&n[..2], "pickup", Some("dropout")),
             n => (&n[..2], "trip", None),
         };
-        for e in r.relay.events.iter().filter(|e| e.element == el) {
+        for e in r.relay.events.iter().filter(|e| e.element.name() == el) {
             let k = (e.t_s * 4800.0 - 1e-6).ceil() as usize;
-            if e.event == on {
+            if e.event.name() == on {
                 assert!(data.status[c][k], "{name} on at {} s (sample {k})", e.t_s);
                 assert!(
                     k == 0 || !data.status[c][k - 1] || off.is_none() || e.t_s <= 1e-9,
                     "{name} was already on before {} s",
                     e.t_s
                 );
-            } else if Some(e.event.as_str()) == off {
+            } else if Some(e.event.name()) == off {
                 assert!(!data.status[c][k], "{name} off at {} s", e.t_s);
             }
         }

@@ -5,13 +5,15 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_params::Value;
-use gfmswing_study::heatmap::{heat_map, write_map, Cell, Layout, MapRequest, Scale};
+use gfmswing_report::heatmap::{heat_map, write_map, Cell, Layout, MapRequest, Scale};
+use gfmswing_store::sweep_dir::{merge, run_to_dir, SweepOptions};
+use gfmswing_store::TableIo;
 use gfmswing_study::margin::{margin, margin_with, Criterion, MarginStatus};
 use gfmswing_study::run::run;
 use gfmswing_study::scenario::Scenario;
-use gfmswing_study::sweep::{merge, run_sweep, run_to_dir, Shard, Sweep, SweepOptions};
-use gfmswing_study::tables::{Column, Table};
-use gfmswing_study::StudyError;
+use gfmswing_study::sweep::{run_sweep, Shard, Sweep};
+use gfmswing_study::table::{Column, Table};
+use gfmswing_study::{StudyError, NO_PROGRESS};
 
 fn case(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -60,7 +62,7 @@ fn points_follow_the_axes() {
         s.point(3),
         [&Value::Float(4.5), &Value::Text("none".into())]
     );
-    assert_eq!(s.scenario_at(5).unwrap().strategy_name(), "adaptive");
+    assert_eq!(s.scenario_at(5).unwrap().strategy().name(), "adaptive");
     assert_eq!(s.scenario_at(5).unwrap().system.apcl.h_s, 4.5);
 
     // Linear and log ranges include both ends; log steps by a constant ratio.
@@ -276,7 +278,7 @@ fn failed_points_are_recorded_not_fatal() {
          [[axes]]\nkind = 'list'\nfield = 'controls.p0_pu'\nvalues = [0.45, 1.9]\n",
     )
     .unwrap();
-    let t = run_sweep(&s, Some(2)).unwrap();
+    let t = run_sweep(&s, Some(2), NO_PROGRESS).unwrap();
     let errors = text(&t, "error");
     assert!(
         errors[0].starts_with("s.toml:6:11:")
@@ -326,8 +328,8 @@ fn mixed_sweep() -> Sweep {
 #[test]
 fn results_do_not_depend_on_threads() {
     let s = mixed_sweep();
-    let one = run_sweep(&s, Some(1)).unwrap();
-    let two = run_sweep(&s, Some(2)).unwrap();
+    let one = run_sweep(&s, Some(1), NO_PROGRESS).unwrap();
+    let two = run_sweep(&s, Some(2), NO_PROGRESS).unwrap();
     assert_eq!(one.rows(), 8);
     assert_eq!(one.to_csv(), two.to_csv());
     assert_eq!(one.to_parquet().unwrap(), two.to_parquet().unwrap());
@@ -355,10 +357,11 @@ fn three_shards_merge_to_the_single_run() {
             threads: Some(2),
             ..Default::default()
         },
+        NO_PROGRESS,
     )
     .unwrap();
     assert_eq!((o.computed, o.reused, o.table.rows()), (8, 0, 8));
-    assert_eq!(o.table.to_csv(), run_sweep(&s, Some(1)).unwrap().to_csv());
+    assert_eq!(o.table.to_csv(), run_sweep(&s, Some(1), NO_PROGRESS).unwrap().to_csv());
     let mut dirs = Vec::new();
     for k in 1..=3 {
         let dir = d.path().join(format!("shard{k}"));
@@ -367,7 +370,7 @@ fn three_shards_merge_to_the_single_run() {
             threads: Some(1),
             ..Default::default()
         };
-        let o = run_to_dir(&s, &dir, &opts).unwrap();
+        let o = run_to_dir(&s, &dir, &opts, NO_PROGRESS).unwrap();
         assert_eq!(o.table.rows(), [3, 3, 2][k - 1]);
         dirs.push(dir);
     }
@@ -383,9 +386,12 @@ fn three_shards_merge_to_the_single_run() {
         assert!(read(&whole.join(f)) == read(&merged.join(f)), "{f} differs");
     }
 
-    let usage = |r: Result<_, StudyError>| match r {
-        Err(e @ StudyError::Usage(_)) => e.to_string(),
-        Err(e) => panic!("not a usage error: {e}"),
+    let usage = |r: Result<_, gfmswing_store::StoreError>| match r {
+        Err(e @ gfmswing_store::StoreError::Sweep(_)) => {
+            assert_eq!(e.exit_code(), 2);
+            e.to_string()
+        }
+        Err(e) => panic!("not a sweep-folder error: {e}"),
         Ok(_) => panic!("accepted"),
     };
     let m = usage(merge(&dirs[..2], &d.path().join("m2")));
@@ -404,7 +410,7 @@ fn three_shards_merge_to_the_single_run() {
     assert!(m.contains("is one of the inputs"), "{m}");
     let other = sweep("case-c1.toml", H_LIST).unwrap();
     let od = d.path().join("other");
-    run_to_dir(&other, &od, &SweepOptions::default()).unwrap();
+    run_to_dir(&other, &od, &SweepOptions::default(), NO_PROGRESS).unwrap();
     let m = usage(merge(&[whole.clone(), od], &d.path().join("m5")));
     assert!(m.contains("hold different sweeps"), "{m}");
     std::fs::remove_file(dirs[1].join("results.parquet")).unwrap();
@@ -421,7 +427,7 @@ fn resume_reruns_only_missing_chunks() {
     let s = mixed_sweep();
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o");
-    run_to_dir(&s, &out, &SweepOptions::default()).unwrap();
+    run_to_dir(&s, &out, &SweepOptions::default(), NO_PROGRESS).unwrap();
     let csv = read(&out.join("results.csv"));
     let parquet = read(&out.join("results.parquet"));
     // What a killed run leaves: some chunks, a half-written temporary, no results.
@@ -436,14 +442,14 @@ fn resume_reruns_only_missing_chunks() {
     std::fs::remove_file(out.join("results.parquet")).unwrap();
     std::fs::remove_file(out.join("results.csv")).unwrap();
 
-    let e = run_to_dir(&s, &out, &SweepOptions::default()).unwrap_err();
+    let e = run_to_dir(&s, &out, &SweepOptions::default(), NO_PROGRESS).unwrap_err();
     assert!(e.to_string().contains("--resume"), "{e}");
     assert_eq!(e.exit_code(), 2);
     let resume = SweepOptions {
         resume: true,
         ..Default::default()
     };
-    let o = run_to_dir(&s, &out, &resume).unwrap();
+    let o = run_to_dir(&s, &out, &resume, NO_PROGRESS).unwrap();
     assert_eq!(
         (o.computed, o.reused),
         (6, 2),
@@ -460,14 +466,14 @@ fn resume_reruns_only_missing_chunks() {
 
     // Another sweep or shard cannot resume into this folder.
     let other = sweep("case-e1-none.toml", H_LIST).unwrap();
-    let e = run_to_dir(&other, &out, &resume).unwrap_err();
+    let e = run_to_dir(&other, &out, &resume, NO_PROGRESS).unwrap_err();
     assert!(e.to_string().contains("cannot resume"), "{e}");
     let shard = SweepOptions {
         shard: Shard { k: 1, n: 2 },
         resume: true,
         ..Default::default()
     };
-    let e = run_to_dir(&s, &out, &shard).unwrap_err();
+    let e = run_to_dir(&s, &out, &shard, NO_PROGRESS).unwrap_err();
     assert!(e.to_string().contains("shard"), "{e}");
     assert!(
         read(&out.join("results.csv")) == csv,
@@ -573,7 +579,7 @@ fn margin_brackets_the_boundary_and_checks_both_ends() {
     ] {
         let e = margin(&sc, field, lo, hi, tol).unwrap_err();
         assert!(
-            matches!(e, StudyError::Usage(_)) && e.to_string().contains(want),
+            matches!(e, StudyError::Margin(_)) && e.to_string().contains(want),
             "{e}"
         );
     }
@@ -587,7 +593,7 @@ fn map_cells_equal_single_runs() {
          [[axes]]\nkind = 'list'\nfield = 'events.0.jump_rad'\nvalues = [-0.3, -2.5, -1.5]\n",
     )
     .unwrap();
-    let t = run_sweep(&s, None).unwrap();
+    let t = run_sweep(&s, None, NO_PROGRESS).unwrap();
     let req = MapRequest {
         x: "controls.h_s".into(),
         y: "events.0.jump_rad".into(),
@@ -680,7 +686,7 @@ fn random_samples_are_drawn_as_points() {
          [[axes]]\nkind = 'random'\nfield = 'controls.d_p'\nlo = 0.02\nhi = 0.2\nn = 6\n",
     )
     .unwrap();
-    let t = run_sweep(&s, None).unwrap();
+    let t = run_sweep(&s, None, NO_PROGRESS).unwrap();
     let req = MapRequest {
         x: "controls.h_s".into(),
         y: "controls.d_p".into(),
@@ -707,10 +713,10 @@ fn report_sweeps_exist_and_validate() {
             a.axes.iter().map(|x| x.field.as_str()).collect::<Vec<_>>(),
             ["controls.h_s", "controls.d_p"]
         );
-        assert_eq!(a.scenario_at(0).unwrap().strategy_name(), s);
+        assert_eq!(a.scenario_at(0).unwrap().strategy().name(), s);
         let d = Sweep::load(&dir.join(format!("case-d-zl-zg-{s}.toml"))).unwrap();
         let sc = d.scenario_at(d.len() - 1).unwrap();
-        assert_eq!(sc.strategy_name(), s);
+        assert_eq!(sc.strategy().name(), s);
         assert!(matches!(sc.events[0], gfmswing_model::Event::Fault { .. }));
         // The relay follows the line: zone 1 stays at 80 % of Z_l at every point.
         for i in [0, 7, d.len() - 1] {
@@ -734,7 +740,7 @@ fn axis_columns_take_the_type_of_their_field() {
          [[axes]]\nkind = 'list'\nfield = 'limiter.kind'\nvalues = ['adaptive']\n",
     )
     .unwrap();
-    let t = run_sweep(&s, Some(1)).unwrap();
+    let t = run_sweep(&s, Some(1), NO_PROGRESS).unwrap();
     assert_eq!(
         t.column("relay.ost.enabled"),
         Some(&Column::Bool(vec![true, false]))

@@ -7,7 +7,7 @@
 //! The record: a slow pole-slipping swing seen from the relay (the impedance sweeps the line
 //! X = 0.3 pu from R = +2 to −2 pu every second), 400 kV / 100 MVA primary values.
 //!
-//! Run: `CARGO_TARGET_DIR=/work/comtrade-target cargo bench -p gfmswing-study --bench comtrade_replay`
+//! Run: `CARGO_TARGET_DIR=/work/comtrade-target cargo bench -p gfmswing --bench comtrade_replay`
 //! (writes about 2 GB of temporary files; `taskset -c 0` pins it to one core).
 
 use std::path::{Path, PathBuf};
@@ -19,7 +19,9 @@ use gfmswing_comtrade::{
     TimeInfo,
 };
 use gfmswing_relay::phasors_to_samples;
-use gfmswing_study::comtrade_io::{bus_b_analog, replay_and_write, Bases, EPOCH};
+use gfmswing::commands::replay_and_write;
+use gfmswing_store::comtrade_io::{bus_b_analog, EPOCH};
+use gfmswing_study::export::Bases;
 use num_complex::Complex64;
 
 fn main() {
