@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use divan::Bencher;
+use gfmswing::commands::replay_and_write;
 use gfmswing_comtrade::{
     uniform_timestamps, write_cfg, write_dat, Config, Data, DataFormat, Revision, SampleRate,
     TimeInfo,
 };
 use gfmswing_relay::phasors_to_samples;
-use gfmswing::commands::replay_and_write;
 use gfmswing_store::comtrade_io::{bus_b_analog, EPOCH};
 use gfmswing_study::export::Bases;
 use num_complex::Complex64;

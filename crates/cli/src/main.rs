@@ -160,7 +160,12 @@ enum Command {
         /// Power-swing schemes to judge, the first being the relay's own (repeatable or
         /// comma-separated: three_step, concentric, continuous, scv, or all). With several,
         /// each scheme's log goes to events_<scheme>.csv and summary.json lists them all.
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        #[arg(
+            long = "scheme",
+            value_name = "NAME",
+            value_delimiter = ',',
+            value_enum
+        )]
         schemes: Vec<SchemeArg>,
     },
     /// Replay a COMTRADE record (1991/1999/2013; ASCII, BINARY, BINARY32, FLOAT32; .cfg or
@@ -180,7 +185,12 @@ enum Command {
         /// Power-swing schemes to judge, the first being the relay's own (repeatable or
         /// comma-separated: three_step, concentric, continuous, scv, or all). With several,
         /// each scheme's log goes to events_<scheme>.csv and summary.json lists them all.
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        #[arg(
+            long = "scheme",
+            value_name = "NAME",
+            value_delimiter = ',',
+            value_enum
+        )]
         schemes: Vec<SchemeArg>,
     },
     /// Run a parameter sweep (docs/sweeps.md): every point in parallel, one row per point in
@@ -205,7 +215,12 @@ enum Command {
         /// `all` for every scheme): adds the columns verdict.<scheme>, psb.<scheme>,
         /// ost.<scheme>, zone_trip.<scheme> (map them with `gfmswing map --color
         /// verdict.<scheme>`).
-        #[arg(long = "scheme", value_name = "NAME", value_delimiter = ',', value_enum)]
+        #[arg(
+            long = "scheme",
+            value_name = "NAME",
+            value_delimiter = ',',
+            value_enum
+        )]
         schemes: Vec<SchemeArg>,
     },
     /// Join the outputs of the N `sweep --shard K/N` runs (the result equals an unsharded run's).
@@ -476,7 +491,8 @@ fn run(cli: Cli) -> Result<(), Error> {
                 x,
                 y,
                 color,
-                filters: map::parse_filters(&filters).map_err(gfmswing_report::ReportError::from)?,
+                filters: map::parse_filters(&filters)
+                    .map_err(gfmswing_report::ReportError::from)?,
                 title,
             };
             let (_, svg, png) = map::map_file(&results, &req, &out)?;

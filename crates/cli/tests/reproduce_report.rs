@@ -26,8 +26,8 @@ const OUTPUTS: ReproduceOutputs = ReproduceOutputs { case_plots: false };
 #[test]
 fn reduced_reproduction_has_every_section() {
     let d = tempfile::tempdir().unwrap();
-    let rep = reproduce_and_write(&opts(cases()), OUTPUTS, &d.path().join("rep"), NO_PROGRESS)
-        .unwrap();
+    let rep =
+        reproduce_and_write(&opts(cases()), OUTPUTS, &d.path().join("rep"), NO_PROGRESS).unwrap();
     assert_eq!(
         rep.runs.len(),
         16 + 9,
@@ -80,11 +80,19 @@ fn case_names_are_escaped() {
     let text = std::fs::read_to_string(cases().join("case-a-none.toml")).unwrap();
     let name = "case-x<b onmouseover=\"alert('x')\">&";
     std::fs::write(cases_dir.join(format!("{name}.toml")), text).unwrap();
-    let rep = reproduce_and_write(&opts(cases_dir), OUTPUTS, &d.path().join("rep"), NO_PROGRESS)
-        .unwrap();
+    let rep = reproduce_and_write(
+        &opts(cases_dir),
+        OUTPUTS,
+        &d.path().join("rep"),
+        NO_PROGRESS,
+    )
+    .unwrap();
     assert_eq!(rep.runs.len(), 1);
     let html = render(&rep, &[Fidelity::Phasor]).unwrap();
-    assert!(!html.contains("<b onmouseover"), "markup from a file name reached the page");
+    assert!(
+        !html.contains("<b onmouseover"),
+        "markup from a file name reached the page"
+    );
     assert!(
         html.contains("case-x&lt;b onmouseover=&quot;alert(&#39;x&#39;)&quot;&gt;&amp;")
             || html.contains("case-x&lt;b onmouseover=&quot;alert('x')&quot;&gt;&amp;"),

@@ -183,3 +183,110 @@ fn bad_scenario_exits_2_and_leaves_output_untouched() {
         );
     }
 }
+
+/// `waveforms.parquet` holds bus-B three-phase voltages and currents rebuilt from the trace:
+/// balanced (va + vb + vc = 0), with the RMS of the phasor magnitude in the trace, and on the
+/// waveform sample grid; `outputs.waveforms = false` writes none, `waveforms_csv` adds the CSV.
+#[test]
+fn waveforms_are_written_and_are_the_trace_in_three_phases() {
+    use gfmswing_store::TableIo;
+    use gfmswing_study::table::{Column, Table};
+    let d = tempfile::tempdir().unwrap();
+    for (fidelity, spc) in [("phasor", 40u32), ("emt", 20)] {
+        let out = d.path().join(fidelity);
+        ok(bin()
+            .arg("run")
+            .arg(case("case-a-none.toml"))
+            .args(["--out"])
+            .arg(&out)
+            .args([
+                "--fidelity",
+                fidelity,
+                "--set",
+                "solver.t_end_s=0.5",
+                "--set",
+                "events.0.t_s=0.3",
+            ])
+            .args([
+                "--set",
+                "outputs.plots=false",
+                "--set",
+                "outputs.waveforms_csv=true",
+            ])
+            .args([
+                "--set",
+                &format!("outputs.waveform_samples_per_cycle={spc}"),
+            ])
+            .output()
+            .unwrap());
+        let w = Table::from_parquet(std::fs::read(out.join("waveforms.parquet")).unwrap()).unwrap();
+        let names: Vec<&str> = w.columns.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            ["t_s", "va_pu", "vb_pu", "vc_pu", "ia_pu", "ib_pu", "ic_pu"]
+        );
+        assert!(out.join("waveforms.csv").exists());
+        let col = |n: &str| match w.column(n) {
+            Some(Column::F64(v)) => v.clone(),
+            other => panic!("{n}: {other:?}"),
+        };
+        let (t, va, vb, vc, ia) = (
+            col("t_s"),
+            col("va_pu"),
+            col("vb_pu"),
+            col("vc_pu"),
+            col("ia_pu"),
+        );
+        let dt = 1.0 / (50.0 * spc as f64);
+        assert!(
+            t.windows(2).all(|p| (p[1] - p[0] - dt).abs() < 1e-9),
+            "uniform at {spc}/cycle"
+        );
+        assert!((t.last().unwrap() - 0.5).abs() <= dt, "spans the run");
+        for k in 0..t.len() {
+            assert!(
+                (va[k] + vb[k] + vc[k]).abs() < 1e-9,
+                "balanced at {} s",
+                t[k]
+            );
+        }
+        // Before the event the system sits at its equilibrium: the RMS over one cycle is the
+        // trace's |V_B| and |I|.
+        let trace = Table::from_parquet(std::fs::read(out.join("trace.parquet")).unwrap()).unwrap();
+        let tcol = |n: &str| match trace.column(n) {
+            Some(Column::F64(v)) => v[0],
+            other => panic!("{n}: {other:?}"),
+        };
+        let vb_mag = tcol("vb_re_pu").hypot(tcol("vb_im_pu"));
+        let i_mag = tcol("i_pu");
+        let n = spc as usize;
+        let rms = |x: &[f64]| (x[..n].iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+        assert!(
+            (rms(&va) - vb_mag).abs() < 1e-6 * vb_mag,
+            "{fidelity}: V rms {} vs |V_B| {vb_mag}",
+            rms(&va)
+        );
+        assert!(
+            (rms(&ia) - i_mag).abs() < 1e-6 * i_mag,
+            "{fidelity}: I rms {} vs |I| {i_mag}",
+            rms(&ia)
+        );
+    }
+    let out = d.path().join("none");
+    ok(bin()
+        .arg("run")
+        .arg(case("case-a-none.toml"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--set", "solver.t_end_s=0.5", "--set", "events.0.t_s=0.3"])
+        .args([
+            "--set",
+            "outputs.plots=false",
+            "--set",
+            "outputs.waveforms=false",
+        ])
+        .output()
+        .unwrap());
+    assert!(!out.join("waveforms.parquet").exists());
+    assert!(out.join("summary.json").exists());
+}

@@ -361,7 +361,10 @@ fn three_shards_merge_to_the_single_run() {
     )
     .unwrap();
     assert_eq!((o.computed, o.reused, o.table.rows()), (8, 0, 8));
-    assert_eq!(o.table.to_csv(), run_sweep(&s, Some(1), NO_PROGRESS).unwrap().to_csv());
+    assert_eq!(
+        o.table.to_csv(),
+        run_sweep(&s, Some(1), NO_PROGRESS).unwrap().to_csv()
+    );
     let mut dirs = Vec::new();
     for k in 1..=3 {
         let dir = d.path().join(format!("shard{k}"));

@@ -20,6 +20,31 @@ pub struct Apcl {
     pub p_filter_s: f64,
 }
 
+impl Default for Apcl {
+    /// Table I.
+    fn default() -> Self {
+        Apcl {
+            h_s: 7.0,
+            d_p: 0.05,
+            p0_pu: 0.45,
+            omega0_pu: 1.0,
+            dw_max_pu: 0.01,
+            p_filter_s: 0.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    Apcl in "controls" {
+        h_s: gfmswing_params::Kind::positive(1000.0), "s", "APCL inertia constant H";
+        d_p: gfmswing_params::Kind::positive(10.0), "pu", "APCL damping coefficient D_p (damping term (ω−ω0)/D_p)";
+        p0_pu: gfmswing_params::Kind::float(-2.0, 2.0), "pu", "active power set-point P0";
+        omega0_pu: gfmswing_params::Kind::float(0.9, 1.1), "pu", "frequency set-point ω0";
+        dw_max_pu: gfmswing_params::Kind::positive(1.0), "pu", "limit of ω − ω0 (limited integrator, paper: ±1 %)";
+        p_filter_s: gfmswing_params::Kind::float(0.0, 10.0), "s", "time constant of the P measurement filter (0: none)";
+    }
+}
+
 /// The swing state common to the APCL and the classical machine.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SwingState {

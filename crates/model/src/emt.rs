@@ -5,6 +5,7 @@
 //! controls work in its own frame, rotated by θ = δ + θ_g. Per unit with time in seconds:
 //! an inductance of reactance x obeys `(x/ω_n) di/dt = v − (r + jx) i`.
 
+use gfmswing_params::Kind;
 use num_complex::Complex64;
 
 use crate::apcl::SwingState;
@@ -63,6 +64,23 @@ impl Default for EmtParams {
             dynamic_vi: true,
             aw_gain: 1.0,
         }
+    }
+}
+
+gfmswing_params::declare! {
+    EmtParams in "emt" {
+        lf_pu: Kind::positive(10.0), "pu", "filter inductance (reactance at f_n); D'Arco et al. 2015";
+        rf_pu: Kind::float(0.0, 10.0), "pu", "filter resistance";
+        cf_pu: Kind::positive(10.0), "pu", "filter capacitance (susceptance at f_n)";
+        kpv: Kind::float(0.0, 1e3), "pu/pu", "voltage PI proportional gain";
+        kiv: Kind::float(0.0, 1e6), "pu/(pu·s)", "voltage PI integral gain";
+        kpc: Kind::float(0.0, 1e3), "pu/pu", "current PI proportional gain";
+        kic: Kind::float(0.0, 1e6), "pu/(pu·s)", "current PI integral gain";
+        kffi: Kind::float(0.0, 1.0), "-", "output-current feed-forward into the current reference (0 in the published set)";
+        kffv: Kind::float(0.0, 1.0), "-", "PCC-voltage feed-forward into the bridge reference (0 in the published set)";
+        bridge_delay_s: Kind::float(0.0, 0.01), "s", "first-order PWM/computation delay of the averaged bridge (0: none)";
+        dynamic_vi: Kind::Bool, "-", "realise X_VI as a virtual inductance (true) or quasi-statically as in eq. 3–6 (false; unstable for large X_VI, see docs/equations.md M21)";
+        aw_gain: Kind::float(0.0, 1e3), "-", "back-calculation anti-windup gain of the voltage PI while the current reference is saturated (docs/equations.md M45; 1: tracking time constant = the PI's own)";
     }
 }
 

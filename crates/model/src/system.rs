@@ -313,7 +313,7 @@ impl LimiterSettings {
 
 /// The system's fields (tables `system`, `limiter`, `controls`, `source`).
 pub fn params() -> Vec<Param> {
-    vec![
+    let mut v = vec![
         Param::new("system.line_reading", Kind::Choice(LineReading::NAMES), D::Text("zone_consistent"), "-",
             "Table I ambiguity: zone_consistent (Z_l = 0.6, Z_g = 0.3) or as_printed (Z_l = 0.3, Z_g = 0.6)"),
         Param::new("system.z_tr_pu", Kind::positive(100.0), D::Float(0.16), "pu", "transformer impedance magnitude |Z_tr|"),
@@ -335,18 +335,16 @@ pub fn params() -> Vec<Param> {
         Param::new("limiter.adaptive.dv_max_pu", Kind::positive(10.0), D::Float(1.0), "pu", "adaptive VI: clamp of ΔV and of the integrator, [0, dv_max]"),
         Param::new("limiter.hybrid.i_sat_pu", Kind::positive(10.0), D::Unset, "pu",
             "hybrid: I_sat of the circular current-reference saturation behind the variable VI (unset: I_max; must exceed I_th)"),
-        Param::new("controls.h_s", Kind::positive(1000.0), D::Float(7.0), "s", "APCL inertia constant H"),
-        Param::new("controls.d_p", Kind::positive(10.0), D::Float(0.05), "pu", "APCL damping coefficient D_p (damping term (ω−ω0)/D_p)"),
-        Param::new("controls.p0_pu", Kind::float(-2.0, 2.0), D::Float(0.45), "pu", "active power set-point P0"),
-        Param::new("controls.omega0_pu", Kind::float(0.9, 1.1), D::Float(1.0), "pu", "frequency set-point ω0"),
-        Param::new("controls.dw_max_pu", Kind::positive(1.0), D::Float(0.01), "pu", "limit of ω − ω0 (limited integrator, paper: ±1 %)"),
-        Param::new("controls.p_filter_s", Kind::float(0.0, 10.0), D::Float(0.0), "s", "time constant of the P measurement filter (0: none)"),
+    ];
+    v.extend(Apcl::params());
+    v.extend([
         Param::new("source.kind", Kind::Choice(&["gfm", "sg"]), D::Text("gfm"), "-", "gfm inverter, or classical synchronous generator baseline"),
         Param::new("source.sg.x_d_prime_pu", Kind::float(0.0, 10.0), D::Float(0.0), "pu",
             "SG transient reactance X′_d in series with Z_tr (0: E′ at the PCC, as the paper's Fig. 5 compares)"),
         Param::new("source.sg.h_s", Kind::positive(1000.0), D::Unset, "s", "SG inertia H (unset: controls.h_s)"),
         Param::new("source.sg.d_pu", Kind::float(0.0, 1e4), D::Unset, "pu", "SG damping D (unset: 1/controls.d_p)"),
-    ]
+    ]);
+    v
 }
 
 /// Schema of a stand-alone system file (`theory --system FILE`).
@@ -380,14 +378,7 @@ impl System {
         let e_ref_pu = r.f64("system.e_ref_pu");
         let kind = LimiterKind::parse(r.text("limiter.kind")).expect("kind checked by schema");
         let limiter = ls.build(kind, network.z_sigma(), e_ref_pu);
-        let apcl = Apcl {
-            h_s: r.f64("controls.h_s"),
-            d_p: r.f64("controls.d_p"),
-            p0_pu: r.f64("controls.p0_pu"),
-            omega0_pu: r.f64("controls.omega0_pu"),
-            dw_max_pu: r.f64("controls.dw_max_pu"),
-            p_filter_s: r.f64("controls.p_filter_s"),
-        };
+        let apcl = Apcl::from_resolved(r);
         let source = match r.text("source.kind") {
             "sg" => Source::Sg(ClassicalSg {
                 h_s: r.opt_f64("source.sg.h_s").unwrap_or(apcl.h_s),

@@ -13,10 +13,12 @@
 //! This crate knows nothing about power systems; `model` and `relay` declare their fields here
 //! so that both (and `relay` without depending on `model`) share one mechanism.
 
+mod declare;
 mod error;
 mod resolve;
 mod schema;
 
+pub use declare::FieldValue;
 pub use error::{ConfigError, Origin};
 pub use resolve::{parse_override, RawValue, Resolved, Value};
 pub use schema::{ArraySpec, Default, Kind, Param, Schema, Variant};

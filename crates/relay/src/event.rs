@@ -326,6 +326,9 @@ mod tests {
         );
         assert_eq!(events_csv(&[]), "t_s,element,event\n");
         let json = serde_json::to_value(ev[1]).unwrap();
-        assert_eq!(json, serde_json::json!({"t_s": 1.0, "element": "Z2", "event": "trip"}));
+        assert_eq!(
+            json,
+            serde_json::json!({"t_s": 1.0, "element": "Z2", "event": "trip"})
+        );
     }
 }

@@ -42,11 +42,11 @@ pub mod verdict;
 mod zones;
 
 pub use characteristic::{blinder_resistance, Characteristic, ReachReading};
+pub use event::{events_csv, Element, EventKind, Level, RelayEvent, ZoneId};
 pub use frontend::{
     impedance, phasors_to_samples, positive_sequence, FrontEnd, Measurement, PhasorEstimator,
     SampledRecord,
 };
-pub use event::{events_csv, Element, EventKind, Level, RelayEvent, ZoneId};
 pub use relay::{run_phasors, run_samples, Relay, RelayOutcome};
 pub use scheme::{
     Concentric, Continuous, Obs, Regions, SchemeOutput, ScvRate, SwingScheme, ThreeStepBlinder,

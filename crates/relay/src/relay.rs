@@ -232,7 +232,11 @@ mod tests {
     #[test]
     fn outcome_summarises_events() {
         let e = |t: f64, el: &str, ev: &str| {
-            RelayEvent::new(t, Element::parse(el).unwrap(), EventKind::parse(ev).unwrap())
+            RelayEvent::new(
+                t,
+                Element::parse(el).unwrap(),
+                EventKind::parse(ev).unwrap(),
+            )
         };
         let o = RelayOutcome::from_events(
             vec![

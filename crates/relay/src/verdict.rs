@@ -211,7 +211,11 @@ mod tests {
             events
                 .iter()
                 .map(|&(t, el, ev)| {
-                    RelayEvent::new(t, Element::parse(el).unwrap(), EventKind::parse(ev).unwrap())
+                    RelayEvent::new(
+                        t,
+                        Element::parse(el).unwrap(),
+                        EventKind::parse(ev).unwrap(),
+                    )
                 })
                 .collect(),
             Vec::new(),

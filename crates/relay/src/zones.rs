@@ -34,7 +34,6 @@ pub(crate) struct Zone {
     tripped_at: Option<f64>,
 }
 
-
 impl Zone {
     /// The zone, or `None` if it is out of service.
     pub(crate) fn new(s: &ZoneSettings) -> Option<Zone> {

@@ -149,11 +149,7 @@ pub fn mark_relay_events(
         Element::Region(l) => Some(l),
         Element::Psb | Element::Psd | Element::Ost | Element::Zone(_) => None,
     };
-    for (e, l) in events
-        .iter()
-        .filter_map(|e| Some((e, level(e)?)))
-        .take(400)
-    {
+    for (e, l) in events.iter().filter_map(|e| Some((e, level(e)?))).take(400) {
         if let Some(p) = at(e.t_s) {
             let color = match l {
                 Level::Outer => PURPLE,

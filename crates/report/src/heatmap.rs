@@ -13,12 +13,13 @@ use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use gfmswing_store::{atomic_write, atomic_write_with, ensure_dir, StoreError, TableIo};
+use gfmswing_relay::Verdict;
+use gfmswing_store::{atomic_write, atomic_write_with, ensure_dir, TableIo};
 use gfmswing_study::scenario;
 use gfmswing_study::table::{Column, Table};
 
 use crate::plot::register_font;
-use crate::ReportError;
+use crate::{DrawError, ReportError};
 
 /// A map that cannot be drawn as asked (exit code 2).
 #[derive(Debug, thiserror::Error)]
@@ -183,15 +184,28 @@ impl HeatMap {
     }
 }
 
-/// The relay's verdicts, in the order and colours every map uses.
-pub const VERDICT_COLORS: &[(&str, RGBColor)] = &[
-    ("correct", RGBColor(44, 160, 44)),
-    ("no_swing", RGBColor(186, 228, 179)),
-    ("zone_trip_on_stable_swing", RGBColor(255, 127, 14)),
-    ("false_ost", RGBColor(214, 39, 40)),
-    ("missed_ost", RGBColor(148, 103, 189)),
-    ("zone_trip_before_ost", RGBColor(140, 86, 75)),
-    ("not_detected", RGBColor(227, 119, 194)),
+/// The colour of a verdict in every map.
+pub fn verdict_color(v: Verdict) -> RGBColor {
+    match v {
+        Verdict::Correct => RGBColor(44, 160, 44),
+        Verdict::NoSwing => RGBColor(186, 228, 179),
+        Verdict::ZoneTripOnStableSwing => RGBColor(255, 127, 14),
+        Verdict::FalseOst => RGBColor(214, 39, 40),
+        Verdict::MissedOst => RGBColor(148, 103, 189),
+        Verdict::ZoneTripBeforeOst => RGBColor(140, 86, 75),
+        Verdict::NotDetected => RGBColor(227, 119, 194),
+    }
+}
+
+/// The verdicts in the order of the map legend: the good ones first.
+const VERDICT_ORDER: [Verdict; 7] = [
+    Verdict::Correct,
+    Verdict::NoSwing,
+    Verdict::ZoneTripOnStableSwing,
+    Verdict::FalseOst,
+    Verdict::MissedOst,
+    Verdict::ZoneTripBeforeOst,
+    Verdict::NotDetected,
 ];
 const PALETTE: &[RGBColor] = &[
     RGBColor(31, 119, 180),
@@ -421,9 +435,12 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, MapError> {
     } else {
         let mut cats: Vec<(String, RGBColor)> = Vec::new();
         if color == "verdict" || color.starts_with("verdict.") {
-            for (v, c) in VERDICT_COLORS {
-                if rows.iter().any(|&r| !failed(r) && cell_text(cc, r) == *v) {
-                    cats.push((v.to_string(), *c));
+            for v in VERDICT_ORDER {
+                if rows
+                    .iter()
+                    .any(|&r| !failed(r) && cell_text(cc, r) == v.as_str())
+                {
+                    cats.push((v.as_str().to_string(), verdict_color(v)));
                 }
             }
         }
@@ -571,10 +588,10 @@ impl Ranged for CellAxis {
 const SIZE: (u32, u32) = (1100, 780);
 const LEGEND_W: u32 = 300;
 
-type DrawResult = Result<(), String>;
+type DrawResult = Result<(), DrawError>;
 
-fn e<E: std::fmt::Display>(x: E) -> String {
-    x.to_string()
+fn e<E: std::fmt::Display>(x: E) -> DrawError {
+    DrawError(x.to_string())
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, m: &HeatMap) -> DrawResult
@@ -753,7 +770,7 @@ where
 }
 
 /// The map as SVG text.
-pub fn render_svg(m: &HeatMap) -> Result<String, String> {
+pub fn render_svg(m: &HeatMap) -> Result<String, DrawError> {
     register_font();
     let mut s = String::new();
     {
@@ -779,18 +796,18 @@ pub fn write_map(m: &HeatMap, out: &Path) -> Result<(PathBuf, PathBuf), ReportEr
     if let Some(dir) = svg.parent().filter(|d| !d.as_os_str().is_empty()) {
         ensure_dir(dir)?;
     }
-    let fail = |p: &Path, message: String| StoreError::Draw {
+    let fail = |p: &Path, source: DrawError| ReportError::Draw {
         path: p.to_path_buf(),
-        message,
+        source,
     };
     let text = render_svg(m).map_err(|x| fail(&svg, x))?;
     atomic_write(&svg, text.as_bytes())?;
     atomic_write_with(&png, |tmp| {
         register_font();
         let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
-        draw(&root, m).map_err(|message| StoreError::Draw {
+        draw(&root, m).map_err(|source| ReportError::Draw {
             path: png.clone(),
-            message,
+            source,
         })
     })?;
     Ok((svg, png))

@@ -75,7 +75,10 @@ type Rendered = HashMap<(String, Fidelity), Result<Vec<(String, String)>, String
 fn render_cases(rep: &Reproduction, cases: &[(&str, &str)], fids: &[Fidelity]) -> Rendered {
     let keys: Vec<(String, Fidelity, String)> = cases
         .iter()
-        .flat_map(|(c, fig)| fids.iter().map(move |f| (c.to_string(), *f, fig.to_string())))
+        .flat_map(|(c, fig)| {
+            fids.iter()
+                .map(move |f| (c.to_string(), *f, fig.to_string()))
+        })
         .collect();
     keys.into_par_iter()
         .filter_map(|(case, f, paper_fig)| {
@@ -140,7 +143,7 @@ fn map_svgs(rep: &Reproduction) -> Vec<Result<String, String>> {
             };
             crate::heatmap::heat_map(t, &req)
                 .map_err(|e| e.to_string())
-                .and_then(|hm| crate::heatmap::render_svg(&hm))
+                .and_then(|hm| crate::heatmap::render_svg(&hm).map_err(|e| e.to_string()))
         })
         .collect()
 }
@@ -150,9 +153,24 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
     let inp = TheoryInputs::load(None, None)?;
     let th = compute(&inp);
     let groups = [
-        ("case-a", SECTIONS[3].1, vec!["case-a-none", "case-a-variable", "case-a-adaptive"], "Fig. 12"),
-        ("case-b", SECTIONS[4].1, vec!["case-b-none", "case-b-variable", "case-b-adaptive"], "Fig. 13"),
-        ("case-c", SECTIONS[5].1, vec!["case-c1", "case-c2", "case-c3"], "Fig. 14"),
+        (
+            "case-a",
+            SECTIONS[3].1,
+            vec!["case-a-none", "case-a-variable", "case-a-adaptive"],
+            "Fig. 12",
+        ),
+        (
+            "case-b",
+            SECTIONS[4].1,
+            vec!["case-b-none", "case-b-variable", "case-b-adaptive"],
+            "Fig. 13",
+        ),
+        (
+            "case-c",
+            SECTIONS[5].1,
+            vec!["case-c1", "case-c2", "case-c3"],
+            "Fig. 14",
+        ),
         ("case-d", SECTIONS[6].1, vec!["case-d"], "Fig. 15"),
     ];
     let all: Vec<(&str, &str)> = groups
@@ -178,7 +196,11 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
             "Fig. 8",
         ),
     ];
-    let fid_names = fids.iter().map(|f| f.label()).collect::<Vec<_>>().join(" and ");
+    let fid_names = fids
+        .iter()
+        .map(|f| f.label())
+        .collect::<Vec<_>>()
+        .join(" and ");
     let page = html! {
         (DOCTYPE)
         html lang="en" {
@@ -289,7 +311,8 @@ fn case_e_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
                 "Δω (pu)",
             );
             for s in STRATEGIES {
-                if let Some(Done { result: Ok(r), .. }) = rep.find(&format!("{e}-{}", s.name()), f) {
+                if let Some(Done { result: Ok(r), .. }) = rep.find(&format!("{e}-{}", s.name()), f)
+                {
                     let pts = r
                         .trace
                         .delta

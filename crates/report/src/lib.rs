@@ -26,7 +26,18 @@ pub enum ReportError {
     Store(#[from] StoreError),
     #[error(transparent)]
     Map(#[from] MapError),
+    #[error("{}: drawing failed: {source}", path.display())]
+    Draw {
+        path: std::path::PathBuf,
+        #[source]
+        source: DrawError,
+    },
 }
+
+/// The figure renderer's message when it cannot draw (plotters' backend errors).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
 
 impl ReportError {
     /// The process exit code a CLI should use: 2 for bad input, 1 otherwise.
@@ -35,6 +46,7 @@ impl ReportError {
             ReportError::Study(e) => e.exit_code(),
             ReportError::Store(e) => e.exit_code(),
             ReportError::Map(_) => 2,
+            ReportError::Draw { .. } => 1,
         }
     }
 }

@@ -7,7 +7,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use gfmswing_store::{atomic_write, atomic_write_with, StoreError};
+use gfmswing_store::{atomic_write, atomic_write_with};
+
+use crate::{DrawError, ReportError};
 
 static FONT: Once = Once::new();
 const FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -250,11 +252,11 @@ fn clip_segment(a: (f64, f64), b: (f64, f64), xr: (f64, f64), yr: (f64, f64)) ->
     Some((at(t0), at(t1), t0 == 0.0, t1 == 1.0))
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let e = |x: &dyn std::fmt::Display| DrawError(x.to_string());
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (xr, yr) = equalised(fig);
     let mut chart = ChartBuilder::on(root)
@@ -362,7 +364,7 @@ where
 }
 
 /// The figure as SVG text.
-pub fn render_svg(fig: &Figure) -> Result<String, String> {
+pub fn render_svg(fig: &Figure) -> Result<String, DrawError> {
     register_font();
     let mut s = String::new();
     {
@@ -373,27 +375,27 @@ pub fn render_svg(fig: &Figure) -> Result<String, String> {
 }
 
 /// Render the figure as a PNG file at `path` (plotters' bitmap encoder).
-pub fn render_png_file(fig: &Figure, path: &Path) -> Result<(), String> {
+pub fn render_png_file(fig: &Figure, path: &Path) -> Result<(), DrawError> {
     register_font();
     let root = BitMapBackend::new(path, fig.size).into_drawing_area();
     draw(&root, fig)
 }
 
 /// Write `stem.svg` and `stem.png` into `dir`, each atomically.
-pub fn write_figure(dir: &Path, stem: &str, fig: &Figure) -> Result<(), StoreError> {
+pub fn write_figure(dir: &Path, stem: &str, fig: &Figure) -> Result<(), ReportError> {
     let (svg_path, png_path) = (
         dir.join(format!("{stem}.svg")),
         dir.join(format!("{stem}.png")),
     );
-    let svg = render_svg(fig).map_err(|message| StoreError::Draw {
+    let svg = render_svg(fig).map_err(|source| ReportError::Draw {
         path: svg_path.clone(),
-        message,
+        source,
     })?;
     atomic_write(&svg_path, svg.as_bytes())?;
     atomic_write_with(&png_path, |tmp| {
-        render_png_file(fig, tmp).map_err(|message| StoreError::Draw {
+        render_png_file(fig, tmp).map_err(|source| ReportError::Draw {
             path: png_path.clone(),
-            message,
+            source,
         })
     })?;
     Ok(())

@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
+use crate::ReportError;
 use gfmswing_relay::{Element, EventKind};
-use gfmswing_store::StoreError;
 use gfmswing_study::run::{theory_of, RunResult};
 use gfmswing_study::scenario::Scenario;
 use num_complex::Complex64;
@@ -13,7 +13,7 @@ use crate::figures::{include_points, rx_figure, strategy_color, BLACK, GREY, ORA
 use crate::plot::{write_figure, Figure, Line, Marker, VLine};
 
 /// Write the run's figures (`delta`, `phase`, `rx` as SVG and PNG) into `out`.
-pub fn write_run_figures(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), StoreError> {
+pub fn write_run_figures(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), ReportError> {
     for (stem, fig) in figures(sc, r) {
         write_figure(out, stem, &fig)?;
     }

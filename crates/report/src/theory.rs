@@ -5,8 +5,9 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::ReportError;
 use gfmswing_model::{CurrentLimiter, LimiterKind, Strategy};
-use gfmswing_store::{atomic_write, ensure_dir, write_json, StoreError};
+use gfmswing_store::{atomic_write, ensure_dir, write_json};
 use gfmswing_study::theory::{blinder_crossings, TheoryInputs};
 use gfmswing_theory::{critical, equilibria, p_max, Trajectory};
 use num_complex::Complex64;
@@ -350,7 +351,7 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
 
 /// Compute and write `trajectory.csv`, `critical.json`, `pdelta.csv`, `rx.{svg,png}`,
 /// `pdelta.{svg,png}`, `limiters.csv` and `rx_limiters.{svg,png}` into `out`.
-pub fn write(inp: &TheoryInputs, out: &Path) -> Result<TheoryOutput, StoreError> {
+pub fn write(inp: &TheoryInputs, out: &Path) -> Result<TheoryOutput, ReportError> {
     let o = compute(inp);
     ensure_dir(out)?;
     atomic_write(&out.join("trajectory.csv"), o.trajectory_csv.as_bytes())?;
@@ -415,7 +416,12 @@ mod tests {
         assert_eq!(rows, 4 * 719);
         assert!(on_circle > 3 * 200, "{on_circle} saturated rows");
         for kind in gfmswing_study::theory::EXTRA_LIMITERS {
-            assert!(o.critical["limiters"][kind.name()]["p_max_pu"].as_f64().unwrap() > 0.0);
+            assert!(
+                o.critical["limiters"][kind.name()]["p_max_pu"]
+                    .as_f64()
+                    .unwrap()
+                    > 0.0
+            );
         }
     }
 

@@ -23,6 +23,14 @@ impl Default for SettleCriteria {
     }
 }
 
+gfmswing_params::declare! {
+    SettleCriteria in "solver" {
+        window_s = "settle_window_s": gfmswing_params::Kind::positive(1e4), "s", "'settled' is judged over this final window";
+        dw_tol_pu = "settle_dw_tol_pu": gfmswing_params::Kind::positive(1.0), "pu", "settled: |ω − ω0| below this over the window";
+        delta_tol_deg = "settle_delta_tol_deg": gfmswing_params::Kind::positive(360.0), "deg", "settled: δ moves less than this over the window";
+    }
+}
+
 /// What the simulation says happened.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Analysis {

@@ -19,6 +19,23 @@ pub struct Solver {
     pub t_end_s: f64,
 }
 
+impl Default for Solver {
+    fn default() -> Self {
+        Solver {
+            step_s: 0.001,
+            t_end_s: 20.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    Solver in "solver" {
+        step_s: gfmswing_params::Kind::Float { min: 1e-6, max: 0.1, min_exclusive: false, max_exclusive: false },
+            "s", "fixed integration step (event times are inserted exactly)";
+        t_end_s: gfmswing_params::Kind::positive(1e5), "s", "end of the simulation";
+    }
+}
+
 /// The time grid: `k·h` for k = 0…, plus every event breakpoint inside (0, t_end), sorted.
 pub fn time_grid(step: f64, t_end: f64, events: &[Event]) -> Vec<f64> {
     let n = (t_end / step).floor() as usize;

@@ -41,15 +41,15 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 
 /// Let `write` produce the file at a temporary path, then rename it to `path`. On failure
 /// the temporary file is removed and `path` is untouched.
-pub fn atomic_write_with(
+pub fn atomic_write_with<E: From<StoreError>>(
     path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), StoreError>,
-) -> Result<(), StoreError> {
+    write: impl FnOnce(&Path) -> Result<(), E>,
+) -> Result<(), E> {
     let tmp = temp_path(path);
     match write(&tmp) {
         Ok(()) => fs::rename(&tmp, path).map_err(|e| {
             let _ = fs::remove_file(&tmp);
-            io_err(path, e)
+            E::from(io_err(path, e))
         }),
         Err(e) => {
             let _ = fs::remove_file(&tmp);

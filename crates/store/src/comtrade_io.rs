@@ -593,8 +593,16 @@ pub fn map_channels(
             target,
             unit: unit.clone(),
             quantity: if voltage { "voltage" } else { "current" },
-            known: if voltage { "V, kV, MV, mV" } else { "A, kA, mA" },
-            field: if voltage { "voltage_unit" } else { "current_unit" },
+            known: if voltage {
+                "V, kV, MV, mV"
+            } else {
+                "A, kA, mA"
+            },
+            field: if voltage {
+                "voltage_unit"
+            } else {
+                "current_unit"
+            },
         })?;
         let base = if voltage {
             map.bases.volts()
@@ -1059,7 +1067,7 @@ pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError>
         &out.join("events.csv"),
         events_csv(&r.relay.events).as_bytes(),
     )?;
-    crate::run_files::write_scheme_events(
+    crate::events::write_scheme_events(
         out,
         &r.by_scheme.iter().map(|(k, o)| (*k, o)).collect::<Vec<_>>(),
     )

@@ -3,13 +3,15 @@
 //!
 //! * [`atomic`] — atomic writes, JSON.
 //! * [`table`] — CSV and Parquet codecs of [`gfmswing_study::table::Table`].
-//! * [`run_files`] — a run's folder: `trace.*`, `waveforms.*`, `events*.csv`, `summary.json`.
+//! * [`run_files`] — a run's folder: `trace.*`, `waveforms.*`, `summary.json`.
+//! * [`events`] — the relay's event logs, `events.csv` and `events_<scheme>.csv`.
 //! * [`comtrade_io`] — COMTRADE export of a run and replay of a record through the relay.
 //! * [`sweep_dir`] — sweep folders: manifest, chunks, resume, results, merge.
 //! * [`reproduction`] — the reproduction's per-case folders and `reproduction.json`.
 
 pub mod atomic;
 pub mod comtrade_io;
+pub mod events;
 pub mod reproduction;
 pub mod run_files;
 pub mod sweep_dir;
@@ -22,8 +24,8 @@ use gfmswing_study::StudyError;
 
 pub use atomic::{atomic_write, atomic_write_with, ensure_dir, write_json};
 pub use comtrade_io::ReplayError;
-pub use sweep_dir::SweepDirError;
 pub use parquet::errors::ParquetError;
+pub use sweep_dir::SweepDirError;
 pub use table::TableIo;
 
 /// Everything that can go wrong reading or writing files.
@@ -52,9 +54,6 @@ pub enum StoreError {
         #[source]
         source: parquet::errors::ParquetError,
     },
-    /// A figure could not be drawn into its file (the renderer's message).
-    #[error("{}: drawing failed: {message}", path.display())]
-    Draw { path: PathBuf, message: String },
     #[error("{}: {source}", path.display())]
     Json {
         path: PathBuf,
@@ -72,10 +71,7 @@ impl StoreError {
             | StoreError::Comtrade(_)
             | StoreError::Replay(_)
             | StoreError::Sweep(_) => 2,
-            StoreError::Io { .. }
-            | StoreError::Parquet { .. }
-            | StoreError::Draw { .. }
-            | StoreError::Json { .. } => 1,
+            StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
     }
 

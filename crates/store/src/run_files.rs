@@ -7,12 +7,13 @@
 
 use std::path::Path;
 
-use gfmswing_relay::{events_csv, phasors_to_samples, RelayOutcome, SchemeKind};
+use gfmswing_relay::{events_csv, phasors_to_samples};
 use gfmswing_sim::Trace;
 use gfmswing_study::run::{nominal_frame, RunResult};
 use gfmswing_study::scenario::Scenario;
 use gfmswing_study::table::{Column, Table};
 
+use crate::events::write_scheme_events;
 use crate::{atomic_write, ensure_dir, write_json, StoreError, TableIo};
 
 /// Three-phase waveforms at `samples_per_cycle`, rebuilt from the trace (linear interpolation
@@ -60,34 +61,6 @@ pub fn trace_table(tr: &Trace) -> Table {
     t.push("faulted", Column::Bool(tr.faulted.clone()));
     t
 }
-
-/// The event-log file of a scheme when several are judged: `events_<scheme>.csv`.
-pub fn scheme_events_file(scheme: SchemeKind) -> String {
-    format!("events_{}.csv", scheme.name())
-}
-
-/// With several schemes, each one's `events_<scheme>.csv`; the files of schemes not judged
-/// now (left by an earlier run into the same folder) are removed, so the folder agrees with
-/// `summary.json`.
-pub fn write_scheme_events(
-    out: &Path,
-    runs: &[(SchemeKind, &RelayOutcome)],
-) -> Result<(), StoreError> {
-    for k in SchemeKind::ALL {
-        let path = out.join(scheme_events_file(k));
-        match runs.iter().find(|(s, _)| *s == k) {
-            Some((_, o)) if runs.len() > 1 => {
-                atomic_write(&path, events_csv(&o.events).as_bytes())?;
-            }
-            _ if path.exists() => {
-                std::fs::remove_file(&path).map_err(|e| StoreError::io(&path, e))?;
-            }
-            _ => {}
-        }
-    }
-    Ok(())
-}
-
 
 /// Write `table` as `<stem>.csv` and/or `<stem>.parquet` into `out`.
 pub fn write_table(

@@ -35,8 +35,12 @@ pub enum SweepDirError {
     StrayChunks { dir: PathBuf },
     #[error("{}: chunk missing or damaged after the run (another process writing here?)", path.display())]
     ChunkDamaged { path: PathBuf },
-    #[error("{}: {message}", path.display())]
-    Columns { path: PathBuf, message: String },
+    #[error("{}: {source}", path.display())]
+    Columns {
+        path: PathBuf,
+        #[source]
+        source: gfmswing_study::table::TableError,
+    },
     #[error("merge: no input folders")]
     NoInputs,
     #[error("merge: --out {} is one of the inputs; choose a new folder", dir.display())]
@@ -252,7 +256,7 @@ pub fn run_to_dir(
             .ok_or_else(|| SweepDirError::ChunkDamaged { path: p.clone() })?;
         table
             .append(&t)
-            .map_err(|message| SweepDirError::Columns { path: p, message })?;
+            .map_err(|source| SweepDirError::Columns { path: p, source })?;
     }
     write_results(out, &table)?;
     Ok(SweepOutcome {
@@ -348,15 +352,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StoreError> {
             None => table = Some(t),
             Some(all) => all
                 .append(&t)
-                .map_err(|message| SweepDirError::Columns { path: p, message })?,
+                .map_err(|source| SweepDirError::Columns { path: p, source })?,
         }
     }
     let table = table.expect("at least one input");
     let points: Vec<i64> = match table.column("point") {
         Some(Column::I64(p)) => p.iter().map(|x| x.unwrap_or(-1)).collect(),
-        _ => {
-            return Err(SweepDirError::NoPointColumn.into())
-        }
+        _ => return Err(SweepDirError::NoPointColumn.into()),
     };
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by_key(|&r| points[r]);
@@ -387,4 +389,3 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StoreError> {
         table,
     })
 }
-

@@ -14,27 +14,27 @@ use parquet::errors::ParquetError;
 use parquet::file::properties::WriterProperties;
 
 fn cell(c: &Column, k: usize, out: &mut String) {
-        match c {
-            Column::F64(v) => {
-                let _ = write!(out, "{}", v[k]);
-            }
-            Column::I64(v) => {
-                if let Some(x) = v[k] {
-                    let _ = write!(out, "{x}");
-                }
-            }
-            Column::Bool(v) => out.push_str(if v[k] { "true" } else { "false" }),
-            Column::Text(v) => {
-                let s = &v[k];
-                if s.contains([',', '"', '\n']) {
-                    out.push('"');
-                    out.push_str(&s.replace('"', "\"\""));
-                    out.push('"');
-                } else {
-                    out.push_str(s);
-                }
+    match c {
+        Column::F64(v) => {
+            let _ = write!(out, "{}", v[k]);
+        }
+        Column::I64(v) => {
+            if let Some(x) = v[k] {
+                let _ = write!(out, "{x}");
             }
         }
+        Column::Bool(v) => out.push_str(if v[k] { "true" } else { "false" }),
+        Column::Text(v) => {
+            let s = &v[k];
+            if s.contains([',', '"', '\n']) {
+                out.push('"');
+                out.push_str(&s.replace('"', "\"\""));
+                out.push('"');
+            } else {
+                out.push_str(s);
+            }
+        }
+    }
 }
 
 /// Reading and writing a [`Table`] as CSV and Parquet.

@@ -8,8 +8,8 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_comtrade::{parse_cfg, parse_dat, ReadOptions};
-use gfmswing_relay::{run_samples, RelayEvent};
 use gfmswing_relay::Element;
+use gfmswing_relay::{run_samples, RelayEvent};
 use gfmswing_store::comtrade_io::{
     bus_b_samples, export_record, replay_record, write_run_record, ChannelMap, DIGITAL_CHANNELS,
 };

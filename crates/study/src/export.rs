@@ -1,8 +1,8 @@
 //! What a scenario asks to export as a COMTRADE record (`outputs.comtrade*`, `comtrade.*`):
 //! validated here with the rest of the scenario; `gfmswing-store` writes the record.
 
-use gfmswing_params::{ConfigError, Resolved};
 use gfmswing_comtrade::DataFormat;
+use gfmswing_params::{ConfigError, Resolved};
 
 /// `outputs.comtrade_format` values.
 pub const FORMATS: &[&str] = &["ascii", "binary", "binary32", "float32"];
@@ -112,4 +112,3 @@ impl ExportSettings {
         }))
     }
 }
-

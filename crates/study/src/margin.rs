@@ -30,8 +30,7 @@ use gfmswing_params::{ConfigError, Kind, Origin, RawValue};
 use serde_json::{json, Value as Json};
 
 use crate::run::run;
-use crate::scenario::Scenario;
-use crate::sweep::field_param;
+use crate::scenario::{field_param, Scenario};
 use crate::StudyError;
 
 /// Bad input to a margin search (exit code 2).
@@ -323,11 +322,9 @@ pub fn default_bounds(
     lo: Option<f64>,
     hi: Option<f64>,
 ) -> Result<(f64, f64), StudyError> {
-    check_field(&base.resolved, field, &Origin::Override).map_err(|source| {
-        MarginError::Field {
-            field: field.to_string(),
-            source,
-        }
+    check_field(&base.resolved, field, &Origin::Override).map_err(|source| MarginError::Field {
+        field: field.to_string(),
+        source,
     })?;
     let p = field_param(&base.resolved, field).expect("checked above");
     let Kind::Float {

@@ -100,10 +100,7 @@ pub fn compare_limiters() -> Vec<Strategy> {
 /// The comparison's scenarios: `(case, file, limiter, fidelity, scenario)`.
 type CompareJob = (&'static str, &'static str, Strategy, Fidelity, Scenario);
 
-fn compare_jobs(
-    cases_dir: &Path,
-    fidelities: &[Fidelity],
-) -> Result<Vec<CompareJob>, StudyError> {
+fn compare_jobs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<CompareJob>, StudyError> {
     let mut v = Vec::new();
     for &fid in fidelities {
         for (case, file) in COMPARE_CASES {
@@ -241,10 +238,7 @@ type MarginSpec = (
 /// The margin bisections: largest permanent P0 step (Case E-I base, 0.005 pu), largest grid
 /// phase jump (Case A base, 0.01 rad) and the critical clearing time of Case B's fault
 /// (1 ms), per strategy and fidelity.
-fn margin_specs(
-    cases_dir: &Path,
-    fidelities: &[Fidelity],
-) -> Result<Vec<MarginSpec>, StudyError> {
+fn margin_specs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<MarginSpec>, StudyError> {
     let mut v = Vec::new();
     for &fid in fidelities {
         for s in STRATEGIES {
@@ -564,21 +558,22 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
             .and_then(|d| d.result.as_ref().ok().map(|r| (d, r)))
     };
     let mut out = Vec::new();
-    let mut claim =
-        |id: &'static str, statement: &'static str, f: &dyn Fn(Fidelity) -> Option<(bool, String)>| {
-            let verdicts = fidelities
-                .iter()
-                .map(|&fid| match f(fid) {
-                    Some((ok, n)) => (fid, Some(ok), n),
-                    None => (fid, None, "runs missing or failed".into()),
-                })
-                .collect();
-            out.push(Claim {
-                id,
-                statement,
-                verdicts,
-            });
-        };
+    let mut claim = |id: &'static str,
+                     statement: &'static str,
+                     f: &dyn Fn(Fidelity) -> Option<(bool, String)>| {
+        let verdicts = fidelities
+            .iter()
+            .map(|&fid| match f(fid) {
+                Some((ok, n)) => (fid, Some(ok), n),
+                None => (fid, None, "runs missing or failed".into()),
+            })
+            .collect();
+        out.push(Claim {
+            id,
+            statement,
+            verdicts,
+        });
+    };
     let strat3 = |prefix: &str, fid: Fidelity| -> Option<Vec<(&Done, &RunResult)>> {
         STRATEGIES
             .iter()

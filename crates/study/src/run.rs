@@ -3,8 +3,8 @@
 
 use gfmswing_model::Event;
 use gfmswing_relay::{
-    run_phasors, run_samples, verdict, GroundTruth, RelayOutcome,
-    SampledRecord, SchemeKind, Verdict,
+    run_phasors, run_samples, verdict, GroundTruth, RelayOutcome, SampledRecord, SchemeKind,
+    Verdict,
 };
 use gfmswing_sim::{analyse, run_emt, run_phasor, Analysis, EmtSolver, SimError, Trace};
 use gfmswing_theory::Trajectory;
@@ -342,4 +342,3 @@ pub fn sampled_from_trace(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32)
     }
     rec
 }
-

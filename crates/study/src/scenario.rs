@@ -54,47 +54,9 @@ pub fn schema() -> Schema {
             .into_iter()
             .map(|p| p.prefixed("relay")),
     );
+    s.extend(Solver::params());
+    s.extend(SettleCriteria::params());
     s.extend([
-        Param::new(
-            "solver.step_s",
-            Kind::Float {
-                min: 1e-6,
-                max: 0.1,
-                min_exclusive: false,
-                max_exclusive: false,
-            },
-            D::Float(0.001),
-            "s",
-            "fixed integration step (event times are inserted exactly)",
-        ),
-        Param::new(
-            "solver.t_end_s",
-            Kind::positive(1e5),
-            D::Float(20.0),
-            "s",
-            "end of the simulation",
-        ),
-        Param::new(
-            "solver.settle_window_s",
-            Kind::positive(1e4),
-            D::Float(2.0),
-            "s",
-            "'settled' is judged over this final window",
-        ),
-        Param::new(
-            "solver.settle_dw_tol_pu",
-            Kind::positive(1.0),
-            D::Float(1e-4),
-            "pu",
-            "settled: |ω − ω0| below this over the window",
-        ),
-        Param::new(
-            "solver.settle_delta_tol_deg",
-            Kind::positive(360.0),
-            D::Float(0.5),
-            "deg",
-            "settled: δ moves less than this over the window",
-        ),
         Param::new(
             "outputs.csv",
             Kind::Bool,
@@ -185,23 +147,14 @@ pub fn schema() -> Schema {
             "rec_dev_id of the record; no commas, at most 64 characters",
         ),
     ]);
-    let e = EmtParams::default();
-    s.extend([
-        Param::new("emt.lf_pu", Kind::positive(10.0), D::Float(e.lf_pu), "pu", "filter inductance (reactance at f_n); D'Arco et al. 2015"),
-        Param::new("emt.rf_pu", Kind::float(0.0, 10.0), D::Float(e.rf_pu), "pu", "filter resistance"),
-        Param::new("emt.cf_pu", Kind::positive(10.0), D::Float(e.cf_pu), "pu", "filter capacitance (susceptance at f_n)"),
-        Param::new("emt.kpv", Kind::float(0.0, 1e3), D::Float(e.kpv), "pu/pu", "voltage PI proportional gain"),
-        Param::new("emt.kiv", Kind::float(0.0, 1e6), D::Float(e.kiv), "pu/(pu·s)", "voltage PI integral gain"),
-        Param::new("emt.kpc", Kind::float(0.0, 1e3), D::Float(e.kpc), "pu/pu", "current PI proportional gain"),
-        Param::new("emt.kic", Kind::float(0.0, 1e6), D::Float(e.kic), "pu/(pu·s)", "current PI integral gain"),
-        Param::new("emt.kffi", Kind::float(0.0, 1.0), D::Float(e.kffi), "-", "output-current feed-forward into the current reference (0 in the published set)"),
-        Param::new("emt.kffv", Kind::float(0.0, 1.0), D::Float(e.kffv), "-", "PCC-voltage feed-forward into the bridge reference (0 in the published set)"),
-        Param::new("emt.bridge_delay_s", Kind::float(0.0, 0.01), D::Float(e.bridge_delay_s), "s", "first-order PWM/computation delay of the averaged bridge (0: none)"),
-        Param::new("emt.dynamic_vi", Kind::Bool, D::Bool(e.dynamic_vi), "-", "realise X_VI as a virtual inductance (true) or quasi-statically as in eq. 3–6 (false; unstable for large X_VI, see docs/equations.md M21)"),
-        Param::new("emt.aw_gain", Kind::float(0.0, 1e3), D::Float(e.aw_gain), "-", "back-calculation anti-windup gain of the voltage PI while the current reference is saturated (docs/equations.md M45; 1: tracking time constant = the PI's own)"),
-        Param::new("emt.substeps_per_sample", Kind::Int { min: 1, max: 1000 }, D::Int(10), "-",
-            "integration steps per relay sample: step = 1/(f_n · relay samples_per_cycle · this)"),
-    ]);
+    s.extend(EmtParams::params());
+    s.extend([Param::new(
+        "emt.substeps_per_sample",
+        Kind::Int { min: 1, max: 1000 },
+        D::Int(10),
+        "-",
+        "integration steps per relay sample: step = 1/(f_n · relay samples_per_cycle · this)",
+    )]);
     s.arrays.push(ArraySpec {
         path: "events".into(),
         discriminator: "kind",
@@ -323,10 +276,7 @@ impl Scenario {
         for e in r.array("events") {
             events.push(Event::from_resolved(e)?);
         }
-        let solver = Solver {
-            step_s: r.f64("solver.step_s"),
-            t_end_s: r.f64("solver.t_end_s"),
-        };
+        let solver = Solver::from_resolved(&r);
         if solver.step_s > solver.t_end_s {
             return Err(r
                 .invalid(
@@ -349,11 +299,7 @@ impl Scenario {
                 }));
             }
         }
-        let settle = SettleCriteria {
-            window_s: r.f64("solver.settle_window_s"),
-            dw_tol_pu: r.f64("solver.settle_dw_tol_pu"),
-            delta_tol_deg: r.f64("solver.settle_delta_tol_deg"),
-        };
+        let settle = SettleCriteria::from_resolved(&r);
         let outputs = Outputs {
             csv: r.bool("outputs.csv"),
             parquet: r.bool("outputs.parquet"),
@@ -369,20 +315,7 @@ impl Scenario {
                 .unwrap_or_else(|| file.clone())
         });
         let fidelity = Fidelity::parse(r.text("fidelity")).expect("checked by the schema");
-        let emt = EmtParams {
-            lf_pu: r.f64("emt.lf_pu"),
-            rf_pu: r.f64("emt.rf_pu"),
-            cf_pu: r.f64("emt.cf_pu"),
-            kpv: r.f64("emt.kpv"),
-            kiv: r.f64("emt.kiv"),
-            kpc: r.f64("emt.kpc"),
-            kic: r.f64("emt.kic"),
-            kffi: r.f64("emt.kffi"),
-            kffv: r.f64("emt.kffv"),
-            bridge_delay_s: r.f64("emt.bridge_delay_s"),
-            dynamic_vi: r.bool("emt.dynamic_vi"),
-            aw_gain: r.f64("emt.aw_gain"),
-        };
+        let emt = EmtParams::from_resolved(&r);
         let emt_substeps = r.int("emt.substeps_per_sample") as usize;
         let comtrade =
             crate::export::ExportSettings::from_resolved(&r, system.f_nominal_hz, &name)?;
@@ -442,6 +375,23 @@ impl Scenario {
     pub fn strategy(&self) -> Strategy {
         self.system.source.strategy()
     }
+}
+
+/// The declaration of scenario field `path` as `base` has it (array elements by index:
+/// `events.0.t_s` is looked up in the variant of the base's first event). `None` for an
+/// unknown path and for an element's `kind`.
+pub fn field_param(base: &Resolved, path: &str) -> Option<Param> {
+    let schema = schema();
+    if let Some(p) = schema.param(path) {
+        return Some(p.clone());
+    }
+    let (array, rest) = path.split_once('.')?;
+    let (index, field) = rest.split_once('.')?;
+    let elem = base.array(array).get(index.parse::<usize>().ok()?)?;
+    let spec = schema.array(array)?;
+    let name = elem.opt_text(spec.discriminator)?;
+    let variant = spec.variants.iter().find(|v| v.name == name)?;
+    variant.params.iter().find(|p| p.path == field).cloned()
 }
 
 /// Parse `--set path=value` arguments.

@@ -28,7 +28,7 @@ use serde_json::{json, Value as Json};
 
 use crate::margin::{self, MarginResult};
 use crate::run::run;
-use crate::scenario::{self, Scenario};
+use crate::scenario::{self, field_param, Scenario};
 use crate::table::{Column, Table};
 use crate::{read_text, Progress, StudyError};
 
@@ -249,23 +249,6 @@ pub fn reference_markdown() -> String {
          How to run sweeps, shard them and read the results: [sweeps.md](sweeps.md).\n\n\
          Unknown fields are errors. Ranges: `[a, b]` inclusive, `(a, b]` excludes a.",
     )
-}
-
-/// The declaration of scenario field `path` as `base` has it (array elements by index:
-/// `events.0.t_s` is looked up in the variant of the base's first event). `None` for an
-/// unknown path and for an element's `kind`.
-pub(crate) fn field_param(base: &Resolved, path: &str) -> Option<Param> {
-    let schema = scenario::schema();
-    if let Some(p) = schema.param(path) {
-        return Some(p.clone());
-    }
-    let (array, rest) = path.split_once('.')?;
-    let (index, field) = rest.split_once('.')?;
-    let elem = base.array(array).get(index.parse::<usize>().ok()?)?;
-    let spec = schema.array(array)?;
-    let name = elem.opt_text(spec.discriminator)?;
-    let variant = spec.variants.iter().find(|v| v.name == name)?;
-    variant.params.iter().find(|p| p.path == field).cloned()
 }
 
 /// The value of `path` in `r` (array elements by index).
@@ -755,13 +738,16 @@ impl Sweep {
         t.push("ost", b(&|o| o.ost));
         t.push("ost_count", i(&|o| i64::from(o.ost_count)));
         t.push("zone_trip", b(&|o| !o.zone_trips.is_empty()));
-        t.push("zone_trips", s(&|o| {
+        t.push(
+            "zone_trips",
+            s(&|o| {
                 o.zone_trips
                     .iter()
                     .map(|z| z.name())
                     .collect::<Vec<_>>()
                     .join(";")
-            }));
+            }),
+        );
         t.push("first_trip_s", f(&|o| o.first_trip_s.unwrap_or(f64::NAN)));
         t.push("verdict", s(&|o| o.verdict.as_str().to_string()));
         for k in &self.schemes {
@@ -1131,10 +1117,8 @@ impl Shard {
 
     /// Parse `K/N`.
     pub fn parse(text: &str) -> Result<Shard, StudyError> {
-        let bad = || {
-            StudyError::Shard {
-                text: text.to_string(),
-            }
+        let bad = || StudyError::Shard {
+            text: text.to_string(),
         };
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let (k, n): (usize, usize) = (

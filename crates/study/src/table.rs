@@ -25,16 +25,29 @@ impl Column {
         self.len() == 0
     }
     /// Append `other`'s values (same variant).
-    pub fn extend_from(&mut self, other: &Column) -> Result<(), String> {
+    pub fn extend_from(&mut self, other: &Column) -> Result<(), TableError> {
         match (self, other) {
             (Column::F64(a), Column::F64(b)) => a.extend_from_slice(b),
             (Column::Bool(a), Column::Bool(b)) => a.extend_from_slice(b),
             (Column::Text(a), Column::Text(b)) => a.extend_from_slice(b),
             (Column::I64(a), Column::I64(b)) => a.extend_from_slice(b),
-            _ => return Err("column types differ".into()),
+            _ => {
+                return Err(TableError::ColumnType {
+                    column: String::new(),
+                })
+            }
         }
         Ok(())
     }
+}
+
+/// Two tables that cannot be joined.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TableError {
+    #[error("columns differ: [{have}] vs [{other}]")]
+    Columns { have: String, other: String },
+    #[error("column `{column}`: column types differ")]
+    ColumnType { column: String },
 }
 
 /// Named columns of equal length.
@@ -55,17 +68,17 @@ impl Table {
         self.columns.iter().find(|(n, _)| n == name).map(|(_, c)| c)
     }
     /// Append the rows of `other`, which must have the same columns in the same order.
-    pub fn append(&mut self, other: &Table) -> Result<(), String> {
+    pub fn append(&mut self, other: &Table) -> Result<(), TableError> {
         let names = |t: &Table| t.columns.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
         if names(self) != names(other) {
-            return Err(format!(
-                "columns differ: [{}] vs [{}]",
-                names(self).join(", "),
-                names(other).join(", ")
-            ));
+            return Err(TableError::Columns {
+                have: names(self).join(", "),
+                other: names(other).join(", "),
+            });
         }
         for ((n, a), (_, b)) in self.columns.iter_mut().zip(&other.columns) {
-            a.extend_from(b).map_err(|e| format!("column `{n}`: {e}"))?;
+            a.extend_from(b)
+                .map_err(|_| TableError::ColumnType { column: n.clone() })?;
         }
         Ok(())
     }

@@ -190,7 +190,8 @@ mod tests {
         let rad = 1.0 / 1.2;
         let u = Complex64::from_polar(1.0, a);
         let phi = n.z_sigma().arg();
-        let d_lim = gfmswing_theory::critical::activation_angle(1.0, 1.0, n.z_sigma().norm(), 1.2).unwrap();
+        let d_lim =
+            gfmswing_theory::critical::activation_angle(1.0, 1.0, n.z_sigma().norm(), 1.2).unwrap();
         // OUT is crossed at 65° < δ_lim, on the straight part; MID and INN on the arc.
         let mut on_arc = 0;
         for (level, b) in [("middle", inp.relay.middle), ("inner", inp.relay.inner)] {

@@ -38,9 +38,8 @@ fn claims_follow_an_altered_case() {
     }
     let normal = reproduce(&opts(cases()), NO_PROGRESS).unwrap();
     let changed = reproduce(&opts(altered), NO_PROGRESS).unwrap();
-    let a1 = |r: &Reproduction| {
-        r.claims.iter().find(|c| c.id == "A-1").unwrap().verdicts[0].clone()
-    };
+    let a1 =
+        |r: &Reproduction| r.claims.iter().find(|c| c.id == "A-1").unwrap().verdicts[0].clone();
     assert_eq!(a1(&normal).1, Some(true));
     let (_, ok, numbers) = a1(&changed);
     assert_eq!(ok, Some(false), "{numbers}");

@@ -66,7 +66,13 @@ mod tests {
     fn unlimited_p_delta_closed_form() {
         // |E| = |V_g| = 1: P = (cos φ − cos(φ + δ)) / |Z_Σ|, P_max = (1 + cos φ)/|Z_Σ| ≈ 1.027.
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let t = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::None), &LimiterSettings::table_one(), 0.0);
+        let t = Trajectory::new(
+            n,
+            1.0,
+            Strategy::Gfm(LimiterKind::None),
+            &LimiterSettings::table_one(),
+            0.0,
+        );
         let (z, phi) = (n.z_sigma().norm(), n.z_sigma().arg());
         for d in [0.3, 1.0, 2.0, 4.0] {
             assert!((t.point(d).p - (phi.cos() - (phi + d).cos()) / z).abs() < 1e-12);

@@ -300,7 +300,13 @@ mod tests {
     #[test]
     fn adaptive_lies_on_its_arc_inside_the_limited_set() {
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let t = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::Adaptive), &limiters(None), 0.0);
+        let t = Trajectory::new(
+            n,
+            1.0,
+            Strategy::Gfm(LimiterKind::Adaptive),
+            &limiters(None),
+            0.0,
+        );
         let d_lim = crate::critical::activation_angle(1.0, 1.0, n.z_sigma().norm(), 1.2).unwrap();
         let mut checked = 0;
         for k in 1..720 {
@@ -323,7 +329,13 @@ mod tests {
     #[test]
     fn variable_vi_matches_eq22_with_eq23_angle() {
         let n = Network::table_one(LineReading::ZoneConsistent);
-        let t = Trajectory::new(n, 1.0, Strategy::Gfm(LimiterKind::Variable), &limiters(None), 0.0);
+        let t = Trajectory::new(
+            n,
+            1.0,
+            Strategy::Gfm(LimiterKind::Variable),
+            &limiters(None),
+            0.0,
+        );
         let phi = n.z_sigma().arg();
         for deg in [70.0_f64, 120.0, 180.0, 240.0, 290.0] {
             let d = deg.to_radians();

@@ -50,7 +50,6 @@ pub use three_step::ThreeStepBlinder;
 /// Timer comparisons accept this much rounding in the time stamps.
 pub(crate) const TIME_EPS_S: f64 = 1e-9;
 
-
 /// What a scheme tells the zones at one step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct SchemeOutput {
@@ -183,7 +182,12 @@ impl Regions {
             }
             for lvl in 0..3 {
                 if now[lvl] && !was[lvl] {
-                    log(events, t, Element::Region(Level::ALL[lvl]), EventKind::Entered);
+                    log(
+                        events,
+                        t,
+                        Element::Region(Level::ALL[lvl]),
+                        EventKind::Entered,
+                    );
                 }
             }
         }

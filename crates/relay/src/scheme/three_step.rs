@@ -126,7 +126,11 @@ mod tests {
             }
             assert!(s.psb());
             s.step(t, None);
-            let osts = s.events().iter().filter(|e| e.element == crate::event::Element::Ost).count();
+            let osts = s
+                .events()
+                .iter()
+                .filter(|e| e.element == crate::event::Element::Ost)
+                .count();
             assert_eq!(osts, usize::from(slip), "r_last {r_last}: {:?}", s.events());
         }
     }

@@ -1,0 +1,95 @@
+//! [`declare!`](crate::declare): a settings struct's fields declared once, beside the struct.
+//!
+//! One table per struct gives, for each field, its kind, unit and meaning; the macro writes
+//! the struct's `params()` (the declarations, defaults taken from the struct's `Default`) and
+//! `from_resolved()` (the values read back). Each dotted path exists once, as
+//! `prefix.field`, built by the macro for both, so the declaration and the reading cannot
+//! drift apart.
+
+use crate::{Default as D, Resolved};
+
+/// A field type a declaration can hold.
+pub trait FieldValue: Sized {
+    /// The declaration's default for this value.
+    fn declared(&self) -> D;
+    /// Read the validated value at `path`.
+    fn read(r: &Resolved, path: &str) -> Self;
+}
+
+impl FieldValue for f64 {
+    fn declared(&self) -> D {
+        D::Float(*self)
+    }
+    fn read(r: &Resolved, path: &str) -> f64 {
+        r.f64(path)
+    }
+}
+
+impl FieldValue for bool {
+    fn declared(&self) -> D {
+        D::Bool(*self)
+    }
+    fn read(r: &Resolved, path: &str) -> bool {
+        r.bool(path)
+    }
+}
+
+/// Declare the settable fields of a struct that implements `Default`:
+///
+/// ```
+/// #[derive(Default)]
+/// struct Filter { tau_s: f64, enabled: bool }
+///
+/// gfmswing_params::declare! {
+///     Filter in "filter" {
+///         tau_s: gfmswing_params::Kind::positive(10.0), "s", "time constant";
+///         enabled: gfmswing_params::Kind::Bool, "-", "filter in service";
+///     }
+/// }
+///
+/// let params = Filter::params();
+/// assert_eq!(params[0].path, "filter.tau_s");
+/// let mut schema = gfmswing_params::Schema::new();
+/// schema.extend(params);
+/// let r = gfmswing_params::Resolved::from_toml(&schema, "f.toml", "[filter]\ntau_s = 2\n").unwrap();
+/// let f = Filter::from_resolved(&r);
+/// assert_eq!((f.tau_s, f.enabled), (2.0, false));
+/// ```
+///
+/// A field whose path differs from its name is written `field = "path_name": …`.
+#[macro_export]
+macro_rules! declare {
+    (
+        $ty:ident in $prefix:literal {
+            $( $field:ident $(= $name:literal)? : $kind:expr, $unit:literal, $doc:literal; )*
+        }
+    ) => {
+        impl $ty {
+            /// The declarations of this struct's fields (defaults from `Default`).
+            pub fn params() -> ::std::vec::Vec<$crate::Param> {
+                let d = <$ty as ::core::default::Default>::default();
+                ::std::vec![ $(
+                    $crate::Param::new(
+                        $crate::declare!(@path $prefix, $field $(, $name)?),
+                        $kind,
+                        $crate::FieldValue::declared(&d.$field),
+                        $unit,
+                        $doc,
+                    ),
+                )* ]
+            }
+
+            /// The fields' values from a resolved file (validated against [`Self::params`]).
+            pub fn from_resolved(r: &$crate::Resolved) -> Self {
+                Self { $(
+                    $field: $crate::FieldValue::read(
+                        r,
+                        $crate::declare!(@path $prefix, $field $(, $name)?),
+                    ),
+                )* }
+            }
+        }
+    };
+    (@path $prefix:literal, $field:ident) => { concat!($prefix, ".", stringify!($field)) };
+    (@path $prefix:literal, $field:ident, $name:literal) => { concat!($prefix, ".", $name) };
+}
