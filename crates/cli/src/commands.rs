@@ -86,8 +86,7 @@ pub fn replay_and_write(
 ) -> Result<ReplayResult, Error> {
     let r = comtrade_io::replay_inputs(record, relay, channels, schemes)?;
     comtrade_io::write_replay_data(&r, out)?;
-    gfmswing_report::plot::write_figure(out, "rx", &replay_fig::replay_rx_figure(record, &r))
-        .map_err(gfmswing_report::ReportError::from)?;
+    gfmswing_report::plot::write_figure(out, "rx", &replay_fig::replay_rx_figure(record, &r))?;
     comtrade_io::write_replay_summary(&r, out)?;
     Ok(r)
 }

@@ -14,14 +14,26 @@ use gfmswing_study::StudyError;
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     #[error(transparent)]
-    Study(#[from] StudyError),
+    Study(Box<StudyError>),
     #[error(transparent)]
-    Store(#[from] StoreError),
+    Store(Box<StoreError>),
     #[error(transparent)]
-    Report(#[from] ReportError),
+    Report(Box<ReportError>),
     #[error(transparent)]
-    Config(#[from] gfmswing_params::ConfigError),
+    Config(Box<gfmswing_params::ConfigError>),
 }
+
+macro_rules! boxed_from {
+    ($($t:ty => $v:ident),*) => { $(
+        impl From<$t> for Error {
+            fn from(e: $t) -> Error {
+                Error::$v(Box::new(e))
+            }
+        }
+    )* };
+}
+
+boxed_from!(StudyError => Study, StoreError => Store, ReportError => Report, gfmswing_params::ConfigError => Config);
 
 impl Error {
     /// 2 for bad input, 1 for everything else.

@@ -103,8 +103,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Re-run the paper's Section V (every case in cases/paper, both fidelities, the margins)
-    /// and write a self-contained HTML report judging each of its claims.
+    /// Re-run the paper's Section V and write an HTML report judging each of its claims.
+    ///
+    /// Every case in cases/paper in both fidelities, the stability margins, one folder per run,
+    /// reproduction.json and a self-contained index.html.
     Reproduce {
         /// Output folder (index.html and one folder per case).
         #[arg(long, default_value = "out/report")]
@@ -140,7 +142,7 @@ enum Command {
         #[arg(long)]
         relay: Option<PathBuf>,
     },
-    /// Simulate one scenario, run the relay at bus B, write trace, events, summary and figures.
+    /// Simulate one scenario and run the relay at bus B: trace, events, summary, figures.
     Run {
         /// Scenario file (TOML); see docs/scenario-reference.md.
         scenario: PathBuf,
@@ -168,8 +170,10 @@ enum Command {
         )]
         schemes: Vec<SchemeArg>,
     },
-    /// Replay a COMTRADE record (1991/1999/2013; ASCII, BINARY, BINARY32, FLOAT32; .cfg or
-    /// .cff) through the relay's sampled front end and logic (docs/comtrade.md).
+    /// Replay a COMTRADE record through the relay's sampled front end and logic.
+    ///
+    /// Revisions 1991/1999/2013; ASCII, BINARY, BINARY32, FLOAT32; .cfg + .dat or .cff
+    /// (docs/comtrade.md).
     Replay {
         /// The record's .cfg (its .dat beside it) or .cff.
         record: PathBuf,
@@ -193,8 +197,9 @@ enum Command {
         )]
         schemes: Vec<SchemeArg>,
     },
-    /// Run a parameter sweep (docs/sweeps.md): every point in parallel, one row per point in
-    /// OUT/results.parquet and OUT/results.csv.
+    /// Run a parameter sweep, one row per point in results.parquet and results.csv.
+    ///
+    /// Every point in parallel; shards and resume (docs/sweeps.md).
     Sweep {
         /// Sweep file (TOML); see docs/sweep-reference.md.
         sweep: PathBuf,
@@ -223,7 +228,7 @@ enum Command {
         )]
         schemes: Vec<SchemeArg>,
     },
-    /// Join the outputs of the N `sweep --shard K/N` runs (the result equals an unsharded run's).
+    /// Join the N `sweep --shard K/N` folders into the results of an unsharded run.
     Merge {
         /// Shard output folders.
         #[arg(required = true)]
@@ -232,7 +237,7 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Heat map of sweep results over two fields, with a legend (writes FILE.svg and FILE.png).
+    /// Heat map of sweep results over two fields (FILE.svg and FILE.png).
     Map {
         /// results.parquet (or the sweep output folder holding it).
         results: PathBuf,
@@ -255,8 +260,10 @@ enum Command {
         #[arg(long)]
         title: Option<String>,
     },
-    /// Stability margin of one field by bisection: the largest value that stays stable
-    /// (or the smallest, if only the upper end is stable), assuming stability is monotone.
+    /// Stability margin of one field by bisection: the largest value that stays stable.
+    ///
+    /// Or the smallest, if only the upper end is stable; stability is assumed monotone in
+    /// the field.
     Margin {
         /// Scenario file (TOML).
         scenario: PathBuf,

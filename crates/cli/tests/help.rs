@@ -12,6 +12,7 @@ fn commands() -> Vec<(String, String)> {
         .skip_while(|l| !l.starts_with("Commands:"))
         .skip(1)
         .take_while(|l| l.starts_with("  "))
+        .filter(|l| !l.starts_with("   "))
         .filter_map(|l| {
             let l = l.trim();
             let (name, about) = l.split_once(' ')?;
@@ -42,6 +43,10 @@ fn every_subcommand_has_its_own_description() {
     }
     for (i, (n, about)) in cmds.iter().enumerate() {
         assert!(!about.is_empty(), "{n} has no description");
+        assert!(
+            about.len() <= 90,
+            "{n}: the one-line description is too long: {about}"
+        );
         for (m, other) in &cmds[i + 1..] {
             assert_ne!(about, other, "{n} and {m} share a description");
         }

@@ -8,6 +8,15 @@
 
 use crate::{Default as D, Resolved};
 
+/// `prefix.field`, or `field` at the top level.
+pub fn join(prefix: &str, field: &str) -> String {
+    if prefix.is_empty() {
+        field.to_string()
+    } else {
+        format!("{prefix}.{field}")
+    }
+}
+
 /// A field type a declaration can hold.
 pub trait FieldValue: Sized {
     /// The declaration's default for this value.
@@ -57,8 +66,45 @@ impl FieldValue for bool {
 /// ```
 ///
 /// A field whose path differs from its name is written `field = "path_name": …`.
+///
+/// `Struct at { … }` declares a struct used under several prefixes with different defaults
+/// (the relay's zones and blinders): it writes `declare_at(prefix, &defaults)` and
+/// `read_at(r, prefix, base)`, which fills the declared fields and takes the others from
+/// `base`.
 #[macro_export]
 macro_rules! declare {
+    (
+        $ty:ident at {
+            $( $field:ident : $kind:expr, $unit:literal, $doc:literal; )*
+        }
+    ) => {
+        impl $ty {
+            /// The declarations of this struct's fields under `prefix`, defaults from `d`.
+            pub fn declare_at(prefix: &str, d: &Self) -> ::std::vec::Vec<$crate::Param> {
+                ::std::vec![ $(
+                    $crate::Param::new(
+                        $crate::declare::join(prefix, stringify!($field)),
+                        $kind,
+                        $crate::FieldValue::declared(&d.$field),
+                        $unit,
+                        $doc,
+                    ),
+                )* ]
+            }
+
+            /// The declared fields' values under `prefix`; the other fields from `base`.
+            #[allow(clippy::needless_update)]
+            pub fn read_at(r: &$crate::Resolved, prefix: &str, base: Self) -> Self {
+                Self {
+                    $( $field: $crate::FieldValue::read(
+                        r,
+                        &$crate::declare::join(prefix, stringify!($field)),
+                    ), )*
+                    ..base
+                }
+            }
+        }
+    };
     (
         $ty:ident in $prefix:literal {
             $( $field:ident $(= $name:literal)? : $kind:expr, $unit:literal, $doc:literal; )*

@@ -13,7 +13,8 @@
 //! This crate knows nothing about power systems; `model` and `relay` declare their fields here
 //! so that both (and `relay` without depending on `model`) share one mechanism.
 
-mod declare;
+#[doc(hidden)]
+pub mod declare;
 mod error;
 mod resolve;
 mod schema;

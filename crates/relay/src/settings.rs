@@ -19,7 +19,50 @@ pub struct ZoneSettings {
     pub blocked_by_psb: bool,
 }
 
+gfmswing_params::declare! {
+    ZoneSettings at {
+        enabled: Kind::Bool, "-", "zone in service";
+        reach_pu: Kind::positive(100.0), "pu", "mho reach (circle diameter) along the characteristic angle; Table I: 80/120/200 % of Z_l";
+        angle_deg: Kind::float(0.0, 90.0), "deg", "mho characteristic (maximum torque) angle; Table I: the line angle";
+        delay_s: Kind::float(0.0, 100.0), "s", "zone time delay (TD1–TD3)";
+        blocked_by_psb: Kind::Bool, "-", "PSB blocks this zone (the paper blocks all three)";
+    }
+}
+
+gfmswing_params::declare! {
+    BlinderSettings at {
+        right_pu: Kind::float(-100.0, 100.0), "pu", "right blinder R-axis intercept (RGT)";
+        left_pu: Kind::float(-100.0, 100.0), "pu", "left blinder R-axis intercept (LFT)";
+        forward_pu: Kind::float(-100.0, 100.0), "pu", "forward reach (FWD)";
+        reverse_pu: Kind::float(-100.0, 100.0), "pu", "reverse reach (REV)";
+    }
+}
+
+impl BlinderSettings {
+    /// A Table I blinder: symmetric about the X axis (left = −right).
+    pub const fn table_one(right_pu: f64, forward_pu: f64, reverse_pu: f64) -> BlinderSettings {
+        BlinderSettings {
+            right_pu,
+            left_pu: -right_pu,
+            forward_pu,
+            reverse_pu,
+        }
+    }
+}
+
 impl ZoneSettings {
+    /// A Table I zone: in service, along the line angle, blocked by PSB.
+    pub const fn table_one(zone: ZoneId, reach_pu: f64, delay_s: f64) -> ZoneSettings {
+        ZoneSettings {
+            zone,
+            enabled: true,
+            reach_pu,
+            angle_deg: 84.29,
+            delay_s,
+            blocked_by_psb: true,
+        }
+    }
+
     pub fn characteristic(&self) -> Characteristic {
         Characteristic::mho(self.reach_pu, self.angle_deg)
     }
@@ -185,10 +228,11 @@ const ZONES: [(ZoneId, f64, f64); 3] = [
     (ZoneId::Z2, 0.72, 0.5),
     (ZoneId::Z3, 1.20, 1.0),
 ];
-const BLINDERS: [(&str, f64, f64, f64); 3] = [
-    ("outer", 0.84, 1.88, -0.56),
-    ("middle", 0.61, 1.57, -0.47),
-    ("inner", 0.25, 1.31, -0.39),
+/// Table I: the blinders' R-axis intercepts (left = −right), forward and reverse reaches.
+const BLINDERS: [(&str, BlinderSettings); 3] = [
+    ("outer", BlinderSettings::table_one(0.84, 1.88, -0.56)),
+    ("middle", BlinderSettings::table_one(0.61, 1.57, -0.47)),
+    ("inner", BlinderSettings::table_one(0.25, 1.31, -0.39)),
 ];
 
 /// The relay's fields, relative to its table (a scenario puts them under `relay.`).
@@ -201,41 +245,9 @@ pub fn params() -> Vec<Param> {
         "nominal frequency: sets the cycle for ΔT_PSB and the DFT window",
     )];
     for (zone, reach, delay) in ZONES {
-        let name = zone.table();
-        v.push(Param::new(
-            format!("{name}.enabled"),
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "zone in service",
-        ));
-        v.push(Param::new(
-            format!("{name}.reach_pu"),
-            Kind::positive(100.0),
-            D::Float(reach),
-            "pu",
-            "mho reach (circle diameter) along the characteristic angle; Table I: 80/120/200 % of Z_l",
-        ));
-        v.push(Param::new(
-            format!("{name}.angle_deg"),
-            Kind::float(0.0, 90.0),
-            D::Float(84.29),
-            "deg",
-            "mho characteristic (maximum torque) angle; Table I: the line angle",
-        ));
-        v.push(Param::new(
-            format!("{name}.delay_s"),
-            Kind::float(0.0, 100.0),
-            D::Float(delay),
-            "s",
-            "zone time delay (TD1–TD3)",
-        ));
-        v.push(Param::new(
-            format!("{name}.blocked_by_psb"),
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "PSB blocks this zone (the paper blocks all three)",
+        v.extend(ZoneSettings::declare_at(
+            zone.table(),
+            &ZoneSettings::table_one(zone, reach, delay),
         ));
     }
     v.push(Param::new(
@@ -257,35 +269,8 @@ pub fn params() -> Vec<Param> {
         "-",
         "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle",
     ));
-    for (name, r, f, b) in BLINDERS {
-        v.push(Param::new(
-            format!("blinders.{name}.right_pu"),
-            Kind::float(-100.0, 100.0),
-            D::Float(r),
-            "pu",
-            "right blinder R-axis intercept (RGT)",
-        ));
-        v.push(Param::new(
-            format!("blinders.{name}.left_pu"),
-            Kind::float(-100.0, 100.0),
-            D::Float(-r),
-            "pu",
-            "left blinder R-axis intercept (LFT)",
-        ));
-        v.push(Param::new(
-            format!("blinders.{name}.forward_pu"),
-            Kind::float(-100.0, 100.0),
-            D::Float(f),
-            "pu",
-            "forward reach (FWD)",
-        ));
-        v.push(Param::new(
-            format!("blinders.{name}.reverse_pu"),
-            Kind::float(-100.0, 100.0),
-            D::Float(b),
-            "pu",
-            "reverse reach (REV)",
-        ));
+    for (name, b) in BLINDERS {
+        v.extend(BlinderSettings::declare_at(&format!("blinders.{name}"), &b));
     }
     v.extend([
         Param::new(
@@ -429,23 +414,19 @@ impl RelaySettings {
         };
         let zones = ZONES
             .iter()
-            .map(|&(zone, ..)| (zone, zone.table()))
-            .map(|(zone, name)| ZoneSettings {
-                zone,
-                enabled: r.bool(&p(&format!("{name}.enabled"))),
-                reach_pu: r.f64(&p(&format!("{name}.reach_pu"))),
-                angle_deg: r.f64(&p(&format!("{name}.angle_deg"))),
-                delay_s: r.f64(&p(&format!("{name}.delay_s"))),
-                blocked_by_psb: r.bool(&p(&format!("{name}.blocked_by_psb"))),
+            .map(|&(zone, reach, delay)| {
+                ZoneSettings::read_at(
+                    r,
+                    &p(zone.table()),
+                    ZoneSettings::table_one(zone, reach, delay),
+                )
             })
             .collect();
-        let bl = |name: &str| BlinderSettings {
-            right_pu: r.f64(&p(&format!("blinders.{name}.right_pu"))),
-            left_pu: r.f64(&p(&format!("blinders.{name}.left_pu"))),
-            forward_pu: r.f64(&p(&format!("blinders.{name}.forward_pu"))),
-            reverse_pu: r.f64(&p(&format!("blinders.{name}.reverse_pu"))),
+        let bl = |k: usize| {
+            let (name, b) = BLINDERS[k];
+            BlinderSettings::read_at(r, &p(&format!("blinders.{name}")), b)
         };
-        let (outer, middle, inner) = (bl("outer"), bl("middle"), bl("inner"));
+        let (outer, middle, inner) = (bl(0), bl(1), bl(2));
         for (name, b) in [("outer", outer), ("middle", middle), ("inner", inner)] {
             if b.left_pu >= b.right_pu {
                 return Err(r.invalid(

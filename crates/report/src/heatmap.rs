@@ -44,14 +44,12 @@ pub enum MapError {
     FilterSyntax { arg: String },
     #[error("no results rows to draw (check --where)")]
     NoRows,
-    #[error("rows {a} and {b} both fall in the cell {x} = {xv}, {y} = {yv}; they differ in {differ}: keep one value with --where FIELD=VALUE")]
+    #[error("rows {a} and {b} both fall in the cell {cell}; they differ in {differ}: keep one value with --where FIELD=VALUE")]
     CellClash {
         a: usize,
         b: usize,
-        x: String,
-        xv: String,
-        y: String,
-        yv: String,
+        /// `x = value, y = value`.
+        cell: String,
         differ: String,
     },
     #[error("--out {}: give a file name ending in .svg or .png (both are written)", out.display())]
@@ -491,10 +489,7 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, MapError> {
                 return Err(MapError::CellClash {
                     a: prev,
                     b: r,
-                    x: req.x.clone(),
-                    xv: xs[ix].to_string(),
-                    y: req.y.clone(),
-                    yv: ys[iy].to_string(),
+                    cell: format!("{} = {}, {} = {}", req.x, xs[ix], req.y, ys[iy]),
                     differ: differ.join(", "),
                 });
             }

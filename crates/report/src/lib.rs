@@ -21,9 +21,9 @@ pub use heatmap::MapError;
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     #[error(transparent)]
-    Study(#[from] StudyError),
+    Study(Box<StudyError>),
     #[error(transparent)]
-    Store(#[from] StoreError),
+    Store(Box<StoreError>),
     #[error(transparent)]
     Map(#[from] MapError),
     #[error("{}: drawing failed: {source}", path.display())]
@@ -38,6 +38,18 @@ pub enum ReportError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]
 pub struct DrawError(pub String);
+
+impl From<StudyError> for ReportError {
+    fn from(e: StudyError) -> ReportError {
+        ReportError::Study(Box::new(e))
+    }
+}
+
+impl From<StoreError> for ReportError {
+    fn from(e: StoreError) -> ReportError {
+        ReportError::Store(Box::new(e))
+    }
+}
 
 impl ReportError {
     /// The process exit code a CLI should use: 2 for bad input, 1 otherwise.

@@ -56,16 +56,17 @@ pub enum ReplayError {
     },
     #[error("{file}: channel {position} missing")]
     MissingChannel { file: String, position: usize },
-    #[error("{file}: analog channel #{index} {id:?} ({target}) has unit {unit:?}, not a {quantity} unit this replay knows ({known}); set `{field}` in a channel map")]
+    #[error("{file}: analog channel #{index} {id:?} ({target}) has unit {unit:?}, not a {} unit this replay knows ({}); set `{}` in a channel map",
+        if *voltage { "voltage" } else { "current" },
+        if *voltage { "V, kV, MV, mV" } else { "A, kA, mA" },
+        if *voltage { "voltage_unit" } else { "current_unit" })]
     Unit {
         file: String,
         index: u32,
         id: String,
         target: &'static str,
         unit: String,
-        quantity: &'static str,
-        known: &'static str,
-        field: &'static str,
+        voltage: bool,
     },
     #[error("{file}: analog channel #{index} {id:?} cannot be converted to per unit (ratio {primary}:{secondary}, PS {ps})")]
     NotPerUnit {
@@ -592,17 +593,7 @@ pub fn map_channels(
             id: c.id.clone(),
             target,
             unit: unit.clone(),
-            quantity: if voltage { "voltage" } else { "current" },
-            known: if voltage {
-                "V, kV, MV, mV"
-            } else {
-                "A, kA, mA"
-            },
-            field: if voltage {
-                "voltage_unit"
-            } else {
-                "current_unit"
-            },
+            voltage,
         })?;
         let base = if voltage {
             map.bases.volts()

@@ -39,9 +39,9 @@ pub enum StoreError {
     #[error(transparent)]
     Comtrade(#[from] gfmswing_comtrade::ComtradeError),
     #[error(transparent)]
-    Replay(#[from] ReplayError),
+    Replay(Box<ReplayError>),
     #[error(transparent)]
-    Sweep(#[from] SweepDirError),
+    Sweep(Box<SweepDirError>),
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -60,6 +60,18 @@ pub enum StoreError {
         #[source]
         source: serde_json::Error,
     },
+}
+
+impl From<ReplayError> for StoreError {
+    fn from(e: ReplayError) -> StoreError {
+        StoreError::Replay(Box::new(e))
+    }
+}
+
+impl From<SweepDirError> for StoreError {
+    fn from(e: SweepDirError) -> StoreError {
+        StoreError::Sweep(Box::new(e))
+    }
 }
 
 impl StoreError {

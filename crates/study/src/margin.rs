@@ -41,7 +41,7 @@ pub enum MarginError {
     Field {
         field: String,
         #[source]
-        source: ConfigError,
+        source: Box<ConfigError>,
     },
     #[error("margin over `{field}`: need finite bounds with lo < hi (got lo = {lo}, hi = {hi})")]
     Bounds { field: String, lo: f64, hi: f64 },
@@ -215,7 +215,7 @@ pub fn margin_with(
 ) -> Result<MarginResult, StudyError> {
     let field_error = |source: ConfigError| MarginError::Field {
         field: field.to_string(),
-        source,
+        source: Box::new(source),
     };
     check_field(&base.resolved, field, &Origin::Override).map_err(field_error)?;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -324,7 +324,7 @@ pub fn default_bounds(
 ) -> Result<(f64, f64), StudyError> {
     check_field(&base.resolved, field, &Origin::Override).map_err(|source| MarginError::Field {
         field: field.to_string(),
-        source,
+        source: Box::new(source),
     })?;
     let p = field_param(&base.resolved, field).expect("checked above");
     let Kind::Float {
