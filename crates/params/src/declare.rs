@@ -34,6 +34,45 @@ impl FieldValue for f64 {
     }
 }
 
+impl FieldValue for Option<f64> {
+    /// `None`: the field is unset unless given.
+    fn declared(&self) -> D {
+        match self {
+            Some(x) => D::Float(*x),
+            None => D::Unset,
+        }
+    }
+    fn read(r: &Resolved, path: &str) -> Option<f64> {
+        r.opt_f64(path)
+    }
+}
+
+impl FieldValue for u32 {
+    fn declared(&self) -> D {
+        D::Int(i64::from(*self))
+    }
+    fn read(r: &Resolved, path: &str) -> u32 {
+        u32::try_from(r.int(path)).expect("range checked by the schema")
+    }
+}
+
+/// A field whose value is one of a fixed list of names (declared `Kind::Choice(T::NAMES)`).
+pub trait Choice: Copy + 'static {
+    /// Every name, as files spell them.
+    const NAMES: &'static [&'static str];
+    fn name(self) -> &'static str;
+    fn parse(s: &str) -> Option<Self>;
+}
+
+impl<T: Choice> FieldValue for T {
+    fn declared(&self) -> D {
+        D::Text(self.name())
+    }
+    fn read(r: &Resolved, path: &str) -> T {
+        T::parse(r.text(path)).expect("choice checked by the schema")
+    }
+}
+
 impl FieldValue for bool {
     fn declared(&self) -> D {
         D::Bool(*self)
@@ -75,7 +114,7 @@ impl FieldValue for bool {
 macro_rules! declare {
     (
         $ty:ident at {
-            $( $field:ident : $kind:expr, $unit:literal, $doc:literal; )*
+            $( $field:ident $(= $name:literal)? : $kind:expr, $unit:literal, $doc:literal; )*
         }
     ) => {
         impl $ty {
@@ -83,7 +122,7 @@ macro_rules! declare {
             pub fn declare_at(prefix: &str, d: &Self) -> ::std::vec::Vec<$crate::Param> {
                 ::std::vec![ $(
                     $crate::Param::new(
-                        $crate::declare::join(prefix, stringify!($field)),
+                        $crate::declare::join(prefix, $crate::declare!(@name $field $(, $name)?)),
                         $kind,
                         $crate::FieldValue::declared(&d.$field),
                         $unit,
@@ -98,7 +137,7 @@ macro_rules! declare {
                 Self {
                     $( $field: $crate::FieldValue::read(
                         r,
-                        &$crate::declare::join(prefix, stringify!($field)),
+                        &$crate::declare::join(prefix, $crate::declare!(@name $field $(, $name)?)),
                     ), )*
                     ..base
                 }
@@ -136,6 +175,8 @@ macro_rules! declare {
             }
         }
     };
+    (@name $field:ident) => { stringify!($field) };
+    (@name $field:ident, $name:literal) => { $name };
     (@path $prefix:literal, $field:ident) => { concat!($prefix, ".", stringify!($field)) };
     (@path $prefix:literal, $field:ident, $name:literal) => { concat!($prefix, ".", $name) };
 }

@@ -19,7 +19,7 @@ mod error;
 mod resolve;
 mod schema;
 
-pub use declare::FieldValue;
+pub use declare::{Choice, FieldValue};
 pub use error::{ConfigError, Origin};
 pub use resolve::{parse_override, RawValue, Resolved, Value};
 pub use schema::{ArraySpec, Default, Kind, Param, Schema, Variant};
