@@ -9,6 +9,8 @@ use gfmswing_study::scenario::{parse_sets, Scenario};
 use gfmswing_study::{heatmap as study_map, margin as study_margin, sweep as study_sweep};
 use gfmswing_study::{run as study_run, theory_report, StudyError};
 
+mod plan;
+
 #[derive(Parser)]
 #[command(
     name = "gfmswing",
@@ -110,8 +112,13 @@ enum Command {
         /// Sweep file (TOML); see docs/sweep-reference.md.
         sweep: PathBuf,
         /// Output folder.
-        #[arg(long)]
-        out: PathBuf,
+        #[arg(long, required_unless_present = "plan")]
+        out: Option<PathBuf>,
+        /// Run nothing: print the point count, an estimated run time per shard (a few sample
+        /// points timed) and a Slurm array script for N shards (docs/slurm/sweep-array.sbatch).
+        #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "schemes"],
+              value_parser = clap::value_parser!(u32).range(1..))]
+        plan: Option<u32>,
         /// Run only the K-th of N deterministic slices (a Slurm array task, a Kubernetes
         /// indexed-job pod); join the N outputs with `gfmswing merge`.
         #[arg(long, value_name = "K/N")]
@@ -355,13 +362,21 @@ fn run(cli: Cli) -> Result<(), StudyError> {
         Command::Sweep {
             sweep,
             out,
+            threads,
+            plan: Some(n),
+            ..
+        } => plan::print_plan(&sweep, n as usize, out.as_deref(), threads),
+        Command::Sweep {
+            sweep,
+            out,
             shard,
             resume,
             threads,
             schemes,
+            plan: None,
         } => cmd_sweep(
             &sweep,
-            &out,
+            &out.unwrap_or_default(), // clap requires --out without --plan
             shard.as_deref(),
             resume,
             threads,
