@@ -2,6 +2,28 @@
 
 use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Variant};
 
+/// The field and kind names of `[[events]]` elements, each written once: the declarations
+/// ([`Event::variants`]) and the reading ([`Event::from_resolved`]) both use these.
+mod names {
+    pub const KIND: &str = "kind";
+    pub const T_S: &str = "t_s";
+    pub const JUMP_RAD: &str = "jump_rad";
+    pub const DURATION_S: &str = "duration_s";
+    pub const LOCATION: &str = "location";
+    pub const LINE: &str = "line";
+    pub const PCC: &str = "pcc";
+    pub const M: &str = "m";
+    pub const R_F_PU: &str = "r_f_pu";
+    pub const DP_PU: &str = "dp_pu";
+    pub const DV_PU: &str = "dv_pu";
+    pub const PHASE_JUMP: &str = "phase_jump";
+    pub const FAULT: &str = "fault";
+    pub const P0_STEP: &str = "p0_step";
+    pub const P0_PULSE: &str = "p0_pulse";
+    pub const GRID_VOLTAGE_STEP: &str = "grid_voltage_step";
+}
+use names::*;
+
 /// Where a three-phase fault is applied.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultSite {
@@ -55,13 +77,8 @@ pub struct Conditions {
 
 impl Event {
     /// Kinds as written in scenario files.
-    pub const KINDS: &'static [&'static str] = &[
-        "phase_jump",
-        "fault",
-        "p0_step",
-        "p0_pulse",
-        "grid_voltage_step",
-    ];
+    pub const KINDS: &'static [&'static str] =
+        &[PHASE_JUMP, FAULT, P0_STEP, P0_PULSE, GRID_VOLTAGE_STEP];
 
     pub fn t_s(&self) -> f64 {
         match *self {
@@ -98,7 +115,7 @@ impl Event {
     pub fn variants() -> Vec<Variant> {
         let t = || {
             Param::new(
-                "t_s",
+                T_S,
                 Kind::float(0.0, 1e5),
                 D::Required,
                 "s",
@@ -107,12 +124,12 @@ impl Event {
         };
         vec![
             Variant {
-                name: "phase_jump",
+                name: PHASE_JUMP,
                 doc: "Grid phase jump: δ rises by −jump_rad.",
                 params: vec![
                     t(),
                     Param::new(
-                        "jump_rad",
+                        JUMP_RAD,
                         Kind::float(-6.3, 6.3),
                         D::Required,
                         "rad",
@@ -121,33 +138,33 @@ impl Event {
                 ],
             },
             Variant {
-                name: "fault",
+                name: FAULT,
                 doc: "Three-phase fault on line BC, cleared without tripping the line.",
                 params: vec![
                     t(),
                     Param::new(
-                        "duration_s",
+                        DURATION_S,
                         Kind::positive(100.0),
                         D::Required,
                         "s",
                         "time until clearing",
                     ),
                     Param::new(
-                        "location",
-                        Kind::Choice(&["line", "pcc"]),
-                        D::Text("line"),
+                        LOCATION,
+                        Kind::Choice(&[LINE, PCC]),
+                        D::Text(LINE),
                         "-",
                         "on line BC (at m), or at the PCC (the inverter's terminals)",
                     ),
                     Param::new(
-                        "m",
+                        M,
                         Kind::float(0.0, 1.0),
                         D::Float(0.5),
                         "-",
                         "fault location as a fraction of BC from bus B (location = line)",
                     ),
                     Param::new(
-                        "r_f_pu",
+                        R_F_PU,
                         Kind::float(0.0, 100.0),
                         D::Float(0.0),
                         "pu",
@@ -156,12 +173,12 @@ impl Event {
                 ],
             },
             Variant {
-                name: "p0_step",
+                name: P0_STEP,
                 doc: "Permanent step of the APCL set-point P0.",
                 params: vec![
                     t(),
                     Param::new(
-                        "dp_pu",
+                        DP_PU,
                         Kind::float(-3.0, 3.0),
                         D::Required,
                         "pu",
@@ -170,19 +187,19 @@ impl Event {
                 ],
             },
             Variant {
-                name: "p0_pulse",
+                name: P0_PULSE,
                 doc: "Step of P0 removed after duration_s.",
                 params: vec![
                     t(),
                     Param::new(
-                        "dp_pu",
+                        DP_PU,
                         Kind::float(-3.0, 3.0),
                         D::Required,
                         "pu",
                         "size of the step",
                     ),
                     Param::new(
-                        "duration_s",
+                        DURATION_S,
                         Kind::positive(1e4),
                         D::Required,
                         "s",
@@ -191,12 +208,12 @@ impl Event {
                 ],
             },
             Variant {
-                name: "grid_voltage_step",
+                name: GRID_VOLTAGE_STEP,
                 doc: "Permanent step of the grid EMF magnitude |V_g|.",
                 params: vec![
                     t(),
                     Param::new(
-                        "dv_pu",
+                        DV_PU,
                         Kind::float(-0.99, 1.0),
                         D::Required,
                         "pu",
@@ -209,37 +226,37 @@ impl Event {
 
     /// Build from a resolved `[[events]]` element.
     pub fn from_resolved(r: &Resolved) -> Result<Event, ConfigError> {
-        let t_s = r.f64("t_s");
-        Ok(match r.text("kind") {
-            "phase_jump" => Event::PhaseJump {
+        let t_s = r.f64(T_S);
+        Ok(match r.text(KIND) {
+            PHASE_JUMP => Event::PhaseJump {
                 t_s,
-                jump_rad: r.f64("jump_rad"),
+                jump_rad: r.f64(JUMP_RAD),
             },
-            "fault" => Event::Fault {
+            FAULT => Event::Fault {
                 t_s,
-                duration_s: r.f64("duration_s"),
-                site: match r.text("location") {
-                    "pcc" => FaultSite::Pcc,
-                    _ => FaultSite::Line { m: r.f64("m") },
+                duration_s: r.f64(DURATION_S),
+                site: match r.text(LOCATION) {
+                    PCC => FaultSite::Pcc,
+                    _ => FaultSite::Line { m: r.f64(M) },
                 },
-                r_f_pu: r.f64("r_f_pu"),
+                r_f_pu: r.f64(R_F_PU),
             },
-            "p0_step" => Event::P0Step {
+            P0_STEP => Event::P0Step {
                 t_s,
-                dp_pu: r.f64("dp_pu"),
+                dp_pu: r.f64(DP_PU),
             },
-            "p0_pulse" => Event::P0Pulse {
+            P0_PULSE => Event::P0Pulse {
                 t_s,
-                dp_pu: r.f64("dp_pu"),
-                duration_s: r.f64("duration_s"),
+                dp_pu: r.f64(DP_PU),
+                duration_s: r.f64(DURATION_S),
             },
-            "grid_voltage_step" => Event::GridVoltageStep {
+            GRID_VOLTAGE_STEP => Event::GridVoltageStep {
                 t_s,
-                dv_pu: r.f64("dv_pu"),
+                dv_pu: r.f64(DV_PU),
             },
             other => {
                 return Err(r.invalid(
-                    "kind",
+                    KIND,
                     format!("unknown event kind `{other}`"),
                     Event::KINDS.join(", "),
                 ))

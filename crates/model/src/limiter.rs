@@ -116,6 +116,16 @@ impl LimiterKind {
     }
 }
 
+impl gfmswing_params::Choice for LimiterKind {
+    const NAMES: &'static [&'static str] = LimiterKind::NAMES;
+    fn name(self) -> &'static str {
+        LimiterKind::name(self)
+    }
+    fn parse(s: &str) -> Option<LimiterKind> {
+        LimiterKind::parse(s)
+    }
+}
+
 /// What drives the swing: a GFM inverter under a current limiter, or the classical
 /// synchronous generator of the paper's baseline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -22,6 +22,19 @@ pub enum LineReading {
     AsPrinted,
 }
 
+impl gfmswing_params::Choice for LineReading {
+    const NAMES: &'static [&'static str] = LineReading::NAMES;
+    fn name(self) -> &'static str {
+        LineReading::name(self)
+    }
+    fn parse(s: &str) -> Option<LineReading> {
+        LineReading::NAMES
+            .iter()
+            .position(|n| *n == s)
+            .map(|k| [LineReading::ZoneConsistent, LineReading::AsPrinted][k])
+    }
+}
+
 impl LineReading {
     pub const NAMES: &'static [&'static str] = &["zone_consistent", "as_printed"];
     pub fn name(self) -> &'static str {

@@ -1,6 +1,6 @@
 //! The whole system (network, source, limiter, controls) and its declared settings.
 
-use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
+use gfmswing_params::{ConfigError, Kind, Param, Resolved, Schema};
 use num_complex::Complex64;
 
 use crate::apcl::{Apcl, ClassicalSg};
@@ -311,39 +311,160 @@ impl LimiterSettings {
     }
 }
 
-/// The system's fields (tables `system`, `limiter`, `controls`, `source`).
+/// The `system` table as written (Table I by default; unset impedances follow `line_reading`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SystemTable {
+    pub line_reading: LineReading,
+    pub z_tr_pu: f64,
+    pub z_tr_angle_deg: f64,
+    pub z_line_pu: Option<f64>,
+    pub z_line_angle_deg: f64,
+    pub z_grid_pu: Option<f64>,
+    pub z_grid_angle_deg: f64,
+    pub v_grid_pu: f64,
+    pub e_ref_pu: f64,
+    pub f_nominal_hz: f64,
+}
+
+impl Default for SystemTable {
+    fn default() -> Self {
+        SystemTable {
+            line_reading: LineReading::ZoneConsistent,
+            z_tr_pu: 0.16,
+            z_tr_angle_deg: 88.57,
+            z_line_pu: None,
+            z_line_angle_deg: 84.29,
+            z_grid_pu: None,
+            z_grid_angle_deg: 84.29,
+            v_grid_pu: 1.0,
+            e_ref_pu: 1.0,
+            f_nominal_hz: 50.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    SystemTable in "system" {
+        line_reading: Kind::Choice(LineReading::NAMES), "-",
+            "Table I ambiguity: zone_consistent (Z_l = 0.6, Z_g = 0.3) or as_printed (Z_l = 0.3, Z_g = 0.6)";
+        z_tr_pu: Kind::positive(100.0), "pu", "transformer impedance magnitude |Z_tr|";
+        z_tr_angle_deg: Kind::float(0.0, 90.0), "deg", "transformer impedance angle";
+        z_line_pu: Kind::positive(100.0), "pu", "line BC impedance magnitude |Z_l| (unset: from line_reading)";
+        z_line_angle_deg: Kind::float(0.0, 90.0), "deg", "line BC impedance angle";
+        z_grid_pu: Kind::positive(100.0), "pu", "grid Thevenin impedance magnitude |Z_g| (unset: from line_reading)";
+        z_grid_angle_deg: Kind::float(0.0, 90.0), "deg", "grid Thevenin impedance angle";
+        v_grid_pu: Kind::positive(2.0), "pu", "grid EMF magnitude |V_g|";
+        e_ref_pu: Kind::positive(2.0), "pu", "GFM voltage set-point |E_ref| (reactive loop neglected)";
+        f_nominal_hz: Kind::float(10.0, 1000.0), "Hz", "nominal frequency f_n";
+    }
+}
+
+/// The `limiter` table as written (Table I by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LimiterTable {
+    pub kind: LimiterKind,
+    pub i_th_pu: f64,
+    pub i_max_pu: f64,
+    pub alpha_vi: Option<f64>,
+    pub variable_delta_v_pu: Option<f64>,
+    pub adaptive_kp: f64,
+    pub adaptive_ki: f64,
+    pub adaptive_dv_max_pu: f64,
+    pub hybrid_i_sat_pu: Option<f64>,
+}
+
+impl Default for LimiterTable {
+    fn default() -> Self {
+        LimiterTable {
+            kind: LimiterKind::Variable,
+            i_th_pu: 1.0,
+            i_max_pu: 1.2,
+            alpha_vi: None,
+            variable_delta_v_pu: None,
+            adaptive_kp: 0.2,
+            adaptive_ki: 40.0,
+            adaptive_dv_max_pu: 1.0,
+            hybrid_i_sat_pu: None,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    LimiterTable in "limiter" {
+        kind: Kind::Choice(LimiterKind::NAMES), "-", "current-limiting strategy";
+        i_th_pu: Kind::positive(10.0), "pu", "I_th: VI activation threshold";
+        i_max_pu: Kind::positive(10.0), "pu", "I_max: current limit (must exceed I_th)";
+        alpha_vi: Kind::float(0.0, 1000.0), "-", "α_VI = X_VI/R_VI (unset: tan φ, the angle of Z_Σ)";
+        variable_delta_v_pu = "variable.delta_v_pu": Kind::positive(10.0), "pu", "variable VI: ΔV in eq. 7 (unset: |E_ref|, eq. 8)";
+        adaptive_kp = "adaptive.kp": Kind::float(0.0, 100.0), "pu/pu", "adaptive VI: proportional gain of the ΔV PI";
+        adaptive_ki = "adaptive.ki": Kind::positive(1e5), "pu/(pu·s)", "adaptive VI: integral gain of the ΔV PI";
+        adaptive_dv_max_pu = "adaptive.dv_max_pu": Kind::positive(10.0), "pu", "adaptive VI: clamp of ΔV and of the integrator, [0, dv_max]";
+        hybrid_i_sat_pu = "hybrid.i_sat_pu": Kind::positive(10.0), "pu",
+            "hybrid: I_sat of the circular current-reference saturation behind the variable VI (unset: I_max; must exceed I_th)";
+    }
+}
+
+/// What drives the swing (`source.kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceKind {
+    Gfm,
+    Sg,
+}
+
+impl gfmswing_params::Choice for SourceKind {
+    const NAMES: &'static [&'static str] = &["gfm", "sg"];
+    fn name(self) -> &'static str {
+        match self {
+            SourceKind::Gfm => "gfm",
+            SourceKind::Sg => "sg",
+        }
+    }
+    fn parse(s: &str) -> Option<SourceKind> {
+        match s {
+            "gfm" => Some(SourceKind::Gfm),
+            "sg" => Some(SourceKind::Sg),
+            _ => None,
+        }
+    }
+}
+
+/// The `source` table as written.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SourceTable {
+    pub kind: SourceKind,
+    pub sg_x_d_prime_pu: f64,
+    pub sg_h_s: Option<f64>,
+    pub sg_d_pu: Option<f64>,
+}
+
+impl Default for SourceTable {
+    fn default() -> Self {
+        SourceTable {
+            kind: SourceKind::Gfm,
+            sg_x_d_prime_pu: 0.0,
+            sg_h_s: None,
+            sg_d_pu: None,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    SourceTable in "source" {
+        kind: Kind::Choice(<SourceKind as gfmswing_params::Choice>::NAMES), "-", "gfm inverter, or classical synchronous generator baseline";
+        sg_x_d_prime_pu = "sg.x_d_prime_pu": Kind::float(0.0, 10.0), "pu",
+            "SG transient reactance X′_d in series with Z_tr (0: E′ at the PCC, as the paper's Fig. 5 compares)";
+        sg_h_s = "sg.h_s": Kind::positive(1000.0), "s", "SG inertia H (unset: controls.h_s)";
+        sg_d_pu = "sg.d_pu": Kind::float(0.0, 1e4), "pu", "SG damping D (unset: 1/controls.d_p)";
+    }
+}
+
+/// The system's fields (tables `system`, `limiter`, `controls`, `source`), each declared
+/// beside the struct it fills.
 pub fn params() -> Vec<Param> {
-    let mut v = vec![
-        Param::new("system.line_reading", Kind::Choice(LineReading::NAMES), D::Text("zone_consistent"), "-",
-            "Table I ambiguity: zone_consistent (Z_l = 0.6, Z_g = 0.3) or as_printed (Z_l = 0.3, Z_g = 0.6)"),
-        Param::new("system.z_tr_pu", Kind::positive(100.0), D::Float(0.16), "pu", "transformer impedance magnitude |Z_tr|"),
-        Param::new("system.z_tr_angle_deg", Kind::float(0.0, 90.0), D::Float(88.57), "deg", "transformer impedance angle"),
-        Param::new("system.z_line_pu", Kind::positive(100.0), D::Unset, "pu", "line BC impedance magnitude |Z_l| (unset: from line_reading)"),
-        Param::new("system.z_line_angle_deg", Kind::float(0.0, 90.0), D::Float(84.29), "deg", "line BC impedance angle"),
-        Param::new("system.z_grid_pu", Kind::positive(100.0), D::Unset, "pu", "grid Thevenin impedance magnitude |Z_g| (unset: from line_reading)"),
-        Param::new("system.z_grid_angle_deg", Kind::float(0.0, 90.0), D::Float(84.29), "deg", "grid Thevenin impedance angle"),
-        Param::new("system.v_grid_pu", Kind::positive(2.0), D::Float(1.0), "pu", "grid EMF magnitude |V_g|"),
-        Param::new("system.e_ref_pu", Kind::positive(2.0), D::Float(1.0), "pu", "GFM voltage set-point |E_ref| (reactive loop neglected)"),
-        Param::new("system.f_nominal_hz", Kind::float(10.0, 1000.0), D::Float(50.0), "Hz", "nominal frequency f_n"),
-        Param::new("limiter.kind", Kind::Choice(LimiterKind::NAMES), D::Text("variable"), "-", "current-limiting strategy"),
-        Param::new("limiter.i_th_pu", Kind::positive(10.0), D::Float(1.0), "pu", "I_th: VI activation threshold"),
-        Param::new("limiter.i_max_pu", Kind::positive(10.0), D::Float(1.2), "pu", "I_max: current limit (must exceed I_th)"),
-        Param::new("limiter.alpha_vi", Kind::float(0.0, 1000.0), D::Unset, "-", "α_VI = X_VI/R_VI (unset: tan φ, the angle of Z_Σ)"),
-        Param::new("limiter.variable.delta_v_pu", Kind::positive(10.0), D::Unset, "pu", "variable VI: ΔV in eq. 7 (unset: |E_ref|, eq. 8)"),
-        Param::new("limiter.adaptive.kp", Kind::float(0.0, 100.0), D::Float(0.2), "pu/pu", "adaptive VI: proportional gain of the ΔV PI"),
-        Param::new("limiter.adaptive.ki", Kind::positive(1e5), D::Float(40.0), "pu/(pu·s)", "adaptive VI: integral gain of the ΔV PI"),
-        Param::new("limiter.adaptive.dv_max_pu", Kind::positive(10.0), D::Float(1.0), "pu", "adaptive VI: clamp of ΔV and of the integrator, [0, dv_max]"),
-        Param::new("limiter.hybrid.i_sat_pu", Kind::positive(10.0), D::Unset, "pu",
-            "hybrid: I_sat of the circular current-reference saturation behind the variable VI (unset: I_max; must exceed I_th)"),
-    ];
+    let mut v = SystemTable::params();
+    v.extend(LimiterTable::params());
     v.extend(Apcl::params());
-    v.extend([
-        Param::new("source.kind", Kind::Choice(&["gfm", "sg"]), D::Text("gfm"), "-", "gfm inverter, or classical synchronous generator baseline"),
-        Param::new("source.sg.x_d_prime_pu", Kind::float(0.0, 10.0), D::Float(0.0), "pu",
-            "SG transient reactance X′_d in series with Z_tr (0: E′ at the PCC, as the paper's Fig. 5 compares)"),
-        Param::new("source.sg.h_s", Kind::positive(1000.0), D::Unset, "s", "SG inertia H (unset: controls.h_s)"),
-        Param::new("source.sg.d_pu", Kind::float(0.0, 1e4), D::Unset, "pu", "SG damping D (unset: 1/controls.d_p)"),
-    ]);
+    v.extend(SourceTable::params());
     v
 }
 
@@ -357,42 +478,41 @@ pub fn schema() -> Schema {
 impl System {
     /// Build from resolved values; cross-field rules are checked here (I_max > I_th).
     pub fn from_resolved(r: &Resolved) -> Result<System, ConfigError> {
-        let reading = match r.text("system.line_reading") {
-            "as_printed" => LineReading::AsPrinted,
-            _ => LineReading::ZoneConsistent,
-        };
+        let st = SystemTable::from_resolved(r);
+        let reading = st.line_reading;
         let t1 = Network::table_one(reading);
         let network = Network {
-            z_tr: polar_deg(r.f64("system.z_tr_pu"), r.f64("system.z_tr_angle_deg")),
+            z_tr: polar_deg(st.z_tr_pu, st.z_tr_angle_deg),
             z_line: polar_deg(
-                r.opt_f64("system.z_line_pu").unwrap_or(t1.z_line.norm()),
-                r.f64("system.z_line_angle_deg"),
+                st.z_line_pu.unwrap_or(t1.z_line.norm()),
+                st.z_line_angle_deg,
             ),
             z_grid: polar_deg(
-                r.opt_f64("system.z_grid_pu").unwrap_or(t1.z_grid.norm()),
-                r.f64("system.z_grid_angle_deg"),
+                st.z_grid_pu.unwrap_or(t1.z_grid.norm()),
+                st.z_grid_angle_deg,
             ),
-            v_grid: r.f64("system.v_grid_pu"),
+            v_grid: st.v_grid_pu,
         };
         let ls = limiter_settings(r)?;
-        let e_ref_pu = r.f64("system.e_ref_pu");
-        let kind = LimiterKind::parse(r.text("limiter.kind")).expect("kind checked by schema");
+        let e_ref_pu = st.e_ref_pu;
+        let kind = LimiterTable::from_resolved(r).kind;
         let limiter = ls.build(kind, network.z_sigma(), e_ref_pu);
         let apcl = Apcl::from_resolved(r);
-        let source = match r.text("source.kind") {
-            "sg" => Source::Sg(ClassicalSg {
-                h_s: r.opt_f64("source.sg.h_s").unwrap_or(apcl.h_s),
-                d_pu: r.opt_f64("source.sg.d_pu").unwrap_or(1.0 / apcl.d_p),
+        let src = SourceTable::from_resolved(r);
+        let source = match src.kind {
+            SourceKind::Sg => Source::Sg(ClassicalSg {
+                h_s: src.sg_h_s.unwrap_or(apcl.h_s),
+                d_pu: src.sg_d_pu.unwrap_or(1.0 / apcl.d_p),
                 pm_pu: apcl.p0_pu,
-                x_d_prime_pu: r.f64("source.sg.x_d_prime_pu"),
+                x_d_prime_pu: src.sg_x_d_prime_pu,
             }),
-            _ => Source::Gfm { apcl, limiter },
+            SourceKind::Gfm => Source::Gfm { apcl, limiter },
         };
         Ok(System {
             network,
             reading,
             e_ref_pu,
-            f_nominal_hz: r.f64("system.f_nominal_hz"),
+            f_nominal_hz: st.f_nominal_hz,
             source,
             apcl,
             limiter,
@@ -402,8 +522,8 @@ impl System {
 
 /// The limiter table, with `I_max > I_th` and `I_sat > I_th` enforced.
 pub fn limiter_settings(r: &Resolved) -> Result<LimiterSettings, ConfigError> {
-    let i_th = r.f64("limiter.i_th_pu");
-    let i_max = r.f64("limiter.i_max_pu");
+    let t = LimiterTable::from_resolved(r);
+    let (i_th, i_max) = (t.i_th_pu, t.i_max_pu);
     if i_max <= i_th {
         return Err(r.invalid(
             "limiter.i_max_pu",
@@ -411,8 +531,7 @@ pub fn limiter_settings(r: &Resolved) -> Result<LimiterSettings, ConfigError> {
             format!("({i_th}, 10] pu"),
         ));
     }
-    let hybrid_i_sat = r.opt_f64("limiter.hybrid.i_sat_pu");
-    if let Some(i_sat) = hybrid_i_sat {
+    if let Some(i_sat) = t.hybrid_i_sat_pu {
         if i_sat <= i_th {
             return Err(r.invalid(
                 "limiter.hybrid.i_sat_pu",
@@ -422,15 +541,15 @@ pub fn limiter_settings(r: &Resolved) -> Result<LimiterSettings, ConfigError> {
         }
     }
     Ok(LimiterSettings {
-        hybrid_i_sat,
+        hybrid_i_sat: t.hybrid_i_sat_pu,
         i_th,
         i_max,
-        alpha: r.opt_f64("limiter.alpha_vi"),
-        variable_dv: r.opt_f64("limiter.variable.delta_v_pu"),
+        alpha: t.alpha_vi,
+        variable_dv: t.variable_delta_v_pu,
         pi: AdaptivePi {
-            kp: r.f64("limiter.adaptive.kp"),
-            ki: r.f64("limiter.adaptive.ki"),
-            dv_max: r.f64("limiter.adaptive.dv_max_pu"),
+            kp: t.adaptive_kp,
+            ki: t.adaptive_ki,
+            dv_max: t.adaptive_dv_max_pu,
         },
     })
 }

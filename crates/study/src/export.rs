@@ -2,10 +2,118 @@
 //! validated here with the rest of the scenario; `gfmswing-store` writes the record.
 
 use gfmswing_comtrade::DataFormat;
-use gfmswing_params::{ConfigError, Resolved};
+use gfmswing_params::{Choice, ConfigError, Default as D, Kind, Param, Resolved};
 
 /// `outputs.comtrade_format` values.
 pub const FORMATS: &[&str] = &["ascii", "binary", "binary32", "float32"];
+
+/// A COMTRADE data file type, by its `outputs.comtrade_format` name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ExportFormat(pub DataFormat);
+
+impl Choice for ExportFormat {
+    const NAMES: &'static [&'static str] = FORMATS;
+    fn name(self) -> &'static str {
+        match self.0 {
+            DataFormat::Ascii => "ascii",
+            DataFormat::Binary => "binary",
+            DataFormat::Binary32 => "binary32",
+            DataFormat::Float32 => "float32",
+        }
+    }
+    fn parse(s: &str) -> Option<ExportFormat> {
+        Some(ExportFormat(match s {
+            "ascii" => DataFormat::Ascii,
+            "binary" => DataFormat::Binary,
+            "binary32" => DataFormat::Binary32,
+            "float32" => DataFormat::Float32,
+            _ => return None,
+        }))
+    }
+}
+
+/// The export switches in the `outputs` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ExportSwitch {
+    comtrade: bool,
+    comtrade_format: ExportFormat,
+    comtrade_rate_hz: f64,
+}
+
+impl Default for ExportSwitch {
+    fn default() -> Self {
+        ExportSwitch {
+            comtrade: false,
+            comtrade_format: ExportFormat(DataFormat::Binary32),
+            comtrade_rate_hz: 4800.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ExportSwitch at {
+        comtrade: Kind::Bool, "-",
+            "write comtrade.cfg + comtrade.dat (IEEE C37.111-2013): bus-B voltages and currents in primary values and the relay's digital channels (docs/comtrade.md)";
+        comtrade_format: Kind::Choice(FORMATS), "-", "COMTRADE data file type";
+        comtrade_rate_hz: Kind::float(100.0, 100_000.0), "Hz",
+            "COMTRADE sampling rate: a whole number of samples per cycle of system.f_nominal_hz (4800 Hz suits 50 and 60 Hz)";
+    }
+}
+
+/// The numeric fields of the `comtrade` table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ComtradeTable {
+    base_kv: f64,
+    base_mva: f64,
+    vt_ratio: f64,
+    ct_ratio: f64,
+}
+
+impl Default for ComtradeTable {
+    fn default() -> Self {
+        ComtradeTable {
+            base_kv: 400.0,
+            base_mva: 100.0,
+            vt_ratio: 4000.0,
+            ct_ratio: 2000.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ComtradeTable in "comtrade" {
+        base_kv: Kind::positive(2000.0), "kV", "base voltage (line-to-line RMS) that 1 pu stands for in the COMTRADE export";
+        base_mva: Kind::positive(1e5), "MVA", "base power (three-phase); base current = S/(√3·V)";
+        vt_ratio: Kind::positive(1e7), "-", "VT ratio, primary/secondary volts (written as primary = ratio, secondary = 1)";
+        ct_ratio: Kind::positive(1e6), "-", "CT ratio, primary/secondary amperes (written as primary = ratio, secondary = 1)";
+    }
+}
+
+const STATION_NAME: &str = "comtrade.station_name";
+const DEVICE_ID: &str = "comtrade.device_id";
+
+/// The export's fields: `outputs.comtrade*` and the `comtrade` table.
+pub fn params() -> Vec<Param> {
+    let mut v = ExportSwitch::declare_at("outputs", &ExportSwitch::default());
+    v.extend(ComtradeTable::params());
+    v.extend([
+        Param::new(
+            STATION_NAME,
+            Kind::Text,
+            D::Unset,
+            "-",
+            "station_name of the record (default: the scenario name); no commas, at most 64 characters",
+        ),
+        Param::new(
+            DEVICE_ID,
+            Kind::Text,
+            D::Text("gfmswing"),
+            "-",
+            "rec_dev_id of the record; no commas, at most 64 characters",
+        ),
+    ]);
+    v
+}
 
 /// Per-unit bases of the primary values: `1 pu` voltage is the phase-to-neutral RMS voltage
 /// `V_base/√3`, `1 pu` current is `S_base/(√3·V_base)`.
@@ -40,15 +148,6 @@ pub struct ExportSettings {
     pub device_id: String,
 }
 
-fn format_of(name: &str) -> DataFormat {
-    match name {
-        "ascii" => DataFormat::Ascii,
-        "binary" => DataFormat::Binary,
-        "float32" => DataFormat::Float32,
-        _ => DataFormat::Binary32,
-    }
-}
-
 /// A text field of the `.cfg`: commas and line breaks are not allowed, 64 characters at most.
 fn check_name(r: &Resolved, path: &str, s: &str) -> Result<(), ConfigError> {
     if s.contains([',', '\r', '\n']) || s.chars().count() > 64 {
@@ -70,10 +169,11 @@ impl ExportSettings {
         f_nominal_hz: f64,
         scenario_name: &str,
     ) -> Result<Option<ExportSettings>, ConfigError> {
-        if !r.bool("outputs.comtrade") {
+        let sw = ExportSwitch::read_at(r, "outputs", ExportSwitch::default());
+        if !sw.comtrade {
             return Ok(None);
         }
-        let rate_hz = r.f64("outputs.comtrade_rate_hz");
+        let rate_hz = sw.comtrade_rate_hz;
         let n = rate_hz / f_nominal_hz;
         if (n - n.round()).abs() > 1e-9 * n || n.round() < 1.0 {
             return Err(r.invalid(
@@ -84,9 +184,9 @@ impl ExportSettings {
                 format!("a multiple of system.f_nominal_hz = {f_nominal_hz} Hz"),
             ));
         }
-        let station_name = match r.opt_text("comtrade.station_name") {
+        let station_name = match r.opt_text(STATION_NAME) {
             Some(s) => {
-                check_name(r, "comtrade.station_name", s)?;
+                check_name(r, STATION_NAME, s)?;
                 s.to_string()
             }
             None => scenario_name
@@ -95,18 +195,19 @@ impl ExportSettings {
                 .take(64)
                 .collect(),
         };
-        let device_id = r.text("comtrade.device_id").to_string();
-        check_name(r, "comtrade.device_id", &device_id)?;
+        let device_id = r.text(DEVICE_ID).to_string();
+        check_name(r, DEVICE_ID, &device_id)?;
+        let ct = ComtradeTable::from_resolved(r);
         Ok(Some(ExportSettings {
-            format: format_of(r.text("outputs.comtrade_format")),
+            format: sw.comtrade_format.0,
             rate_hz,
             samples_per_cycle: n.round() as u32,
             bases: Bases {
-                base_kv: r.f64("comtrade.base_kv"),
-                base_mva: r.f64("comtrade.base_mva"),
+                base_kv: ct.base_kv,
+                base_mva: ct.base_mva,
             },
-            vt_ratio: r.f64("comtrade.vt_ratio"),
-            ct_ratio: r.f64("comtrade.ct_ratio"),
+            vt_ratio: ct.vt_ratio,
+            ct_ratio: ct.ct_ratio,
             station_name,
             device_id,
         }))

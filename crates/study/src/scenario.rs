@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_model::emt::EmtParams;
-use gfmswing_model::system::{limiter_settings, params as system_params};
+use gfmswing_model::system::{limiter_settings, params as system_params, SourceTable};
 use gfmswing_model::{Event, LimiterSettings, Strategy, System};
 use gfmswing_params::{
     ArraySpec, ConfigError, Default as D, Kind, Origin, Param, Resolved, Schema,
@@ -20,30 +20,24 @@ pub fn schema() -> Schema {
     let mut s = Schema::new();
     s.extend([
         Param::new(
-            "name",
+            NAME,
             Kind::Text,
             D::Unset,
             "-",
             "a label for reports (default: the file name)",
         ),
         Param::new(
-            "description",
+            DESCRIPTION,
             Kind::Text,
             D::Unset,
             "-",
             "free text, copied into summary.json",
         ),
-        Param::new(
-            "fidelity",
-            Kind::Choice(Fidelity::NAMES),
-            D::Text("phasor"),
-            "-",
-            "simulation model: phasor (quasi-static) or emt (averaged dq with inner loops and LC filter)",
-        ),
     ]);
+    s.extend(ModelChoice::declare_at("", &ModelChoice::default()));
     s.extend(system_params());
     s.extend([Param::new(
-        "relay.file",
+        RELAY_FILE,
         Kind::Text,
         D::Unset,
         "-",
@@ -56,105 +50,10 @@ pub fn schema() -> Schema {
     );
     s.extend(Solver::params());
     s.extend(SettleCriteria::params());
-    s.extend([
-        Param::new(
-            "outputs.csv",
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "write trace.csv",
-        ),
-        Param::new(
-            "outputs.parquet",
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "write trace.parquet",
-        ),
-        Param::new(
-            "outputs.plots",
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "write the δ(t), phase-portrait and R-X figures (SVG and PNG)",
-        ),
-        Param::new("outputs.waveforms", Kind::Bool, D::Bool(true), "-", "write waveforms.parquet: three-phase instantaneous V_B and I_B (pu) rebuilt from the trace"),
-        Param::new("outputs.waveforms_csv", Kind::Bool, D::Bool(false), "-", "also write waveforms.csv"),
-        Param::new("outputs.waveform_samples_per_cycle", Kind::Int { min: 4, max: 1000 }, D::Int(40), "-", "sampling rate of the waveform files, samples per nominal cycle"),
-        Param::new(
-            "outputs.comtrade",
-            Kind::Bool,
-            D::Bool(false),
-            "-",
-            "write comtrade.cfg + comtrade.dat (IEEE C37.111-2013): bus-B voltages and currents in primary values and the relay's digital channels (docs/comtrade.md)",
-        ),
-        Param::new(
-            "outputs.comtrade_format",
-            Kind::Choice(crate::export::FORMATS),
-            D::Text("binary32"),
-            "-",
-            "COMTRADE data file type",
-        ),
-        Param::new(
-            "outputs.comtrade_rate_hz",
-            Kind::float(100.0, 100_000.0),
-            D::Float(4800.0),
-            "Hz",
-            "COMTRADE sampling rate: a whole number of samples per cycle of system.f_nominal_hz (4800 Hz suits 50 and 60 Hz)",
-        ),
-    ]);
-    s.extend([
-        Param::new(
-            "comtrade.base_kv",
-            Kind::positive(2000.0),
-            D::Float(400.0),
-            "kV",
-            "base voltage (line-to-line RMS) that 1 pu stands for in the COMTRADE export",
-        ),
-        Param::new(
-            "comtrade.base_mva",
-            Kind::positive(1e5),
-            D::Float(100.0),
-            "MVA",
-            "base power (three-phase); base current = S/(√3·V)",
-        ),
-        Param::new(
-            "comtrade.vt_ratio",
-            Kind::positive(1e7),
-            D::Float(4000.0),
-            "-",
-            "VT ratio, primary/secondary volts (written as primary = ratio, secondary = 1)",
-        ),
-        Param::new(
-            "comtrade.ct_ratio",
-            Kind::positive(1e6),
-            D::Float(2000.0),
-            "-",
-            "CT ratio, primary/secondary amperes (written as primary = ratio, secondary = 1)",
-        ),
-        Param::new(
-            "comtrade.station_name",
-            Kind::Text,
-            D::Unset,
-            "-",
-            "station_name of the record (default: the scenario name); no commas, at most 64 characters",
-        ),
-        Param::new(
-            "comtrade.device_id",
-            Kind::Text,
-            D::Text("gfmswing"),
-            "-",
-            "rec_dev_id of the record; no commas, at most 64 characters",
-        ),
-    ]);
+    s.extend(Outputs::params());
+    s.extend(crate::export::params());
     s.extend(EmtParams::params());
-    s.extend([Param::new(
-        "emt.substeps_per_sample",
-        Kind::Int { min: 1, max: 1000 },
-        D::Int(10),
-        "-",
-        "integration steps per relay sample: step = 1/(f_n · relay samples_per_cycle · this)",
-    )]);
+    s.extend(EmtStep::params());
     s.arrays.push(ArraySpec {
         path: "events".into(),
         discriminator: "kind",
@@ -181,6 +80,53 @@ pub fn reference_markdown() -> String {
     )
 }
 
+/// Scenario fields read as text (declared in [`schema`], read in [`Scenario::from_resolved`]).
+const NAME: &str = "name";
+const DESCRIPTION: &str = "description";
+const RELAY_FILE: &str = "relay.file";
+
+/// Which model runs (`fidelity`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct ModelChoice {
+    fidelity: Fidelity,
+}
+
+impl Default for ModelChoice {
+    fn default() -> Self {
+        ModelChoice {
+            fidelity: Fidelity::Phasor,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ModelChoice at {
+        fidelity: Kind::Choice(Fidelity::NAMES), "-",
+            "simulation model: phasor (quasi-static) or emt (averaged dq with inner loops and LC filter)";
+    }
+}
+
+/// The EMT step, relative to the relay's sampling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct EmtStep {
+    substeps_per_sample: u32,
+}
+
+impl Default for EmtStep {
+    fn default() -> Self {
+        EmtStep {
+            substeps_per_sample: 10,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    EmtStep in "emt" {
+        substeps_per_sample: Kind::Int { min: 1, max: 1000 }, "-",
+            "integration steps per relay sample: step = 1/(f_n · relay samples_per_cycle · this)";
+    }
+}
+
 /// What a run writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Outputs {
@@ -190,6 +136,30 @@ pub struct Outputs {
     pub waveforms: bool,
     pub waveforms_csv: bool,
     pub waveform_samples_per_cycle: u32,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs {
+            csv: true,
+            parquet: true,
+            plots: true,
+            waveforms: true,
+            waveforms_csv: false,
+            waveform_samples_per_cycle: 40,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    Outputs in "outputs" {
+        csv: Kind::Bool, "-", "write trace.csv";
+        parquet: Kind::Bool, "-", "write trace.parquet";
+        plots: Kind::Bool, "-", "write the δ(t), phase-portrait and R-X figures (SVG and PNG)";
+        waveforms: Kind::Bool, "-", "write waveforms.parquet: three-phase instantaneous V_B and I_B (pu) rebuilt from the trace";
+        waveforms_csv: Kind::Bool, "-", "also write waveforms.csv";
+        waveform_samples_per_cycle: Kind::Int { min: 4, max: 1000 }, "-", "sampling rate of the waveform files, samples per nominal cycle";
+    }
 }
 
 /// A validated scenario.
@@ -242,7 +212,7 @@ impl Scenario {
         let file = r.file.clone();
         let system = System::from_resolved(&r)?;
         let limiters = limiter_settings(&r)?;
-        let (relay, relay_source) = match r.opt_text("relay.file") {
+        let (relay, relay_source) = match r.opt_text(RELAY_FILE) {
             Some(rel) => {
                 let inline: Vec<String> = gfmswing_relay::settings::params()
                     .iter()
@@ -300,29 +270,22 @@ impl Scenario {
             }
         }
         let settle = SettleCriteria::from_resolved(&r);
-        let outputs = Outputs {
-            csv: r.bool("outputs.csv"),
-            parquet: r.bool("outputs.parquet"),
-            plots: r.bool("outputs.plots"),
-            waveforms: r.bool("outputs.waveforms"),
-            waveforms_csv: r.bool("outputs.waveforms_csv"),
-            waveform_samples_per_cycle: r.int("outputs.waveform_samples_per_cycle") as u32,
-        };
-        let name = r.opt_text("name").map(str::to_string).unwrap_or_else(|| {
+        let outputs = Outputs::from_resolved(&r);
+        let name = r.opt_text(NAME).map(str::to_string).unwrap_or_else(|| {
             Path::new(&file)
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| file.clone())
         });
-        let fidelity = Fidelity::parse(r.text("fidelity")).expect("checked by the schema");
+        let fidelity = ModelChoice::read_at(&r, "", ModelChoice::default()).fidelity;
         let emt = EmtParams::from_resolved(&r);
-        let emt_substeps = r.int("emt.substeps_per_sample") as usize;
+        let emt_substeps = EmtStep::from_resolved(&r).substeps_per_sample as usize;
         let comtrade =
             crate::export::ExportSettings::from_resolved(&r, system.f_nominal_hz, &name)?;
         Ok(Scenario {
             file,
             name,
-            x_d_prime: r.f64("source.sg.x_d_prime_pu"),
+            x_d_prime: SourceTable::from_resolved(&r).sg_x_d_prime_pu,
             resolved: r,
             system,
             limiters,

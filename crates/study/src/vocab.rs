@@ -35,6 +35,16 @@ impl Fidelity {
     }
 }
 
+impl gfmswing_params::Choice for Fidelity {
+    const NAMES: &'static [&'static str] = Fidelity::NAMES;
+    fn name(self) -> &'static str {
+        Fidelity::name(self)
+    }
+    fn parse(s: &str) -> Option<Fidelity> {
+        Fidelity::parse(s)
+    }
+}
+
 impl Serialize for Fidelity {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(self.name())
