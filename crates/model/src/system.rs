@@ -265,14 +265,6 @@ impl LimiterSettings {
         let r = Resolved::defaults(&schema(), "built-in defaults").expect("valid defaults");
         limiter_settings(&r).expect("consistent defaults")
     }
-    /// The paper's two VI limiters, `[variable, adaptive]`, for a network with `z_sigma` and
-    /// a source of `|E_ref| = e_ref` (the closed-form theory compares them side by side).
-    pub fn vi_pair(&self, z_sigma: Complex64, e_ref: f64) -> [CurrentLimiter; 2] {
-        [
-            self.build(LimiterKind::Variable, z_sigma, e_ref),
-            self.build(LimiterKind::Adaptive, z_sigma, e_ref),
-        ]
-    }
     /// Build the limiter of `kind` for a network with `z_sigma` and a source of
     /// `|E_ref| = e_ref`.
     pub fn build(&self, kind: LimiterKind, z_sigma: Complex64, e_ref: f64) -> CurrentLimiter {
