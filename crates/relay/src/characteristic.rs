@@ -14,14 +14,18 @@ pub enum ReachReading {
     AlongAngle,
 }
 
-impl ReachReading {
-    pub const NAMES: &'static [&'static str] = &["reactance", "along_angle"];
-    pub fn parse(s: &str) -> Option<ReachReading> {
-        match s {
-            "reactance" => Some(ReachReading::Reactance),
-            "along_angle" => Some(ReachReading::AlongAngle),
-            _ => None,
+impl gfmswing_params::Choice for ReachReading {
+    const NAMES: &'static [&'static str] = &["reactance", "along_angle"];
+    fn name(self) -> &'static str {
+        match self {
+            ReachReading::Reactance => "reactance",
+            ReachReading::AlongAngle => "along_angle",
         }
+    }
+    fn parse(s: &str) -> Option<ReachReading> {
+        [ReachReading::Reactance, ReachReading::AlongAngle]
+            .into_iter()
+            .find(|r| r.name() == s)
     }
 }
 

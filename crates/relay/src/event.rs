@@ -85,6 +85,17 @@ impl Level {
     }
 }
 
+/// A level as a setting (`concentric.outer = "middle"`), by its table name.
+impl gfmswing_params::Choice for Level {
+    const NAMES: &'static [&'static str] = &["outer", "middle", "inner"];
+    fn name(self) -> &'static str {
+        self.table()
+    }
+    fn parse(s: &str) -> Option<Level> {
+        Level::ALL.into_iter().find(|l| l.table() == s)
+    }
+}
+
 /// What logged an event.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Element {

@@ -53,6 +53,6 @@ pub use scheme::{
 };
 pub use settings::{
     BlinderSettings, ConcentricSettings, ContinuousSettings, PhasorFilter, RelaySettings,
-    SchemeKind, ScvSettings, TripOn, ZoneSettings,
+    SchemeKind, ScvRegion, ScvSettings, TripOn, ZoneSettings,
 };
 pub use verdict::{verdict, GroundTruth, Verdict};

@@ -1,11 +1,11 @@
 //! Relay settings: every field declared once (path, unit, default, range, meaning).
 //! Defaults are the paper's Table I (docs/equations.md §2.1; docs/relay.md §7).
 
-use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
+use gfmswing_params::{Choice, ConfigError, Kind, Param, Resolved, Schema};
 use serde::Serialize;
 
 use crate::characteristic::{Characteristic, ReachReading};
-use crate::event::ZoneId;
+use crate::event::{Level, ZoneId};
 
 /// One distance zone (directional mho).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -87,8 +87,19 @@ pub enum PhasorFilter {
     Cosine,
 }
 
-impl PhasorFilter {
-    pub const NAMES: &'static [&'static str] = &["dft", "cosine"];
+impl Choice for PhasorFilter {
+    const NAMES: &'static [&'static str] = &["dft", "cosine"];
+    fn name(self) -> &'static str {
+        match self {
+            PhasorFilter::Dft => "dft",
+            PhasorFilter::Cosine => "cosine",
+        }
+    }
+    fn parse(s: &str) -> Option<PhasorFilter> {
+        [PhasorFilter::Dft, PhasorFilter::Cosine]
+            .into_iter()
+            .find(|f| f.name() == s)
+    }
 }
 
 /// When the out-of-step trip is issued.
@@ -99,6 +110,21 @@ pub enum TripOn {
     WayOut,
     /// As soon as the trajectory crosses the blinder axis inside the inner blinder.
     WayIn,
+}
+
+impl Choice for TripOn {
+    const NAMES: &'static [&'static str] = &["way_out", "way_in"];
+    fn name(self) -> &'static str {
+        match self {
+            TripOn::WayOut => "way_out",
+            TripOn::WayIn => "way_in",
+        }
+    }
+    fn parse(s: &str) -> Option<TripOn> {
+        [TripOn::WayOut, TripOn::WayIn]
+            .into_iter()
+            .find(|t| t.name() == s)
+    }
 }
 
 /// Which power-swing scheme runs (`psb.scheme`; docs/relay.md §4).
@@ -122,7 +148,6 @@ impl SchemeKind {
         SchemeKind::Continuous,
         SchemeKind::Scv,
     ];
-    pub const NAMES: &'static [&'static str] = &["three_step", "concentric", "continuous", "scv"];
     pub fn name(self) -> &'static str {
         match self {
             SchemeKind::ThreeStep => "three_step",
@@ -136,16 +161,72 @@ impl SchemeKind {
     }
 }
 
+impl Choice for SchemeKind {
+    const NAMES: &'static [&'static str] = &["three_step", "concentric", "continuous", "scv"];
+    fn name(self) -> &'static str {
+        SchemeKind::name(self)
+    }
+    fn parse(s: &str) -> Option<SchemeKind> {
+        SchemeKind::parse(s)
+    }
+}
+
 /// Names of the blinder levels a scheme may use as a characteristic (index 0, 1, 2).
-pub const LEVEL_CHOICES: &[&str] = &["outer", "middle", "inner"];
+pub const LEVEL_CHOICES: &[&str] = <Level as Choice>::NAMES;
+
+/// Where the SCV scheme's detectors run (`scv.region`): inside one blinder level, or
+/// everywhere (`none`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScvRegion {
+    Inside(Level),
+    Everywhere,
+}
+
+impl ScvRegion {
+    /// The supervising blinder level (`None`: everywhere).
+    pub fn level(self) -> Option<Level> {
+        match self {
+            ScvRegion::Inside(level) => Some(level),
+            ScvRegion::Everywhere => None,
+        }
+    }
+}
+
+impl Choice for ScvRegion {
+    const NAMES: &'static [&'static str] = &["outer", "middle", "inner", "none"];
+    fn name(self) -> &'static str {
+        match self {
+            ScvRegion::Inside(level) => level.name(),
+            ScvRegion::Everywhere => "none",
+        }
+    }
+    fn parse(s: &str) -> Option<ScvRegion> {
+        match s {
+            "none" => Some(ScvRegion::Everywhere),
+            _ => Level::parse(s).map(ScvRegion::Inside),
+        }
+    }
+}
+
+/// A blinder level serialized as its index (0 outer, 1 middle, 2 inner).
+fn level_index<S: serde::Serializer>(level: &Level, s: S) -> Result<S::Ok, S::Error> {
+    level.index().serialize(s)
+}
+
+/// An SCV region serialized as its level's index, or `null` (everywhere).
+fn region_index<S: serde::Serializer>(region: &ScvRegion, s: S) -> Result<S::Ok, S::Error> {
+    region.level().map(Level::index).serialize(s)
+}
 
 /// Two-blinder concentric timing scheme (docs/relay.md §4.2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ConcentricSettings {
-    /// Outer characteristic: blinder level 0 (OUT), 1 (MID) or 2 (INN).
-    pub outer: usize,
+    /// Outer characteristic: blinder level OUT, MID or INN (serialized as its index 0, 1, 2).
+    #[serde(serialize_with = "level_index")]
+    pub outer: Level,
     /// Inner characteristic (strictly inside the outer one).
-    pub inner: usize,
+    #[serde(serialize_with = "level_index")]
+    pub inner: Level,
     /// Blocking timer: minimum dwell between the two characteristics that declares a swing.
     pub block_delay_cycles: f64,
     /// Tripping timer: minimum dwell that arms the out-of-step trip.
@@ -160,11 +241,43 @@ pub struct ConcentricSettings {
     pub count_reset_s: f64,
 }
 
+impl ConcentricSettings {
+    /// Its table in a settings file.
+    pub const TABLE: &'static str = "concentric";
+}
+
+impl Default for ConcentricSettings {
+    fn default() -> Self {
+        ConcentricSettings {
+            outer: Level::Outer,
+            inner: Level::Middle,
+            block_delay_cycles: 2.0,
+            trip_delay_cycles: 2.0,
+            unblock_s: 1.0,
+            slips_to_trip: 1,
+            count_reset_s: 5.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ConcentricSettings at {
+        outer: Kind::Choice(LEVEL_CHOICES), "-", "concentric scheme: blinder quadrilateral used as the outer characteristic";
+        inner: Kind::Choice(LEVEL_CHOICES), "-", "concentric scheme: blinder quadrilateral used as the inner characteristic (inside the outer)";
+        block_delay_cycles: Kind::positive(100.0), "cycles", "blocking timer: dwell between the characteristics that declares a swing (PSB)";
+        trip_delay_cycles: Kind::positive(100.0), "cycles", "tripping timer: dwell between the characteristics that arms the out-of-step trip";
+        unblock_s: Kind::float(0.0, 100.0), "s", "PSB drops after the trajectory has stayed this long inside the inner characteristic (0: never)";
+        slips_to_trip: Kind::Int { min: 1, max: 20 }, "-", "pole slips counted before the out-of-step trip";
+        count_reset_s: Kind::positive(1000.0), "s", "the slip count resets after the trajectory has stayed this long outside the outer characteristic";
+    }
+}
+
 /// Continuous impedance-trajectory scheme (docs/relay.md §4.3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ContinuousSettings {
-    /// Swing polygon: blinder level 0, 1 or 2.
-    pub polygon: usize,
+    /// Swing polygon: blinder level OUT, MID or INN (serialized as its index 0, 1, 2).
+    #[serde(serialize_with = "level_index")]
+    pub polygon: Level,
     /// Window over which ΔZ/Δt is estimated.
     pub window_cycles: f64,
     /// Slowest |ΔZ/Δt| that counts as moving.
@@ -177,11 +290,42 @@ pub struct ContinuousSettings {
     pub detect_cycles: f64,
 }
 
+impl ContinuousSettings {
+    /// Its table in a settings file.
+    pub const TABLE: &'static str = "continuous";
+}
+
+impl Default for ContinuousSettings {
+    fn default() -> Self {
+        ContinuousSettings {
+            polygon: Level::Outer,
+            window_cycles: 0.25,
+            min_rate_pu_s: 0.2,
+            max_rate_pu_s: 20.0,
+            smooth_ratio: 3.0,
+            detect_cycles: 1.0,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ContinuousSettings at {
+        polygon: Kind::Choice(LEVEL_CHOICES), "-", "continuous scheme: blinder quadrilateral used as the swing polygon";
+        window_cycles: Kind::positive(10.0), "cycles", "window over which ΔZ/Δt is estimated";
+        min_rate_pu_s: Kind::positive(1e3), "pu/s", "slowest |ΔZ/Δt| that counts as a moving trajectory";
+        max_rate_pu_s: Kind::positive(1e5), "pu/s", "fastest |ΔZ/Δt| of a swing; faster is a jump (fault)";
+        smooth_ratio: Kind::Float { min: 1.0, max: 100.0, min_exclusive: true, max_exclusive: false }, "-", "largest ratio of successive |ΔZ/Δt| (one window apart) of a smooth trajectory; larger is a jump";
+        detect_cycles: Kind::positive(100.0), "cycles", "continuity, monotony and smoothness must hold this long inside the polygon to declare a swing";
+    }
+}
+
 /// Swing-centre-voltage rate-of-change scheme (docs/relay.md §4.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct ScvSettings {
-    /// Supervising region: blinder level 0, 1, 2, or `None` (everywhere).
-    pub region: Option<usize>,
+    /// Supervising region: a blinder level, or everywhere (serialized as the level's index
+    /// 0, 1, 2, or `null`).
+    #[serde(serialize_with = "region_index")]
+    pub region: ScvRegion,
     /// Window over which dSCV/dt is estimated.
     pub window_cycles: f64,
     pub slow_rate_pu_s: f64,
@@ -192,6 +336,39 @@ pub struct ScvSettings {
     pub max_rate_pu_s: f64,
     /// PSB drops when |dSCV/dt| has stayed below the slow threshold this long.
     pub reset_s: f64,
+}
+
+impl ScvSettings {
+    /// Its table in a settings file.
+    pub const TABLE: &'static str = "scv";
+}
+
+impl Default for ScvSettings {
+    fn default() -> Self {
+        ScvSettings {
+            region: ScvRegion::Inside(Level::Outer),
+            window_cycles: 1.0,
+            slow_rate_pu_s: 0.1,
+            slow_dwell_cycles: 5.0,
+            fast_rate_pu_s: 0.5,
+            fast_dwell_cycles: 2.0,
+            max_rate_pu_s: 10.0,
+            reset_s: 0.5,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    ScvSettings at {
+        region: Kind::Choice(ScvRegion::NAMES), "-", "scv scheme: blinder quadrilateral that supervises the detectors (none: everywhere)";
+        window_cycles: Kind::positive(10.0), "cycles", "window over which dSCV/dt is estimated";
+        slow_rate_pu_s: Kind::positive(1e3), "pu/s", "slow detector: |dSCV/dt| threshold";
+        slow_dwell_cycles: Kind::positive(1000.0), "cycles", "slow detector: dwell time above its threshold";
+        fast_rate_pu_s: Kind::positive(1e3), "pu/s", "fast detector: |dSCV/dt| threshold (above the slow one)";
+        fast_dwell_cycles: Kind::positive(1000.0), "cycles", "fast detector: dwell time above its threshold";
+        max_rate_pu_s: Kind::positive(1e5), "pu/s", "fastest |dSCV/dt| of a swing; faster is a fault";
+        reset_s: Kind::positive(100.0), "s", "PSB drops after |dSCV/dt| has stayed below the slow threshold this long";
+    }
 }
 
 /// All relay settings.
@@ -222,160 +399,67 @@ pub struct RelaySettings {
     pub processing_interval_samples: u32,
 }
 
-/// Table I: reach (pu) and delay (s) of each zone.
-const ZONES: [(ZoneId, f64, f64); 3] = [
-    (ZoneId::Z1, 0.48, 0.0),
-    (ZoneId::Z2, 0.72, 0.5),
-    (ZoneId::Z3, 1.20, 1.0),
-];
-/// Table I: the blinders' R-axis intercepts (left = −right), forward and reverse reaches.
-const BLINDERS: [(&str, BlinderSettings); 3] = [
-    ("outer", BlinderSettings::table_one(0.84, 1.88, -0.56)),
-    ("middle", BlinderSettings::table_one(0.61, 1.57, -0.47)),
-    ("inner", BlinderSettings::table_one(0.25, 1.31, -0.39)),
-];
-
-/// The relay's fields, relative to its table (a scenario puts them under `relay.`).
-pub fn params() -> Vec<Param> {
-    let mut v = vec![Param::new(
-        "f_nominal_hz",
-        Kind::float(10.0, 1000.0),
-        D::Float(50.0),
-        "Hz",
-        "nominal frequency: sets the cycle for ΔT_PSB and the DFT window",
-    )];
-    for (zone, reach, delay) in ZONES {
-        v.extend(ZoneSettings::declare_at(
-            zone.table(),
-            &ZoneSettings::table_one(zone, reach, delay),
-        ));
+// The relay's own fields (the zones, blinder levels and schemes have their own tables). Their
+// rows on the reference page follow this order, with the zones after the top-level fields and
+// the blinder levels after `[blinders]` (see `params`).
+gfmswing_params::declare! {
+    RelaySettings at {
+        f_nominal_hz: Kind::float(10.0, 1000.0), "Hz", "nominal frequency: sets the cycle for ΔT_PSB and the DFT window";
+        blinder_angle_deg = "blinders.angle_deg": Kind::Float { min: 1.0, max: 179.0, min_exclusive: false, max_exclusive: false }, "deg", "δ_BLD: angle of the right and left blinders";
+        reach_reading = "blinders.reach_reading": Kind::Choice(ReachReading::NAMES), "-", "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle";
+        scheme = "psb.scheme": Kind::Choice(SchemeKind::NAMES), "-", "power-swing scheme: three_step (the paper's), concentric, continuous, scv (docs/relay.md §4)";
+        psb_delta_t_cycles = "psb.delta_t_cycles": Kind::positive(100.0), "cycles", "ΔT_PSB: OUT→MID travel time above which the event is a swing";
+        psb_reset_delay_s = "psb.reset_delay_s": Kind::float(0.0, 10.0), "s", "PSB drops this long after the trajectory leaves OUT";
+        ost_enabled = "ost.enabled": Kind::Bool, "-", "out-of-step tripping in service";
+        ost_trip_on = "ost.trip_on": Kind::Choice(TripOn::NAMES), "-", "trip when leaving INN on the far side, or on crossing the blinder axis inside INN";
+        samples_per_cycle = "front_end.samples_per_cycle": Kind::Int { min: 16, max: 80 }, "-", "sampling rate of the sampled path, samples per nominal cycle";
+        filter = "front_end.filter": Kind::Choice(PhasorFilter::NAMES), "-", "phasor estimator of the sampled path";
+        processing_interval_samples = "front_end.processing_interval_samples": Kind::Int { min: 1, max: 80 }, "samples", "the relay logic runs every this many samples";
     }
-    v.push(Param::new(
-        "blinders.angle_deg",
-        Kind::Float {
-            min: 1.0,
-            max: 179.0,
-            min_exclusive: false,
-            max_exclusive: false,
-        },
-        D::Float(84.94),
-        "deg",
-        "δ_BLD: angle of the right and left blinders",
-    ));
-    v.push(Param::new(
-        "blinders.reach_reading",
-        Kind::Choice(ReachReading::NAMES),
-        D::Text("reactance"),
-        "-",
-        "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle",
-    ));
-    for (name, b) in BLINDERS {
-        v.extend(BlinderSettings::declare_at(&format!("blinders.{name}"), &b));
-    }
-    v.extend([
-        Param::new(
-            "psb.scheme",
-            Kind::Choice(SchemeKind::NAMES),
-            D::Text("three_step"),
-            "-",
-            "power-swing scheme: three_step (the paper's), concentric, continuous, scv (docs/relay.md §4)",
-        ),
-        Param::new(
-            "psb.delta_t_cycles",
-            Kind::positive(100.0),
-            D::Float(2.0),
-            "cycles",
-            "ΔT_PSB: OUT→MID travel time above which the event is a swing",
-        ),
-        Param::new(
-            "psb.reset_delay_s",
-            Kind::float(0.0, 10.0),
-            D::Float(0.0),
-            "s",
-            "PSB drops this long after the trajectory leaves OUT",
-        ),
-        Param::new(
-            "ost.enabled",
-            Kind::Bool,
-            D::Bool(true),
-            "-",
-            "out-of-step tripping in service",
-        ),
-        Param::new(
-            "ost.trip_on",
-            Kind::Choice(&["way_out", "way_in"]),
-            D::Text("way_out"),
-            "-",
-            "trip when leaving INN on the far side, or on crossing the blinder axis inside INN",
-        ),
-        Param::new(
-            "front_end.samples_per_cycle",
-            Kind::Int { min: 16, max: 80 },
-            D::Int(20),
-            "-",
-            "sampling rate of the sampled path, samples per nominal cycle",
-        ),
-        Param::new(
-            "front_end.filter",
-            Kind::Choice(PhasorFilter::NAMES),
-            D::Text("dft"),
-            "-",
-            "phasor estimator of the sampled path",
-        ),
-        Param::new(
-            "front_end.processing_interval_samples",
-            Kind::Int { min: 1, max: 80 },
-            D::Int(1),
-            "samples",
-            "the relay logic runs every this many samples",
-        ),
-    ]);
-    v.extend(scheme_params());
-    v
 }
 
-/// Settings of the schemes other than the three-step blinder (docs/relay.md §4.2–4.4).
-fn scheme_params() -> Vec<Param> {
-    let f = |path: &str, kind: Kind, d: f64, unit: &'static str, help: &'static str| {
-        Param::new(path, kind, D::Float(d), unit, help)
+/// The table holding the blinders' shared fields, and each level's table under it.
+const BLINDERS_TABLE: &str = "blinders";
+
+/// The table of one blinder level (`blinders.outer`).
+fn blinder_table(level: Level) -> String {
+    format!("{BLINDERS_TABLE}.{}", level.table())
+}
+
+/// The table a field's path is in (`""`: the top level).
+fn table_of(path: &str) -> &str {
+    path.rsplit_once('.').map_or("", |(table, _)| table)
+}
+
+/// The relay's fields, relative to its table (a scenario puts them under `relay.`), in the
+/// reference page's order: the top-level fields and the zones; `[blinders]` and its levels;
+/// `[psb]`, `[ost]`, `[front_end]`; the other schemes' tables.
+pub fn params() -> Vec<Param> {
+    let d = RelaySettings::default();
+    let mut own = RelaySettings::declare_at("", &d).into_iter().peekable();
+    // The leading declarations of `table`.
+    let mut take = |table: &str| -> Vec<Param> {
+        std::iter::from_fn(|| own.next_if(|p| table_of(&p.path) == table)).collect()
     };
-    vec![
-        Param::new("concentric.outer", Kind::Choice(LEVEL_CHOICES), D::Text("outer"), "-",
-            "concentric scheme: blinder quadrilateral used as the outer characteristic"),
-        Param::new("concentric.inner", Kind::Choice(LEVEL_CHOICES), D::Text("middle"), "-",
-            "concentric scheme: blinder quadrilateral used as the inner characteristic (inside the outer)"),
-        f("concentric.block_delay_cycles", Kind::positive(100.0), 2.0, "cycles",
-            "blocking timer: dwell between the characteristics that declares a swing (PSB)"),
-        f("concentric.trip_delay_cycles", Kind::positive(100.0), 2.0, "cycles",
-            "tripping timer: dwell between the characteristics that arms the out-of-step trip"),
-        f("concentric.unblock_s", Kind::float(0.0, 100.0), 1.0, "s",
-            "PSB drops after the trajectory has stayed this long inside the inner characteristic (0: never)"),
-        Param::new("concentric.slips_to_trip", Kind::Int { min: 1, max: 20 }, D::Int(1), "-",
-            "pole slips counted before the out-of-step trip"),
-        f("concentric.count_reset_s", Kind::positive(1000.0), 5.0, "s",
-            "the slip count resets after the trajectory has stayed this long outside the outer characteristic"),
-        Param::new("continuous.polygon", Kind::Choice(LEVEL_CHOICES), D::Text("outer"), "-",
-            "continuous scheme: blinder quadrilateral used as the swing polygon"),
-        f("continuous.window_cycles", Kind::positive(10.0), 0.25, "cycles",
-            "window over which ΔZ/Δt is estimated"),
-        f("continuous.min_rate_pu_s", Kind::positive(1e3), 0.2, "pu/s",
-            "slowest |ΔZ/Δt| that counts as a moving trajectory"),
-        f("continuous.max_rate_pu_s", Kind::positive(1e5), 20.0, "pu/s",
-            "fastest |ΔZ/Δt| of a swing; faster is a jump (fault)"),
-        f("continuous.smooth_ratio", Kind::Float { min: 1.0, max: 100.0, min_exclusive: true, max_exclusive: false }, 3.0, "-",
-            "largest ratio of successive |ΔZ/Δt| (one window apart) of a smooth trajectory; larger is a jump"),
-        f("continuous.detect_cycles", Kind::positive(100.0), 1.0, "cycles",
-            "continuity, monotony and smoothness must hold this long inside the polygon to declare a swing"),
-        Param::new("scv.region", Kind::Choice(&["outer", "middle", "inner", "none"]), D::Text("outer"), "-",
-            "scv scheme: blinder quadrilateral that supervises the detectors (none: everywhere)"),
-        f("scv.window_cycles", Kind::positive(10.0), 1.0, "cycles", "window over which dSCV/dt is estimated"),
-        f("scv.slow_rate_pu_s", Kind::positive(1e3), 0.1, "pu/s", "slow detector: |dSCV/dt| threshold"),
-        f("scv.slow_dwell_cycles", Kind::positive(1000.0), 5.0, "cycles", "slow detector: dwell time above its threshold"),
-        f("scv.fast_rate_pu_s", Kind::positive(1e3), 0.5, "pu/s", "fast detector: |dSCV/dt| threshold (above the slow one)"),
-        f("scv.fast_dwell_cycles", Kind::positive(1000.0), 2.0, "cycles", "fast detector: dwell time above its threshold"),
-        f("scv.max_rate_pu_s", Kind::positive(1e5), 10.0, "pu/s", "fastest |dSCV/dt| of a swing; faster is a fault"),
-        f("scv.reset_s", Kind::positive(100.0), 0.5, "s", "PSB drops after |dSCV/dt| has stayed below the slow threshold this long"),
-    ]
+    let mut v = take("");
+    for z in &d.zones {
+        v.extend(ZoneSettings::declare_at(z.zone.table(), z));
+    }
+    v.extend(take(BLINDERS_TABLE));
+    for (level, b) in d.blinder_sets() {
+        v.extend(BlinderSettings::declare_at(&blinder_table(level), &b));
+    }
+    v.extend(own);
+    v.extend(ConcentricSettings::declare_at(
+        ConcentricSettings::TABLE,
+        &d.concentric,
+    ));
+    v.extend(ContinuousSettings::declare_at(
+        ContinuousSettings::TABLE,
+        &d.continuous,
+    ));
+    v.extend(ScvSettings::declare_at(ScvSettings::TABLE, &d.scv));
+    v
 }
 
 /// The schema of a stand-alone relay settings file.
@@ -388,9 +472,32 @@ pub fn schema() -> Schema {
 impl Default for RelaySettings {
     /// Table I.
     fn default() -> Self {
-        let r =
-            Resolved::defaults(&schema(), "built-in relay settings").expect("defaults are valid");
-        RelaySettings::from_resolved(&r, "").expect("defaults are consistent")
+        RelaySettings {
+            scheme: SchemeKind::ThreeStep,
+            concentric: ConcentricSettings::default(),
+            continuous: ContinuousSettings::default(),
+            scv: ScvSettings::default(),
+            f_nominal_hz: 50.0,
+            // Reach (pu) and delay (s) of each zone.
+            zones: vec![
+                ZoneSettings::table_one(ZoneId::Z1, 0.48, 0.0),
+                ZoneSettings::table_one(ZoneId::Z2, 0.72, 0.5),
+                ZoneSettings::table_one(ZoneId::Z3, 1.20, 1.0),
+            ],
+            blinder_angle_deg: 84.94,
+            reach_reading: ReachReading::Reactance,
+            // R-axis intercepts (left = −right), forward and reverse reaches.
+            outer: BlinderSettings::table_one(0.84, 1.88, -0.56),
+            middle: BlinderSettings::table_one(0.61, 1.57, -0.47),
+            inner: BlinderSettings::table_one(0.25, 1.31, -0.39),
+            psb_delta_t_cycles: 2.0,
+            psb_reset_delay_s: 0.0,
+            ost_trip_on: TripOn::WayOut,
+            ost_enabled: true,
+            samples_per_cycle: 20,
+            filter: PhasorFilter::Dft,
+            processing_interval_samples: 1,
+        }
     }
 }
 
@@ -412,25 +519,48 @@ impl RelaySettings {
                 format!("{prefix}.{k}")
             }
         };
-        let zones = ZONES
+        let d = RelaySettings::default();
+        let zones = d
+            .zones
             .iter()
-            .map(|&(zone, reach, delay)| {
-                ZoneSettings::read_at(
-                    r,
-                    &p(zone.table()),
-                    ZoneSettings::table_one(zone, reach, delay),
-                )
-            })
+            .map(|z| ZoneSettings::read_at(r, &p(z.zone.table()), z.clone()))
             .collect();
-        let bl = |k: usize| {
-            let (name, b) = BLINDERS[k];
-            BlinderSettings::read_at(r, &p(&format!("blinders.{name}")), b)
-        };
-        let (outer, middle, inner) = (bl(0), bl(1), bl(2));
-        for (name, b) in [("outer", outer), ("middle", middle), ("inner", inner)] {
+        let [outer, middle, inner] = d
+            .blinder_sets()
+            .map(|(level, b)| BlinderSettings::read_at(r, &p(&blinder_table(level)), b));
+        let s = RelaySettings::read_at(
+            r,
+            prefix,
+            RelaySettings {
+                zones,
+                outer,
+                middle,
+                inner,
+                concentric: ConcentricSettings::read_at(
+                    r,
+                    &p(ConcentricSettings::TABLE),
+                    d.concentric,
+                ),
+                continuous: ContinuousSettings::read_at(
+                    r,
+                    &p(ContinuousSettings::TABLE),
+                    d.continuous,
+                ),
+                scv: ScvSettings::read_at(r, &p(ScvSettings::TABLE), d.scv),
+                ..d
+            },
+        );
+        s.check(r, &p)?;
+        Ok(s)
+    }
+
+    /// The cross-field rules; `p` puts a path under the settings' prefix.
+    fn check(&self, r: &Resolved, p: &dyn Fn(&str) -> String) -> Result<(), ConfigError> {
+        for (level, b) in self.blinder_sets() {
+            let table = blinder_table(level);
             if b.left_pu >= b.right_pu {
                 return Err(r.invalid(
-                    &p(&format!("blinders.{name}.left_pu")),
+                    &p(&format!("{table}.left_pu")),
                     format!(
                         "left blinder {} is not left of right blinder {}",
                         b.left_pu, b.right_pu
@@ -440,7 +570,7 @@ impl RelaySettings {
             }
             if b.reverse_pu >= b.forward_pu {
                 return Err(r.invalid(
-                    &p(&format!("blinders.{name}.reverse_pu")),
+                    &p(&format!("{table}.reverse_pu")),
                     format!(
                         "reverse reach {} is not below forward reach {}",
                         b.reverse_pu, b.forward_pu
@@ -449,57 +579,30 @@ impl RelaySettings {
                 ));
             }
         }
-        for ((iname, i), (oname, o)) in [
-            (("inner", inner), ("middle", middle)),
-            (("middle", middle), ("outer", outer)),
-        ] {
+        let [outer, middle, inner] = self.blinder_sets();
+        for ((ilevel, i), (olevel, o)) in [(inner, middle), (middle, outer)] {
             let nested = i.right_pu < o.right_pu
                 && i.left_pu > o.left_pu
                 && i.forward_pu < o.forward_pu
                 && i.reverse_pu > o.reverse_pu;
             if !nested {
+                let (iname, oname) = (ilevel.table(), olevel.table());
                 return Err(r.invalid(
-                    &p(&format!("blinders.{iname}.right_pu")),
+                    &p(&format!("{}.right_pu", blinder_table(ilevel))),
                     format!("the {iname} blinder quadrilateral must lie strictly inside the {oname} one"),
                     format!("right < {}, left > {}, forward < {}, reverse > {}", o.right_pu, o.left_pu, o.forward_pu, o.reverse_pu),
                 ));
             }
         }
-        let reach_reading =
-            ReachReading::parse(r.text(&p("blinders.reach_reading"))).expect("checked by schema");
-        let filter = match r.text(&p("front_end.filter")) {
-            "cosine" => PhasorFilter::Cosine,
-            _ => PhasorFilter::Dft,
-        };
-        let ost_trip_on = match r.text(&p("ost.trip_on")) {
-            "way_in" => TripOn::WayIn,
-            _ => TripOn::WayOut,
-        };
-        let samples_per_cycle = r.int(&p("front_end.samples_per_cycle")) as u32;
-        let processing_interval_samples = r.int(&p("front_end.processing_interval_samples")) as u32;
-        if processing_interval_samples > samples_per_cycle {
+        if self.processing_interval_samples > self.samples_per_cycle {
             return Err(r.invalid(
                 &p("front_end.processing_interval_samples"),
                 "processing interval longer than one cycle",
-                format!("[1, {samples_per_cycle}] (samples_per_cycle)"),
+                format!("[1, {}] (samples_per_cycle)", self.samples_per_cycle),
             ));
         }
-        let level = |k: &str| {
-            LEVEL_CHOICES
-                .iter()
-                .position(|n| *n == r.text(&p(k)))
-                .expect("checked by schema")
-        };
-        let concentric = ConcentricSettings {
-            outer: level("concentric.outer"),
-            inner: level("concentric.inner"),
-            block_delay_cycles: r.f64(&p("concentric.block_delay_cycles")),
-            trip_delay_cycles: r.f64(&p("concentric.trip_delay_cycles")),
-            unblock_s: r.f64(&p("concentric.unblock_s")),
-            slips_to_trip: r.int(&p("concentric.slips_to_trip")) as u32,
-            count_reset_s: r.f64(&p("concentric.count_reset_s")),
-        };
-        if concentric.outer == LEVEL_CHOICES.len() - 1 {
+        let concentric = &self.concentric;
+        if concentric.outer == Level::Inner {
             return Err(r.invalid(
                 &p("concentric.outer"),
                 "the innermost blinder leaves no level inside it for the inner characteristic",
@@ -511,23 +614,17 @@ impl RelaySettings {
                 &p("concentric.inner"),
                 format!(
                     "the inner characteristic `{}` is not inside the outer one `{}`",
-                    LEVEL_CHOICES[concentric.inner], LEVEL_CHOICES[concentric.outer]
+                    concentric.inner.name(),
+                    concentric.outer.name()
                 ),
                 format!(
                     "a level inside `{}`: {}",
-                    LEVEL_CHOICES[concentric.outer],
-                    LEVEL_CHOICES[concentric.outer + 1..].join(", ")
+                    concentric.outer.name(),
+                    LEVEL_CHOICES[concentric.outer.index() + 1..].join(", ")
                 ),
             ));
         }
-        let continuous = ContinuousSettings {
-            polygon: level("continuous.polygon"),
-            window_cycles: r.f64(&p("continuous.window_cycles")),
-            min_rate_pu_s: r.f64(&p("continuous.min_rate_pu_s")),
-            max_rate_pu_s: r.f64(&p("continuous.max_rate_pu_s")),
-            smooth_ratio: r.f64(&p("continuous.smooth_ratio")),
-            detect_cycles: r.f64(&p("continuous.detect_cycles")),
-        };
+        let continuous = &self.continuous;
         if continuous.max_rate_pu_s <= continuous.min_rate_pu_s {
             return Err(r.invalid(
                 &p("continuous.max_rate_pu_s"),
@@ -541,18 +638,7 @@ impl RelaySettings {
                 ),
             ));
         }
-        let scv = ScvSettings {
-            region: LEVEL_CHOICES
-                .iter()
-                .position(|n| *n == r.text(&p("scv.region"))),
-            window_cycles: r.f64(&p("scv.window_cycles")),
-            slow_rate_pu_s: r.f64(&p("scv.slow_rate_pu_s")),
-            slow_dwell_cycles: r.f64(&p("scv.slow_dwell_cycles")),
-            fast_rate_pu_s: r.f64(&p("scv.fast_rate_pu_s")),
-            fast_dwell_cycles: r.f64(&p("scv.fast_dwell_cycles")),
-            max_rate_pu_s: r.f64(&p("scv.max_rate_pu_s")),
-            reset_s: r.f64(&p("scv.reset_s")),
-        };
+        let scv = &self.scv;
         if !(scv.slow_rate_pu_s < scv.fast_rate_pu_s && scv.fast_rate_pu_s < scv.max_rate_pu_s) {
             return Err(r.invalid(
                 &p("scv.fast_rate_pu_s"),
@@ -563,33 +649,23 @@ impl RelaySettings {
                 format!("({}, {}) pu/s", scv.slow_rate_pu_s, scv.max_rate_pu_s),
             ));
         }
-        if scv.region.is_none() && r.bool(&p("ost.enabled")) {
+        if scv.region == ScvRegion::Everywhere && self.ost_enabled {
             return Err(r.invalid(
                 &p("scv.region"),
                 "`none` leaves the SCV scheme no boundary to leave, so its out-of-step element cannot tell a slip (set ost.enabled = false to use it)",
                 "outer, middle, inner; or none with ost.enabled = false",
             ));
         }
-        Ok(RelaySettings {
-            scheme: SchemeKind::parse(r.text(&p("psb.scheme"))).expect("checked by schema"),
-            concentric,
-            continuous,
-            scv,
-            f_nominal_hz: r.f64(&p("f_nominal_hz")),
-            zones,
-            blinder_angle_deg: r.f64(&p("blinders.angle_deg")),
-            reach_reading,
-            outer,
-            middle,
-            inner,
-            psb_delta_t_cycles: r.f64(&p("psb.delta_t_cycles")),
-            psb_reset_delay_s: r.f64(&p("psb.reset_delay_s")),
-            ost_trip_on,
-            ost_enabled: r.bool(&p("ost.enabled")),
-            samples_per_cycle,
-            filter,
-            processing_interval_samples,
-        })
+        Ok(())
+    }
+
+    /// The three blinder sets by level, outermost first.
+    fn blinder_sets(&self) -> [(Level, BlinderSettings); 3] {
+        [
+            (Level::Outer, self.outer),
+            (Level::Middle, self.middle),
+            (Level::Inner, self.inner),
+        ]
     }
 
     /// One nominal cycle in seconds.
@@ -705,6 +781,55 @@ mod tests {
         assert_eq!(s.inner.forward_pu, 1.31);
         assert_eq!(s.blinder_angle_deg, 84.94);
         assert!((s.psb_delta_t_s() - 0.04).abs() < 1e-15);
+    }
+
+    #[test]
+    fn declared_defaults_are_the_default() {
+        let r = Resolved::defaults(&schema(), "built-in relay settings").unwrap();
+        assert_eq!(
+            RelaySettings::from_resolved(&r, "").unwrap(),
+            RelaySettings::default()
+        );
+    }
+
+    /// Every name parses back to a value with that name, and every value's name is listed.
+    fn names_round_trip<T: Choice + PartialEq + std::fmt::Debug>(all: &[T]) {
+        for n in T::NAMES {
+            assert_eq!(T::parse(n).map(T::name), Some(*n));
+        }
+        for &x in all {
+            assert!(T::NAMES.contains(&x.name()), "{x:?}");
+        }
+        assert_eq!(T::NAMES.len(), all.len());
+        assert_eq!(T::parse("nonsense"), None);
+    }
+
+    #[test]
+    fn choices_round_trip() {
+        names_round_trip(&SchemeKind::ALL);
+        names_round_trip(&[TripOn::WayOut, TripOn::WayIn]);
+        names_round_trip(&[PhasorFilter::Dft, PhasorFilter::Cosine]);
+        names_round_trip(&[ReachReading::Reactance, ReachReading::AlongAngle]);
+        names_round_trip(&Level::ALL);
+        let regions = Level::ALL.map(ScvRegion::Inside);
+        names_round_trip(&[regions[0], regions[1], regions[2], ScvRegion::Everywhere]);
+        for k in SchemeKind::ALL {
+            assert_eq!(<SchemeKind as Choice>::name(k), k.name());
+        }
+    }
+
+    #[test]
+    fn levels_serialize_as_indices() {
+        let mut s = RelaySettings::default();
+        s.concentric.inner = Level::Inner;
+        s.scv.region = ScvRegion::Everywhere;
+        let json = serde_json::to_value(&s).unwrap();
+        assert_eq!(json["concentric"]["outer"], 0);
+        assert_eq!(json["concentric"]["inner"], 2);
+        assert_eq!(json["continuous"]["polygon"], 0);
+        assert!(json["scv"]["region"].is_null());
+        s.scv.region = ScvRegion::Inside(Level::Middle);
+        assert_eq!(serde_json::to_value(&s).unwrap()["scv"]["region"], 1);
     }
 
     #[test]

@@ -462,7 +462,7 @@ fn scheme_settings_are_validated() {
     )
     .unwrap();
     assert_eq!(ok.scheme, SchemeKind::Scv);
-    assert_eq!(ok.scv.region, None);
+    assert_eq!(ok.scv.region.level(), None);
     let e = RelaySettings::from_toml("r.toml", "[concentric]\nouter = 'inner'\n").unwrap_err();
     let m = e.to_string();
     assert!(

@@ -56,8 +56,8 @@ impl Concentric {
     pub fn new(s: &RelaySettings) -> Concentric {
         let c = &s.concentric;
         Concentric {
-            outer: c.outer,
-            inner: c.inner,
+            outer: c.outer.index(),
+            inner: c.inner.index(),
             block_s: c.block_delay_cycles * s.cycle_s(),
             trip_s: c.trip_delay_cycles * s.cycle_s(),
             unblock_s: c.unblock_s,

@@ -70,7 +70,7 @@ impl Continuous {
         let c = &s.continuous;
         let window = c.window_cycles * s.cycle_s();
         Continuous {
-            polygon: c.polygon,
+            polygon: c.polygon.index(),
             min_rate: c.min_rate_pu_s,
             max_rate: c.max_rate_pu_s,
             ratio: c.smooth_ratio,

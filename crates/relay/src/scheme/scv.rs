@@ -29,7 +29,7 @@
 //! Without voltage and current phasors (an impedance-only record) or with `|I|` below
 //! 10⁻⁶ pu there is no SCV and the detectors restart.
 
-use crate::event::{log, Element, EventKind, RelayEvent};
+use crate::event::{log, Element, EventKind, Level, RelayEvent};
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{pass_step, side, Blocking, Obs, Pass, Rate, SchemeOutput, TIME_EPS_S};
@@ -94,7 +94,7 @@ impl ScvRate {
         let c = &s.scv;
         let cycle = s.cycle_s();
         ScvRate {
-            region: c.region,
+            region: c.region.level().map(Level::index),
             slow_rate: c.slow_rate_pu_s,
             slow_dwell_s: c.slow_dwell_cycles * cycle,
             fast_rate: c.fast_rate_pu_s,
