@@ -28,6 +28,15 @@ use gfmswing_study::scenario::Scenario;
 
 use crate::{atomic_write, ensure_dir, StoreError};
 
+/// The file's field names, each written once: its declarations and its reading use these.
+mod map_keys {
+    pub const BASE_KV: &str = "base_kv";
+    pub const BASE_MVA: &str = "base_mva";
+    pub const CURRENT_UNIT: &str = "current_unit";
+    pub const INVERT_CURRENTS: &str = "invert_currents";
+    pub const VOLTAGE_UNIT: &str = "voltage_unit";
+}
+
 /// A record that cannot be replayed as asked (exit code 2).
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
@@ -307,14 +316,14 @@ pub fn channel_map_schema() -> Schema {
     let mut s = Schema::new();
     s.extend([
         Param::new(
-            "base_kv",
+            map_keys::BASE_KV,
             Kind::positive(2000.0),
             D::Float(400.0),
             "kV",
             "base voltage (line-to-line RMS): 1 pu voltage is base_kv/√3 phase to neutral",
         ),
         Param::new(
-            "base_mva",
+            map_keys::BASE_MVA,
             Kind::positive(1e5),
             D::Float(100.0),
             "MVA",
@@ -334,21 +343,21 @@ pub fn channel_map_schema() -> Schema {
     }
     s.extend([
         Param::new(
-            "voltage_unit",
+            map_keys::VOLTAGE_UNIT,
             Kind::Text,
             D::Unset,
             "-",
             "unit of the voltage channels if the record's is missing or wrong (V, kV, MV)",
         ),
         Param::new(
-            "current_unit",
+            map_keys::CURRENT_UNIT,
             Kind::Text,
             D::Unset,
             "-",
             "unit of the current channels if the record's is missing or wrong (A, kA)",
         ),
         Param::new(
-            "invert_currents",
+            map_keys::INVERT_CURRENTS,
             Kind::Bool,
             D::Bool(false),
             "-",
@@ -388,13 +397,13 @@ impl ChannelMap {
     fn from_resolved(r: &Resolved) -> ChannelMap {
         ChannelMap {
             bases: Bases {
-                base_kv: r.f64("base_kv"),
-                base_mva: r.f64("base_mva"),
+                base_kv: r.f64(map_keys::BASE_KV),
+                base_mva: r.f64(map_keys::BASE_MVA),
             },
             channels: TARGETS.map(|t| r.opt_text(t).map(str::to_string)),
-            voltage_unit: r.opt_text("voltage_unit").map(str::to_string),
-            current_unit: r.opt_text("current_unit").map(str::to_string),
-            invert_currents: r.bool("invert_currents"),
+            voltage_unit: r.opt_text(map_keys::VOLTAGE_UNIT).map(str::to_string),
+            current_unit: r.opt_text(map_keys::CURRENT_UNIT).map(str::to_string),
+            invert_currents: r.bool(map_keys::INVERT_CURRENTS),
             source: r.file.clone(),
         }
     }

@@ -32,6 +32,28 @@ use crate::scenario::{self, field_param, Scenario};
 use crate::table::{Column, Table};
 use crate::{read_text, Progress, StudyError};
 
+/// The file's field names, each written once: its declarations and its reading use these.
+mod keys {
+    pub const BASE: &str = "base";
+    pub const CHUNK_SIZE: &str = "chunk_size";
+    pub const COMBINE: &str = "combine";
+    pub const CRITERION: &str = "criterion";
+    pub const DESCRIPTION: &str = "description";
+    pub const DISTRIBUTION: &str = "distribution";
+    pub const FIELD: &str = "field";
+    pub const GROUP: &str = "group";
+    pub const HI: &str = "hi";
+    pub const LO: &str = "lo";
+    pub const N: &str = "n";
+    pub const NAME: &str = "name";
+    pub const PARAM: &str = "param";
+    pub const SEED: &str = "seed";
+    pub const SET: &str = "set";
+    pub const START: &str = "start";
+    pub const TOL: &str = "tol";
+    pub const VALUES: &str = "values";
+}
+
 /// The manifest's format tag.
 pub const FORMAT: &str = "gfmswing-sweep/1";
 /// Most points one sweep may have.
@@ -46,31 +68,31 @@ pub fn schema() -> Schema {
     let mut s = Schema::new();
     let finite = Kind::float(f64::NEG_INFINITY, f64::INFINITY);
     s.extend([
-        Param::new("name", Kind::Text, D::Unset, "-", "a label (default: the file name)"),
-        Param::new("description", Kind::Text, D::Unset, "-", "free text, copied into sweep.json"),
+        Param::new(keys::NAME, Kind::Text, D::Unset, "-", "a label (default: the file name)"),
+        Param::new(keys::DESCRIPTION, Kind::Text, D::Unset, "-", "free text, copied into sweep.json"),
         Param::new(
-            "base",
+            keys::BASE,
             Kind::Text,
             D::Required,
             "-",
             "the base scenario file, relative to this file",
         ),
         Param::new(
-            "set",
+            keys::SET,
             Kind::List,
             D::Unset,
             "-",
             "fixed changes to the base, each `path=value` as for `--set` (e.g. `[\"solver.t_end_s=10\"]`)",
         ),
         Param::new(
-            "combine",
+            keys::COMBINE,
             Kind::Choice(COMBINE),
             D::Text("cartesian"),
             "-",
             "cartesian: every combination (axes sharing a `group` move together); zip: the k-th values of all axes form point k",
         ),
         Param::new(
-            "seed",
+            keys::SEED,
             Kind::Int {
                 min: 0,
                 max: i64::MAX,
@@ -80,7 +102,7 @@ pub fn schema() -> Schema {
             "seed of the random axes (each axis draws its own stream from the seed and its field)",
         ),
         Param::new(
-            "chunk_size",
+            keys::CHUNK_SIZE,
             Kind::Int {
                 min: 1,
                 max: 1_000_000,
@@ -92,7 +114,7 @@ pub fn schema() -> Schema {
     ]);
     let field = || {
         Param::new(
-            "field",
+            keys::FIELD,
             Kind::Text,
             D::Required,
             "-",
@@ -101,7 +123,7 @@ pub fn schema() -> Schema {
     };
     let group = || {
         Param::new(
-            "group",
+            keys::GROUP,
             Kind::Text,
             D::Unset,
             "-",
@@ -110,7 +132,7 @@ pub fn schema() -> Schema {
     };
     let n = |what: &'static str| {
         Param::new(
-            "n",
+            keys::N,
             Kind::Int {
                 min: 1,
                 max: MAX_POINTS as i64,
@@ -123,7 +145,7 @@ pub fn schema() -> Schema {
     let range = |kind: &'static str, doc: &'static str, extra: Vec<Param>| {
         let mut params = vec![
             field(),
-            Param::new("start", finite.clone(), D::Required, "-", "first value"),
+            Param::new(keys::START, finite.clone(), D::Required, "-", "first value"),
             Param::new(
                 "stop",
                 finite.clone(),
@@ -153,7 +175,7 @@ pub fn schema() -> Schema {
                 params: vec![
                     field(),
                     Param::new(
-                        "values",
+                        keys::VALUES,
                         Kind::List,
                         D::Required,
                         "-",
@@ -179,11 +201,11 @@ pub fn schema() -> Schema {
                       from `seed` on any machine.",
                 params: vec![
                     field(),
-                    Param::new("lo", finite.clone(), D::Required, "-", "lower bound"),
-                    Param::new("hi", finite.clone(), D::Required, "-", "upper bound"),
+                    Param::new(keys::LO, finite.clone(), D::Required, "-", "lower bound"),
+                    Param::new(keys::HI, finite.clone(), D::Required, "-", "upper bound"),
                     n("number of samples"),
                     Param::new(
-                        "distribution",
+                        keys::DISTRIBUTION,
                         Kind::Choice(DISTRIBUTIONS),
                         D::Text("uniform"),
                         "-",
@@ -206,29 +228,29 @@ pub fn schema() -> Schema {
                   is monotone in it.",
             params: vec![
                 Param::new(
-                    "param",
+                    keys::PARAM,
                     Kind::Text,
                     D::Required,
                     "-",
                     "the real-valued scenario field to bisect (not one of the axes)",
                 ),
                 Param::new(
-                    "lo",
+                    keys::LO,
                     finite.clone(),
                     D::Required,
                     "-",
                     "lower end of the search",
                 ),
-                Param::new("hi", finite, D::Required, "-", "upper end of the search"),
+                Param::new(keys::HI, finite, D::Required, "-", "upper end of the search"),
                 Param::new(
-                    "tol",
+                    keys::TOL,
                     Kind::positive(f64::INFINITY),
                     D::Unset,
                     "-",
                     "width of the final bracket (unset: (hi − lo)/1000)",
                 ),
                 Param::new(
-                    "criterion",
+                    keys::CRITERION,
                     Kind::Choice(margin::Criterion::NAMES),
                     D::Text("stable"),
                     "-",
@@ -405,13 +427,13 @@ impl Sweep {
     /// Validate sweep text; `dir` resolves `base`.
     pub fn from_text(file: &str, text: &str, dir: Option<&Path>) -> Result<Sweep, StudyError> {
         let r = Resolved::from_toml(&schema(), file, text)?;
-        let rel = r.text("base");
+        let rel = r.text(keys::BASE);
         let base_file = dir
             .map(|d| d.join(rel))
             .unwrap_or_else(|| PathBuf::from(rel));
         let base_text = read_text(&base_file).map_err(|e| match e {
             ConfigError::Io { message, .. } => invalid(
-                &r.origin("base"),
+                &r.origin(keys::BASE),
                 "base",
                 format!("cannot read {}: {message}", base_file.display()),
                 "a scenario file, relative to the sweep file",
@@ -423,7 +445,7 @@ impl Sweep {
             &base_file.display().to_string(),
             &base_text,
         )?;
-        for (raw, origin) in r.list("set") {
+        for (raw, origin) in r.list(keys::SET) {
             let RawValue::Text(s) = raw else {
                 return Err(invalid(
                     origin,
@@ -444,13 +466,13 @@ impl Sweep {
         }
         let base_dir = base_file.parent().map(Path::to_path_buf);
         let base_scenario = Scenario::from_resolved(base.clone(), base_dir.as_deref())?;
-        let seed = r.int("seed") as u64;
+        let seed = r.int(keys::SEED) as u64;
         let mut axes: Vec<Axis> = Vec::new();
         for elem in r.array("axes") {
             let axis = read_axis(&base, elem, seed)?;
             if let Some(k) = axes.iter().position(|a| a.field == axis.field) {
                 return Err(invalid(
-                    &elem.origin("field"),
+                    &elem.origin(keys::FIELD),
                     &axis.field,
                     format!("the field is already varied by axis {}", k + 1),
                     "each field in one axis",
@@ -458,7 +480,7 @@ impl Sweep {
             }
             axes.push(axis);
         }
-        let combine = r.text("combine").to_string();
+        let combine = r.text(keys::COMBINE).to_string();
         let groups = group_axes(&r, &axes, &combine)?;
         let mut len: usize = 1;
         for g in &groups {
@@ -467,7 +489,7 @@ impl Sweep {
                 .filter(|n| *n <= MAX_POINTS)
                 .ok_or_else(|| {
                     invalid(
-                        &r.origin("combine"),
+                        &r.origin(keys::COMBINE),
                         "combine",
                         "the sweep has too many points".into(),
                         &format!("at most {MAX_POINTS} points"),
@@ -477,7 +499,7 @@ impl Sweep {
         let mut margins = Vec::new();
         for m in r.array("margins") {
             let spec = read_margin(&base, m)?;
-            let origin = m.origin("param");
+            let origin = m.origin(keys::PARAM);
             if axes.iter().any(|a| a.field == spec.field) {
                 return Err(invalid(
                     &origin,
@@ -496,16 +518,19 @@ impl Sweep {
             }
             margins.push(spec);
         }
-        let name = r.opt_text("name").map(str::to_string).unwrap_or_else(|| {
-            Path::new(file)
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| file.to_string())
-        });
+        let name = r
+            .opt_text(keys::NAME)
+            .map(str::to_string)
+            .unwrap_or_else(|| {
+                Path::new(file)
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| file.to_string())
+            });
         Ok(Sweep {
             file: file.to_string(),
             name,
-            description: r.opt_text("description").map(str::to_string),
+            description: r.opt_text(keys::DESCRIPTION).map(str::to_string),
             base_file,
             base,
             base_dir,
@@ -514,7 +539,7 @@ impl Sweep {
             axes,
             groups,
             margins,
-            chunk_size: r.int("chunk_size") as usize,
+            chunk_size: r.int(keys::CHUNK_SIZE) as usize,
             schemes: Vec::new(),
             seed,
             len,
@@ -842,8 +867,8 @@ impl Sweep {
 }
 
 fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyError> {
-    let field = elem.text("field").to_string();
-    let field_origin = elem.origin("field");
+    let field = elem.text(keys::FIELD).to_string();
+    let field_origin = elem.origin(keys::FIELD);
     let kind = elem.text("kind").to_string();
     let mut probe = base.clone();
     // Unknown paths fail with the known fields as a hint, whatever the value.
@@ -876,14 +901,14 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
     let n = if kind == "list" {
         0
     } else {
-        elem.int("n") as usize
+        elem.int(keys::N) as usize
     };
     let (raws, origins): (Vec<RawValue>, Vec<Origin>) = match kind.as_str() {
         "list" => {
-            let items = elem.list("values");
+            let items = elem.list(keys::VALUES);
             if items.is_empty() {
                 return Err(invalid(
-                    &elem.origin("values"),
+                    &elem.origin(keys::VALUES),
                     &field,
                     "a list axis needs at least one value".into(),
                     "a non-empty array",
@@ -923,22 +948,22 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
                 })
                 .map(RawValue::Float)
                 .collect();
-            (vals, vec![elem.origin("start")])
+            (vals, vec![elem.origin(keys::START)])
         }
         _ => {
             let (lo, hi) = (f("lo"), f("hi"));
             if lo > hi {
                 return Err(invalid(
-                    &elem.origin("hi"),
+                    &elem.origin(keys::HI),
                     "axes.hi",
                     format!("hi = {hi} is below lo = {lo}"),
                     &format!("[{lo}, inf)"),
                 ));
             }
-            let log = elem.text("distribution") == "log_uniform";
+            let log = elem.text(keys::DISTRIBUTION) == "log_uniform";
             if log && lo <= 0.0 {
                 return Err(StudyError::Config(ConfigError::OutOfRange {
-                    origin: elem.origin("lo"),
+                    origin: elem.origin(keys::LO),
                     field: "axes.lo".into(),
                     value: format!("{lo}"),
                     allowed: "(0, inf) for distribution = \"log_uniform\"".into(),
@@ -958,7 +983,7 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
                     RawValue::Float(x.clamp(lo, hi))
                 })
                 .collect();
-            (vals, vec![elem.origin("lo")])
+            (vals, vec![elem.origin(keys::LO)])
         }
     };
     let mut values = Vec::with_capacity(raws.len());
@@ -978,7 +1003,7 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
     Ok(Axis {
         field,
         kind,
-        group: elem.opt_text("group").map(str::to_string),
+        group: elem.opt_text(keys::GROUP).map(str::to_string),
         values,
         param,
         origins,
@@ -993,7 +1018,7 @@ fn group_axes(r: &Resolved, axes: &[Axis], combine: &str) -> Result<Vec<Vec<usiz
         if combine == "zip" {
             if let Some(g) = &a.group {
                 return Err(invalid(
-                    &r.array("axes")[k].origin("group"),
+                    &r.array("axes")[k].origin(keys::GROUP),
                     "axes.group",
                     format!("group `{g}` has no meaning with combine = \"zip\" (all axes move together)"),
                     "no group, or combine = \"cartesian\"",
@@ -1023,7 +1048,7 @@ fn group_axes(r: &Resolved, axes: &[Axis], combine: &str) -> Result<Vec<Vec<usiz
                     None => "zipped axes".into(),
                 };
                 return Err(invalid(
-                    &r.array("axes")[m].origin("field"),
+                    &r.array("axes")[m].origin(keys::FIELD),
                     &a.field,
                     format!(
                         "{how} need equal lengths: `{}` has {} values, `{}` has {}",
@@ -1041,16 +1066,16 @@ fn group_axes(r: &Resolved, axes: &[Axis], combine: &str) -> Result<Vec<Vec<usiz
 }
 
 fn read_margin(base: &Resolved, m: &Resolved) -> Result<MarginSpec, StudyError> {
-    let field = m.text("param").to_string();
-    margin::check_field(base, &field, &m.origin("param"))?;
-    let (lo, hi) = (m.f64("lo"), m.f64("hi"));
+    let field = m.text(keys::PARAM).to_string();
+    margin::check_field(base, &field, &m.origin(keys::PARAM))?;
+    let (lo, hi) = (m.f64(keys::LO), m.f64(keys::HI));
     let mut probe = base.clone();
     for key in ["lo", "hi"] {
         probe.set_checked(&field, RawValue::Float(m.f64(key)), m.origin(key))?;
     }
     if lo >= hi {
         return Err(invalid(
-            &m.origin("hi"),
+            &m.origin(keys::HI),
             "margins.hi",
             format!("hi = {hi} is not above lo = {lo}"),
             &format!("({lo}, inf)"),
@@ -1058,9 +1083,10 @@ fn read_margin(base: &Resolved, m: &Resolved) -> Result<MarginSpec, StudyError> 
     }
     Ok(MarginSpec {
         tol: m
-            .opt_f64("tol")
+            .opt_f64(keys::TOL)
             .unwrap_or_else(|| margin::default_tol(lo, hi)),
-        criterion: margin::Criterion::parse(m.text("criterion")).expect("checked by the schema"),
+        criterion: margin::Criterion::parse(m.text(keys::CRITERION))
+            .expect("checked by the schema"),
         field,
         lo,
         hi,
