@@ -5,6 +5,7 @@ use std::path::Path;
 use gfmswing_relay::SchemeKind;
 use gfmswing_report::{html, replay_fig, run_figures, theory as theory_report};
 use gfmswing_store::comtrade_io::{self, ReplayResult};
+use gfmswing_store::folder::OutputFolder;
 use gfmswing_store::{reproduction, run_files};
 use gfmswing_study::reproduce::{self, Reproduction};
 use gfmswing_study::run::{run, RunResult};
@@ -24,8 +25,15 @@ pub fn run_and_write(sc: &Scenario, out: &Path) -> Result<RunResult, Error> {
     Ok(r)
 }
 
-/// Write one finished run into `out`.
+/// Write one finished run into `out`: the folder is locked against other gfmswing processes
+/// while it is written, and what an earlier run left there is removed first (its
+/// `summary.json` first), so the folder holds this run's files only and has a summary only
+/// when it is complete.
 pub fn write_run(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), Error> {
+    let folder = OutputFolder::claim(out)?;
+    let mut known = run_files::run_files();
+    known.extend(run_figures::figure_files());
+    folder.clear(&known)?;
     run_files::write_run_data(sc, r, out)?;
     if sc.outputs.plots {
         run_figures::write_run_figures(sc, r, out)?;
@@ -52,7 +60,8 @@ pub fn reproduce_and_write(
     progress: &dyn Progress,
 ) -> Result<Reproduction, Error> {
     let rep = reproduce::reproduce(opts, progress)?;
-    gfmswing_store::ensure_dir(out)?;
+    let folder = OutputFolder::claim(out)?;
+    folder.clear(&["index.html", "reproduction.json"])?;
     rep.runs
         .par_iter()
         .filter_map(|d| d.result.as_ref().ok().map(|r| (d, r)))
@@ -72,6 +81,7 @@ pub fn theory_and_write(
     inp: &TheoryInputs,
     out: &Path,
 ) -> Result<theory_report::TheoryOutput, Error> {
+    let _folder = OutputFolder::claim(out)?;
     Ok(theory_report::write(inp, out)?)
 }
 
@@ -85,6 +95,10 @@ pub fn replay_and_write(
     schemes: &[SchemeKind],
 ) -> Result<ReplayResult, Error> {
     let r = comtrade_io::replay_inputs(record, relay, channels, schemes)?;
+    let folder = OutputFolder::claim(out)?;
+    let mut known = comtrade_io::replay_files();
+    known.extend(["rx.svg".to_string(), "rx.png".to_string()]);
+    folder.clear(&known)?;
     comtrade_io::write_replay_data(&r, out)?;
     gfmswing_report::plot::write_figure(out, "rx", &replay_fig::replay_rx_figure(record, &r))?;
     comtrade_io::write_replay_summary(&r, out)?;

@@ -21,6 +21,16 @@ pub enum Error {
     Report(Box<ReportError>),
     #[error(transparent)]
     Config(Box<gfmswing_params::ConfigError>),
+    /// A sweep above the confirmation size, started without `--yes` and not from a terminal.
+    #[error("{points} points (more than {limit}; estimated {estimate}): pass --yes to start it (or run it from a terminal and confirm)")]
+    NeedsYes {
+        points: usize,
+        limit: usize,
+        estimate: String,
+    },
+    /// The user declined at the confirmation prompt.
+    #[error("not started")]
+    Declined,
 }
 
 macro_rules! boxed_from {
@@ -42,7 +52,7 @@ impl Error {
             Error::Study(e) => e.exit_code(),
             Error::Store(e) => e.exit_code(),
             Error::Report(e) => e.exit_code(),
-            Error::Config(_) => 2,
+            Error::Config(_) | Error::NeedsYes { .. } | Error::Declined => 2,
         }
     }
 }

@@ -213,6 +213,11 @@ enum Command {
         #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "schemes"],
               value_parser = clap::value_parser!(u32).range(1..))]
         plan: Option<u32>,
+        /// Start a sweep of more than a million points without asking (it is announced with
+        /// its point count and an estimated time first; above that size it needs this, or a
+        /// confirmation on a terminal).
+        #[arg(long)]
+        yes: bool,
         /// Run only the K-th of N deterministic slices (a Slurm array task, a Kubernetes
         /// indexed-job pod); join the N outputs with `gfmswing merge`.
         #[arg(long, value_name = "K/N")]
@@ -240,9 +245,12 @@ enum Command {
         /// Shard output folders.
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
-        /// Output folder.
+        /// Output folder (new or empty).
         #[arg(long)]
         out: PathBuf,
+        /// Replace what the output folder holds.
+        #[arg(long)]
+        force: bool,
     },
     /// Heat map of sweep results over two fields (FILE.svg and FILE.png).
     Map {
@@ -486,6 +494,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             threads,
             schemes,
             plan: None,
+            yes,
         } => cmd_sweep(
             &sweep,
             &out.unwrap_or_default(), // clap requires --out without --plan
@@ -493,9 +502,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             resume,
             threads,
             &scheme_kinds(&schemes),
+            yes,
         ),
-        Command::Merge { dirs, out } => {
-            let o = sweep_dir::merge(&dirs, &out)?;
+        Command::Merge { dirs, out, force } => {
+            let o = sweep_dir::merge(&dirs, &out, force)?;
             println!(
                 "merged {} shard folders: {} points ({} failed); wrote {}/{{results.parquet, results.csv, sweep.json}}",
                 dirs.len(),
@@ -550,6 +560,53 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// A sweep of more points than this asks for `--yes` (or a confirmation on a terminal):
+/// about an hour on two cores at the paper's 1 ms step.
+const CONFIRM_POINTS: usize = 1_000_000;
+
+/// Say how big the sweep is and how long it should take (one sample point timed, on one
+/// thread, scaled to the threads); ask for confirmation above [`CONFIRM_POINTS`].
+fn announce_sweep(
+    sw: &study_sweep::Sweep,
+    shard: study_sweep::Shard,
+    threads: Option<usize>,
+    yes: bool,
+) -> Result<(), Error> {
+    use std::io::IsTerminal;
+    let points = shard.count(sw.len());
+    let workers =
+        threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let estimate = match plan::point_cost_s(sw, 1, std::time::Duration::from_secs(2)) {
+        Some(c) => format!(
+            "about {} on {workers} thread{} (estimate from one sample point)",
+            plan::human(c * points as f64 / workers.max(1) as f64),
+            if workers == 1 { "" } else { "s" }
+        ),
+        None => "nothing to run".to_string(),
+    };
+    eprintln!(
+        "sweep {} (shard {}/{}): {points} points; {estimate}",
+        sw.name, shard.k, shard.n
+    );
+    if points <= CONFIRM_POINTS || yes {
+        return Ok(());
+    }
+    if std::io::stdin().is_terminal() && std::io::stderr().is_terminal() {
+        eprint!("start it? [y/N] ");
+        let mut answer = String::new();
+        let _ = std::io::stdin().read_line(&mut answer);
+        return match answer.trim() {
+            "y" | "Y" | "yes" => Ok(()),
+            _ => Err(Error::Declined),
+        };
+    }
+    Err(Error::NeedsYes {
+        points,
+        limit: CONFIRM_POINTS,
+        estimate,
+    })
+}
+
 fn cmd_sweep(
     file: &std::path::Path,
     out: &std::path::Path,
@@ -557,6 +614,7 @@ fn cmd_sweep(
     resume: bool,
     threads: Option<usize>,
     schemes: &[SchemeKind],
+    yes: bool,
 ) -> Result<(), Error> {
     let mut sw = study_sweep::Sweep::load(file)?;
     sw.schemes = schemes.to_vec();
@@ -568,6 +626,9 @@ fn cmd_sweep(
         resume,
         threads: threads.filter(|&n| n > 0),
     };
+    // Refuse an impossible thread count before timing anything.
+    drop(study_sweep::thread_pool(opts.threads)?);
+    announce_sweep(&sw, opts.shard, opts.threads, yes)?;
     let o = sweep_dir::run_to_dir(&sw, out, &opts, &Bar::new(progress_default()))?;
     println!(
         "sweep {} (shard {}/{}): {} points, {} run now, {} from an earlier run, {} failed (see the error column)",

@@ -45,6 +45,22 @@ pub fn sample_indices(len: usize, k: usize) -> Vec<usize> {
     out
 }
 
+/// The mean time of one point on one thread, from up to `max` sample points
+/// ([`sample_indices`]) run until `budget` is spent (after at least one).
+pub fn point_cost_s(sw: &Sweep, max: usize, budget: Duration) -> Option<f64> {
+    let t0 = Instant::now();
+    let mut times = Vec::new();
+    for i in sample_indices(sw.len(), max) {
+        let t = Instant::now();
+        let _ = sw.evaluate(i);
+        times.push(t.elapsed().as_secs_f64());
+        if t0.elapsed() > budget {
+            break;
+        }
+    }
+    (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64)
+}
+
 /// Seconds as a short human duration.
 pub fn human(s: f64) -> String {
     if s < 0.001 {

@@ -382,6 +382,7 @@ fn three_shards_merge_to_the_single_run() {
     let o = merge(
         &[dirs[2].clone(), dirs[0].clone(), dirs[1].clone()],
         &merged,
+        false,
     )
     .unwrap();
     assert_eq!(o.table.rows(), 8);
@@ -397,32 +398,53 @@ fn three_shards_merge_to_the_single_run() {
         Err(e) => panic!("not a sweep-folder error: {e}"),
         Ok(_) => panic!("accepted"),
     };
-    let m = usage(merge(&dirs[..2], &d.path().join("m2")));
+    let m = usage(merge(&dirs[..2], &d.path().join("m2"), false));
     assert!(m.contains("shard 3/3 missing"), "{m}");
     let m = usage(merge(
         &[dirs[0].clone(), dirs[0].clone(), dirs[1].clone()],
         &d.path().join("m3"),
+        false,
     ));
     assert!(m.contains("both shard 1/3"), "{m}");
     let m = usage(merge(
         &[dirs[0].clone(), whole.clone()],
         &d.path().join("m4"),
+        false,
     ));
     assert!(m.contains("is shard 1/1"), "{m}");
-    let m = usage(merge(&dirs, &dirs[0]));
+    let m = usage(merge(&dirs, &dirs[0], false));
     assert!(m.contains("is one of the inputs"), "{m}");
     let other = sweep("case-c1.toml", H_LIST).unwrap();
     let od = d.path().join("other");
     run_to_dir(&other, &od, &SweepOptions::default(), NO_PROGRESS).unwrap();
-    let m = usage(merge(&[whole.clone(), od], &d.path().join("m5")));
+    let m = usage(merge(&[whole.clone(), od], &d.path().join("m5"), false));
     assert!(m.contains("hold different sweeps"), "{m}");
     std::fs::remove_file(dirs[1].join("results.parquet")).unwrap();
-    let m = usage(merge(&dirs, &d.path().join("m6")));
+    let m = usage(merge(&dirs, &d.path().join("m6"), false));
     assert!(m.contains("shard 2/3 is incomplete"), "{m}");
     assert!(
         !d.path().join("m6").exists(),
         "a refused merge writes nothing"
     );
+    // `--out` must be new or empty: a merge onto a folder holding something is refused
+    // (whatever it holds stays), and replaces it with `force`.
+    let full = d.path().join("full");
+    std::fs::create_dir_all(full.join("chunks")).unwrap();
+    std::fs::write(full.join("chunks/000009.parquet"), b"other sweep").unwrap();
+    std::fs::write(full.join("results.csv"), b"old").unwrap();
+    let e = merge(std::slice::from_ref(&whole), &full, false).unwrap_err();
+    assert!(
+        matches!(e, gfmswing_store::StoreError::NotEmpty { .. }),
+        "{e}"
+    );
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(std::fs::read(full.join("results.csv")).unwrap(), b"old");
+    merge(std::slice::from_ref(&whole), &full, true).unwrap();
+    assert!(
+        !full.join("chunks").exists(),
+        "--force replaces what the folder held"
+    );
+    assert!(read(&full.join("results.csv")) == read(&whole.join("results.csv")));
 }
 
 #[test]

@@ -12,6 +12,17 @@ use num_complex::Complex64;
 use crate::figures::{include_points, rx_figure, strategy_color, BLACK, GREY, ORANGE, PURPLE, RED};
 use crate::plot::{write_figure, Figure, Line, Marker, VLine};
 
+/// The stems of a run's figures (each written as `.svg` and `.png`).
+pub const FIGURES: [&str; 3] = ["delta", "phase", "rx"];
+
+/// The file names of a run's figures.
+pub fn figure_files() -> Vec<String> {
+    FIGURES
+        .iter()
+        .flat_map(|s| [format!("{s}.svg"), format!("{s}.png")])
+        .collect()
+}
+
 /// Write the run's figures (`delta`, `phase`, `rx` as SVG and PNG) into `out`.
 pub fn write_run_figures(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), ReportError> {
     for (stem, fig) in figures(sc, r) {

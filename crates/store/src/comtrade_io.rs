@@ -1073,6 +1073,17 @@ pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError>
     )
 }
 
+/// Every file a replay writes but its figure (`rx.*`, from the report).
+pub fn replay_files() -> Vec<String> {
+    let mut v: Vec<String> = vec![crate::folder::SUMMARY.into(), "events.csv".into()];
+    v.extend(
+        SchemeKind::ALL
+            .iter()
+            .map(|&k| crate::events::scheme_events_file(k)),
+    );
+    v
+}
+
 /// A replay's `summary.json`: its last file.
 pub fn write_replay_summary(r: &ReplayResult, out: &Path) -> Result<(), StoreError> {
     crate::write_json(&out.join("summary.json"), &r.summary)

@@ -5,6 +5,7 @@
 //! * [`table`] — CSV and Parquet codecs of [`gfmswing_study::table::Table`].
 //! * [`run_files`] — a run's folder: `trace.*`, `waveforms.*`, `summary.json`.
 //! * [`events`] — the relay's event logs, `events.csv` and `events_<scheme>.csv`.
+//! * [`folder`] — output folders: one writer (a lock), one run (stale outputs removed).
 //! * [`comtrade_io`] — COMTRADE export of a run and replay of a record through the relay.
 //! * [`sweep_dir`] — sweep folders: manifest, chunks, resume, results, merge.
 //! * [`reproduction`] — the reproduction's per-case folders and `reproduction.json`.
@@ -12,6 +13,7 @@
 pub mod atomic;
 pub mod comtrade_io;
 pub mod events;
+pub mod folder;
 pub mod reproduction;
 pub mod run_files;
 pub mod sweep_dir;
@@ -42,6 +44,12 @@ pub enum StoreError {
     Replay(Box<ReplayError>),
     #[error(transparent)]
     Sweep(Box<SweepDirError>),
+    /// Another gfmswing process holds the output folder's lock.
+    #[error("{}: another gfmswing process is writing into this folder (its lock {} is held); wait for it or choose another --out", dir.display(), dir.join(crate::folder::LOCK_FILE).display())]
+    Busy { dir: PathBuf },
+    /// A folder that must be empty is not (without `--force`).
+    #[error("{}: the folder is not empty; choose a new folder or pass --force to replace what it holds", dir.display())]
+    NotEmpty { dir: PathBuf },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -82,7 +90,9 @@ impl StoreError {
             StoreError::Config(_)
             | StoreError::Comtrade(_)
             | StoreError::Replay(_)
-            | StoreError::Sweep(_) => 2,
+            | StoreError::Sweep(_)
+            | StoreError::Busy { .. }
+            | StoreError::NotEmpty { .. } => 2,
             StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
     }

@@ -112,6 +112,29 @@ pub fn write_run_data(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), St
     Ok(())
 }
 
+/// Every file [`write_run_data`] and [`write_summary`] may write (figures aside): what an
+/// earlier run into the same folder may have left.
+pub fn run_files() -> Vec<String> {
+    let mut v: Vec<String> = [
+        crate::folder::SUMMARY,
+        "trace.csv",
+        "trace.parquet",
+        "waveforms.parquet",
+        "waveforms.csv",
+        "events.csv",
+    ]
+    .map(String::from)
+    .to_vec();
+    v.extend(
+        gfmswing_relay::SchemeKind::ALL
+            .iter()
+            .map(|&k| crate::events::scheme_events_file(k)),
+    );
+    let stem = crate::comtrade_io::RECORD_STEM;
+    v.extend([format!("{stem}.cfg"), format!("{stem}.dat")]);
+    v
+}
+
 /// Write `summary.json`: the last file of a run.
 pub fn write_summary(r: &RunResult, out: &Path) -> Result<(), StoreError> {
     write_json(&out.join("summary.json"), &r.summary)

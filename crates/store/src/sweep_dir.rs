@@ -11,6 +11,7 @@ use gfmswing_study::Progress;
 use rayon::prelude::*;
 use serde_json::{json, Value as Json};
 
+use crate::folder::OutputFolder;
 use crate::{atomic_write, ensure_dir, write_json, StoreError, TableIo};
 
 /// A sweep folder that cannot be used as asked (exit code 2).
@@ -72,6 +73,8 @@ pub enum SweepDirError {
     MissingShards { missing: Vec<String> },
     #[error("{}: shard {k}/{n} is incomplete (no results.parquet); rerun it with --resume", dir.display())]
     Incomplete { dir: PathBuf, k: String, n: usize },
+    #[error("{}: these results were not written by the sweep its sweep.json describes (fingerprint differs or missing); rerun that shard", path.display())]
+    ForeignResults { path: PathBuf },
     #[error("merge: the results have no `point` column")]
     NoPointColumn,
     #[error("merge: the shards hold {rows} rows, not exactly the points 0..{total} once each")]
@@ -125,9 +128,32 @@ fn read_manifest(dir: &Path) -> Result<Json, StoreError> {
     serde_json::from_str(&text).map_err(|source| StoreError::Json { path: p, source })
 }
 
-fn write_results(dir: &Path, t: &Table) -> Result<(), StoreError> {
+/// The Parquet metadata key that ties chunks and results to their sweep.
+pub const FINGERPRINT_TAG: &str = "gfmswing.sweep.fingerprint";
+
+/// The sweep fingerprint a chunk or results file carries, if any.
+pub fn fingerprint_of(path: &Path) -> Result<Option<String>, StoreError> {
+    let bytes = std::fs::read(path).map_err(|e| StoreError::io(path, e))?;
+    let tags = crate::table::parquet_tags(&bytes).map_err(|e| StoreError::parquet(path, e))?;
+    Ok(tags
+        .into_iter()
+        .find(|(k, _)| k == FINGERPRINT_TAG)
+        .map(|(_, v)| v))
+}
+
+/// The fingerprint text of a manifest.
+fn fingerprint(manifest: &Json) -> String {
+    manifest["fingerprint"]
+        .as_str()
+        .map_or_else(|| manifest["fingerprint"].to_string(), str::to_string)
+}
+
+fn write_results(dir: &Path, t: &Table, fp: &str) -> Result<(), StoreError> {
     let p = dir.join("results.parquet");
-    atomic_write(&p, &t.to_parquet().map_err(|e| StoreError::parquet(&p, e))?)?;
+    let bytes = t
+        .to_parquet_tagged(&[(FINGERPRINT_TAG, fp)])
+        .map_err(|e| StoreError::parquet(&p, e))?;
+    atomic_write(&p, &bytes)?;
     atomic_write(&dir.join("results.csv"), t.to_csv().as_bytes())
 }
 
@@ -150,8 +176,12 @@ fn chunk_path(dir: &Path, j: usize) -> PathBuf {
     dir.join("chunks").join(format!("{j:06}.parquet"))
 }
 
-/// A chunk left by an earlier run, if it is whole and holds exactly the expected points.
-fn valid_chunk(path: &Path, names: &[String], points: &[usize]) -> Option<Table> {
+/// A chunk left by an earlier run, if it is whole, was written by this sweep (its
+/// fingerprint) and holds exactly the expected points.
+fn valid_chunk(path: &Path, names: &[String], points: &[usize], fp: &str) -> Option<Table> {
+    if fingerprint_of(path).ok()?.as_deref() != Some(fp) {
+        return None;
+    }
     let t = read_table(path).ok()?;
     let have: Vec<&String> = t.columns.iter().map(|(n, _)| n).collect();
     if have.len() != names.len() || have.iter().zip(names).any(|(a, b)| *a != b) {
@@ -178,7 +208,11 @@ pub fn run_to_dir(
     opts: &SweepOptions,
     progress: &dyn Progress,
 ) -> Result<SweepOutcome, StoreError> {
+    // One writer per folder: the lock is held until the results are written, so two sweeps
+    // started into one folder cannot both pass the checks below.
+    let _folder = OutputFolder::claim(out)?;
     let manifest = sweep.manifest(opts.shard);
+    let fp = fingerprint(&manifest);
     let manifest_path = out.join("sweep.json");
     let chunk_dir = out.join("chunks");
     if manifest_path.exists() {
@@ -223,7 +257,7 @@ pub fn run_to_dir(
     let names = sweep.columns();
     let plan = chunks(sweep, opts.shard);
     let pending: Vec<usize> = (0..plan.len())
-        .filter(|&j| valid_chunk(&chunk_path(out, j), &names, &plan[j]).is_none())
+        .filter(|&j| valid_chunk(&chunk_path(out, j), &names, &plan[j], &fp).is_none())
         .collect();
     let total: usize = plan.iter().map(Vec::len).sum();
     let computed: usize = pending.iter().map(|&j| plan[j].len()).sum();
@@ -243,7 +277,7 @@ pub fn run_to_dir(
                 let p = chunk_path(out, j);
                 let bytes = sweep
                     .table(&rows)
-                    .to_parquet()
+                    .to_parquet_tagged(&[(FINGERPRINT_TAG, fp.as_str())])
                     .map_err(|e| StoreError::parquet(&p, e))?;
                 atomic_write(&p, &bytes)
             })
@@ -252,13 +286,13 @@ pub fn run_to_dir(
     let mut table = sweep.table(&[]);
     for (j, points) in plan.iter().enumerate() {
         let p = chunk_path(out, j);
-        let t = valid_chunk(&p, &names, points)
+        let t = valid_chunk(&p, &names, points, &fp)
             .ok_or_else(|| SweepDirError::ChunkDamaged { path: p.clone() })?;
         table
             .append(&t)
             .map_err(|source| SweepDirError::Columns { path: p, source })?;
     }
-    write_results(out, &table)?;
+    write_results(out, &table, &fp)?;
     Ok(SweepOutcome {
         failed: failed_rows(&table),
         computed,
@@ -269,7 +303,7 @@ pub fn run_to_dir(
 
 /// Join the outputs of the N shards of one sweep into `out`: the same `results.parquet`,
 /// `results.csv` and `sweep.json` a single unsharded run writes.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StoreError> {
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepOutcome, StoreError> {
     if dirs.is_empty() {
         return Err(SweepDirError::NoInputs.into());
     }
@@ -347,6 +381,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StoreError> {
             }
             .into());
         }
+        if fingerprint_of(&p)?.as_deref() != Some(fingerprint(m).as_str()) {
+            return Err(SweepDirError::ForeignResults { path: p }.into());
+        }
         let t = read_table(&p)?;
         match table.as_mut() {
             None => table = Some(t),
@@ -379,8 +416,27 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<SweepOutcome, StoreError> {
     let mut manifest = first.clone();
     manifest["shard"] = json!({ "k": 1, "n": 1 });
     manifest["shard_points"] = json!(total);
-    ensure_dir(out)?;
-    write_results(out, &table)?;
+    // `--out` must be new or empty (or `force`): a merge never mixes with what a folder held.
+    if out.exists() && !force {
+        let occupied = std::fs::read_dir(out)
+            .map_err(|e| StoreError::io(out, e))?
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name() != crate::folder::LOCK_FILE);
+        if occupied {
+            return Err(StoreError::NotEmpty {
+                dir: out.to_path_buf(),
+            });
+        }
+    }
+    let folder = OutputFolder::claim(out)?;
+    folder.clear(&["sweep.json", "results.parquet", "results.csv"])?;
+    if force {
+        let chunks = out.join("chunks");
+        if chunks.is_dir() {
+            std::fs::remove_dir_all(&chunks).map_err(|e| StoreError::io(&chunks, e))?;
+        }
+    }
+    write_results(out, &table, &fingerprint(first))?;
     write_json(&out.join("sweep.json"), &manifest)?;
     Ok(SweepOutcome {
         failed: failed_rows(&table),

@@ -45,6 +45,23 @@ pub trait TableIo: Sized {
     fn to_parquet(&self) -> Result<Vec<u8>, ParquetError>;
     /// Read back a Parquet file written by [`TableIo::to_parquet`].
     fn from_parquet(bytes: Vec<u8>) -> Result<Self, ParquetError>;
+    /// Parquet bytes carrying `tags` as the file's key-value metadata.
+    fn to_parquet_tagged(&self, tags: &[(&str, &str)]) -> Result<Vec<u8>, ParquetError>;
+}
+
+/// The key-value metadata of a Parquet file.
+pub fn parquet_tags(bytes: &[u8]) -> Result<Vec<(String, String)>, ParquetError> {
+    use parquet::file::reader::{FileReader, SerializedFileReader};
+    let r = SerializedFileReader::new(bytes::Bytes::copy_from_slice(bytes))?;
+    Ok(r.metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| {
+            kv.iter()
+                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
+                .collect()
+        })
+        .unwrap_or_default())
 }
 
 impl TableIo for Table {
@@ -66,6 +83,10 @@ impl TableIo for Table {
     }
 
     fn to_parquet(&self) -> Result<Vec<u8>, ParquetError> {
+        self.to_parquet_tagged(&[])
+    }
+
+    fn to_parquet_tagged(&self, tags: &[(&str, &str)]) -> Result<Vec<u8>, ParquetError> {
         let fields: Vec<Field> = self
             .columns
             .iter()
@@ -93,8 +114,13 @@ impl TableIo for Table {
             .collect();
         let schema = Arc::new(Schema::new(fields));
         let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+        let kv: Vec<parquet::file::metadata::KeyValue> = tags
+            .iter()
+            .map(|(k, v)| parquet::file::metadata::KeyValue::new(k.to_string(), v.to_string()))
+            .collect();
         let props = WriterProperties::builder()
             .set_compression(Compression::SNAPPY)
+            .set_key_value_metadata((!kv.is_empty()).then_some(kv))
             .build();
         let mut buf = Vec::new();
         let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props))?;
@@ -209,5 +235,12 @@ mod tests {
             t.to_parquet().unwrap(),
             "deterministic bytes"
         );
+        let tagged = t.to_parquet_tagged(&[("k", "v1")]).unwrap();
+        assert_eq!(
+            parquet_tags(&tagged).unwrap(),
+            [("k".to_string(), "v1".to_string())]
+        );
+        assert_eq!(Table::from_parquet(tagged).unwrap(), t);
+        assert!(parquet_tags(&t.to_parquet().unwrap()).unwrap().is_empty());
     }
 }

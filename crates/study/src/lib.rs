@@ -47,6 +47,15 @@ pub enum StudyError {
     Shard { text: String },
     #[error("thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    #[error(
+        "--threads {asked}: at most {max} ({} per core on {cores} cores)",
+        sweep::MAX_THREADS_PER_CORE
+    )]
+    Threads {
+        asked: usize,
+        max: usize,
+        cores: usize,
+    },
 }
 
 impl StudyError {
@@ -57,7 +66,8 @@ impl StudyError {
             | StudyError::Margin(_)
             | StudyError::CaseDir { .. }
             | StudyError::NoCases { .. }
-            | StudyError::Shard { .. } => 2,
+            | StudyError::Shard { .. }
+            | StudyError::Threads { .. } => 2,
             StudyError::Sim(_) | StudyError::ThreadPool(_) => 1,
         }
     }

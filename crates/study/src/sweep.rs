@@ -1169,8 +1169,18 @@ impl Shard {
     }
 }
 
-/// A pool of `threads` workers (`None`: rayon's default, `RAYON_NUM_THREADS` or one per core).
+/// At most this many worker threads per core: more only costs memory and start-up time
+/// (creating 100 000 threads took 33 s) and cannot run faster.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+/// A pool of `threads` workers (`None`: rayon's default, `RAYON_NUM_THREADS` or one per core),
+/// at most [`MAX_THREADS_PER_CORE`] per core.
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, StudyError> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let max = MAX_THREADS_PER_CORE * cores;
+    if let Some(asked) = threads.filter(|&n| n > max) {
+        return Err(StudyError::Threads { asked, max, cores });
+    }
     Ok(rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()?)

@@ -1,0 +1,217 @@
+//! Output folders: a run owns its folder (what an earlier run left is removed; the summary is
+//! removed first and written last), and one gfmswing process at a time writes a folder.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn short_run(out: &Path, extra: &[&str]) -> std::process::Output {
+    bin()
+        .arg("run")
+        .arg(case("case-a-none.toml"))
+        .arg("--out")
+        .arg(out)
+        .args(["--set", "solver.t_end_s=1", "--set", "events.0.t_s=0.5"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_rerun_with_fewer_outputs_leaves_no_stale_files() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("a");
+    ok(short_run(&out, &["--comtrade", "--scheme", "all"]));
+    let first = names(&out);
+    for f in [
+        "comtrade.cfg",
+        "comtrade.dat",
+        "trace.csv",
+        "rx.svg",
+        "events_scv.csv",
+    ] {
+        assert!(first.contains(&f.to_string()), "{f} in {first:?}");
+    }
+    std::fs::write(out.join("my-notes.txt"), b"mine").unwrap();
+    ok(short_run(
+        &out,
+        &[
+            "--set",
+            "outputs.csv=false",
+            "--set",
+            "outputs.plots=false",
+            "--set",
+            "outputs.waveforms=false",
+        ],
+    ));
+    assert_eq!(
+        names(&out),
+        [
+            "events.csv",
+            "my-notes.txt",
+            "summary.json",
+            "trace.parquet"
+        ],
+        "only this run's files (and the user's own) remain"
+    );
+}
+
+#[test]
+fn a_folder_held_by_another_process_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("busy");
+    std::fs::create_dir_all(&out).unwrap();
+    // This test process plays the other writer: it holds the folder's lock.
+    let lock = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(out.join(".gfmswing.lock"))
+        .unwrap();
+    lock.lock().unwrap();
+    let err = fails_with_2(short_run(&out, &[]));
+    assert!(err.contains("another gfmswing process"), "{err}");
+    assert!(!out.join("summary.json").exists(), "nothing written");
+    let sweep = d.path().join("s.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "base = {:?}\nset = [\"solver.t_end_s=1\", \"events.0.t_s=0.5\"]\n[[axes]]\nkind = 'list'\nfield = 'controls.h_s'\nvalues = [5, 7]\n",
+            case("case-a-none.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    let err = fails_with_2(
+        bin()
+            .args(["sweep"])
+            .arg(&sweep)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap(),
+    );
+    assert!(err.contains("another gfmswing process"), "{err}");
+    drop(lock);
+    // Released (as the OS releases it when a process ends, even killed): the run goes ahead.
+    ok(short_run(&out, &[]));
+    assert!(out.join("summary.json").exists());
+}
+
+fn big_sweep(dir: &Path) -> std::path::PathBuf {
+    let sweep = dir.join("big.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "base = {:?}\nset = [\"solver.t_end_s=1\", \"events.0.t_s=0.5\"]\n\
+             [[axes]]\nkind = 'linear'\nfield = 'controls.h_s'\nstart = 1\nstop = 9\nn = 1001\n\
+             [[axes]]\nkind = 'linear'\nfield = 'controls.d_p'\nstart = 0.01\nstop = 0.1\nn = 1001\n",
+            case("case-a-none.toml").display().to_string()
+        ),
+    )
+    .unwrap();
+    sweep
+}
+
+/// A sweep says how big it is before it starts; above a million points it needs `--yes`
+/// (or a terminal's confirmation), and a thread count beyond 4 per core is refused at once.
+#[test]
+fn big_sweeps_ask_first_and_threads_are_bounded() {
+    let d = tempfile::tempdir().unwrap();
+    let sweep = big_sweep(d.path());
+    let out = d.path().join("big");
+    let o = bin()
+        .arg("sweep")
+        .arg(&sweep)
+        .arg("--out")
+        .arg(&out)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    let err = fails_with_2(o);
+    assert!(err.contains("1002001 points"), "{err}");
+    assert!(err.contains("estimate"), "{err}");
+    assert!(err.contains("--yes"), "{err}");
+    assert!(!out.join("sweep.json").exists(), "nothing started");
+    let o = bin()
+        .arg("sweep")
+        .arg(&sweep)
+        .arg("--out")
+        .arg(&out)
+        .args(["--threads", "100000", "--yes"])
+        .output()
+        .unwrap();
+    let err = fails_with_2(o);
+    assert!(err.contains("--threads 100000: at most"), "{err}");
+}
+
+/// Chunks and results carry their sweep's fingerprint: a chunk of another sweep with the same
+/// layout is rerun on resume, and shard results of another sweep are refused by merge.
+#[test]
+fn chunks_and_results_of_another_sweep_are_refused() {
+    use gfmswing_store::sweep_dir::{merge, run_to_dir, SweepOptions};
+    use gfmswing_study::sweep::{Shard, Sweep};
+    use gfmswing_study::NO_PROGRESS;
+    let d = tempfile::tempdir().unwrap();
+    let sweep = |h: &str| {
+        let text = format!(
+            "base = {:?}\nset = [\"solver.t_end_s=1\", \"events.0.t_s=0.5\", \"solver.step_s=0.005\"]\nchunk_size = 1\n\
+             [[axes]]\nkind = 'list'\nfield = 'controls.h_s'\nvalues = [{h}]\n",
+            case("case-a-none.toml").display().to_string()
+        );
+        Sweep::from_text("s.toml", &text, None).unwrap()
+    };
+    let (a, b) = (sweep("5, 7"), sweep("5, 9"));
+    let (da, db) = (d.path().join("a"), d.path().join("b"));
+    run_to_dir(&a, &da, &SweepOptions::default(), NO_PROGRESS).unwrap();
+    run_to_dir(&b, &db, &SweepOptions::default(), NO_PROGRESS).unwrap();
+    // B's second chunk replaced by A's (same columns, same point index): not B's, so rerun.
+    std::fs::copy(
+        da.join("chunks/000001.parquet"),
+        db.join("chunks/000001.parquet"),
+    )
+    .unwrap();
+    std::fs::remove_file(db.join("results.parquet")).unwrap();
+    let resume = SweepOptions {
+        resume: true,
+        ..Default::default()
+    };
+    let o = run_to_dir(&b, &db, &resume, NO_PROGRESS).unwrap();
+    assert_eq!((o.computed, o.reused), (1, 1), "the foreign chunk is rerun");
+    // Shards: results of another sweep under a shard's manifest are refused.
+    let shards: Vec<_> = (1..=2)
+        .map(|k| {
+            let dir = d.path().join(format!("s{k}"));
+            let opts = SweepOptions {
+                shard: Shard { k, n: 2 },
+                ..Default::default()
+            };
+            run_to_dir(&a, &dir, &opts, NO_PROGRESS).unwrap();
+            dir
+        })
+        .collect();
+    let other = d.path().join("other2");
+    let opts = SweepOptions {
+        shard: Shard { k: 2, n: 2 },
+        ..Default::default()
+    };
+    run_to_dir(&b, &other, &opts, NO_PROGRESS).unwrap();
+    std::fs::copy(
+        other.join("results.parquet"),
+        shards[1].join("results.parquet"),
+    )
+    .unwrap();
+    let e = merge(&shards, &d.path().join("m"), false).unwrap_err();
+    assert!(e.to_string().contains("not written by the sweep"), "{e}");
+    assert_eq!(e.exit_code(), 2);
+}
