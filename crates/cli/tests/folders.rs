@@ -215,3 +215,62 @@ fn chunks_and_results_of_another_sweep_are_refused() {
     assert!(e.to_string().contains("not written by the sweep"), "{e}");
     assert_eq!(e.exit_code(), 2);
 }
+
+/// A disk that fills up mid-run: the run fails (exit 1, the file named), and the folder does
+/// not look complete (no summary.json, no half-written file). Needs a small tmpfs, which only
+/// root can mount: where mounting is not allowed the test says so and checks nothing else.
+#[test]
+fn a_full_disk_leaves_no_folder_that_looks_complete() {
+    let d = tempfile::tempdir().unwrap();
+    let mnt = d.path().join("tiny");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let mounted = std::process::Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=400k", "tmpfs"])
+        .arg(&mnt)
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !mounted {
+        eprintln!("a_full_disk_leaves_no_folder_that_looks_complete: cannot mount a tmpfs here (not root?); not checked");
+        return;
+    }
+    struct Unmount(std::path::PathBuf);
+    impl Drop for Unmount {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        }
+    }
+    let _guard = Unmount(mnt.clone());
+    let out = mnt.join("run");
+    // A 20-s Case A run writes several MB (trace.csv alone ~3 MB): more than the disk holds.
+    let o = bin()
+        .arg("run")
+        .arg(case("case-a-none.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&out.display().to_string()),
+        "names the file: {err}"
+    );
+    assert!(
+        !out.join("summary.json").exists(),
+        "an incomplete folder has no summary"
+    );
+    let temps: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp-"))
+        .collect();
+    assert!(
+        temps.is_empty(),
+        "no half-written temporary files: {temps:?}"
+    );
+}
