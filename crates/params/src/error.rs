@@ -74,3 +74,27 @@ pub enum ConfigError {
     #[error("--set `{text}`: {message}")]
     BadOverride { text: String, message: String },
 }
+
+impl ConfigError {
+    /// The same error with `prefix` put before the field it names (an array element's
+    /// field `duration_s` becomes `events.0.duration_s`).
+    pub fn under(mut self, prefix: &str) -> ConfigError {
+        match &mut self {
+            ConfigError::UnknownField { field, .. }
+            | ConfigError::WrongType { field, .. }
+            | ConfigError::OutOfRange { field, .. }
+            | ConfigError::Missing { field, .. }
+            | ConfigError::Invalid { field, .. } => {
+                if field.is_empty() {
+                    *field = prefix.trim_end_matches('.').to_string();
+                } else {
+                    field.insert_str(0, prefix);
+                }
+            }
+            ConfigError::Io { .. }
+            | ConfigError::Syntax { .. }
+            | ConfigError::BadOverride { .. } => {}
+        }
+        self
+    }
+}

@@ -48,6 +48,8 @@ pub struct Resolved {
     values: BTreeMap<String, (Value, Origin)>,
     arrays: BTreeMap<String, Vec<Resolved>>,
     params: Vec<Param>,
+    /// The arrays' declarations (to re-check an element whose kind an override changes).
+    specs: Vec<ArraySpec>,
 }
 
 struct Ctx<'a> {
@@ -85,11 +87,18 @@ impl Resolved {
     pub fn from_toml(schema: &Schema, file: &str, text: &str) -> Result<Resolved, ConfigError> {
         let table = DeTable::parse(text).map_err(|e| {
             let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
+            let mut message = e.message().to_string();
+            // The parser says only "duplicate key"; name it (its span is the key).
+            if message.contains("duplicate key") {
+                if let Some(key) = e.span().and_then(|s| text.get(s)) {
+                    message = format!("duplicate key `{}`", key.trim());
+                }
+            }
             ConfigError::Syntax {
                 file: file.to_string(),
                 line,
                 col,
-                message: e.message().to_string(),
+                message,
             }
         })?;
         let ctx = Ctx { file, text };
@@ -104,7 +113,9 @@ impl Resolved {
             &mut given,
             &mut arrays,
         )?;
-        Self::complete(file, &schema.params, given, arrays)
+        let mut r = Self::complete(file, &schema.params, given, arrays)?;
+        r.specs = schema.arrays.clone();
+        Ok(r)
     }
 
     /// All defaults (no file).
@@ -115,8 +126,20 @@ impl Resolved {
     fn complete(
         file: &str,
         params: &[Param],
+        given: BTreeMap<String, (Value, Origin)>,
+        arrays: BTreeMap<String, Vec<Resolved>>,
+    ) -> Result<Resolved, ConfigError> {
+        Self::fill(file, params, given, arrays, true)
+    }
+
+    /// `given` with the defaults of the fields not given; a missing required field is an
+    /// error when `strict` (else it stays absent, for [`Resolved::check_complete`]).
+    fn fill(
+        file: &str,
+        params: &[Param],
         mut given: BTreeMap<String, (Value, Origin)>,
         arrays: BTreeMap<String, Vec<Resolved>>,
+        strict: bool,
     ) -> Result<Resolved, ConfigError> {
         for p in params {
             if given.contains_key(&p.path) {
@@ -128,6 +151,7 @@ impl Resolved {
                 Default::Bool(x) => Value::Bool(*x),
                 Default::Text(s) => Value::Text((*s).to_string()),
                 Default::Unset => continue,
+                Default::Required if !strict => continue,
                 Default::Required => {
                     return Err(ConfigError::Missing {
                         file: file.to_string(),
@@ -151,7 +175,29 @@ impl Resolved {
             values: given,
             arrays,
             params: params.to_vec(),
+            specs: Vec::new(),
         })
+    }
+
+    /// Every required field of every array element has a value. Changing an element's
+    /// kind (`--set events.0.kind=fault`) may leave the new kind's required fields unset
+    /// until later overrides give them; this names the first still missing, with its
+    /// index (`events.0.duration_s`) and allowed range.
+    pub fn check_complete(&self) -> Result<(), ConfigError> {
+        for (apath, elems) in &self.arrays {
+            for (i, elem) in elems.iter().enumerate() {
+                for p in &elem.params {
+                    if p.default == Default::Required && !elem.values.contains_key(&p.path) {
+                        return Err(ConfigError::Missing {
+                            file: elem.file.clone(),
+                            field: format!("{apath}.{i}.{}", p.path),
+                            meaning: format!("{}; allowed: {}", p.doc, p.kind.allowed(p.unit)),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Apply `path=value` overrides (from `--set`), each checked against the schema.
@@ -159,7 +205,7 @@ impl Resolved {
     pub fn apply_overrides(&mut self, overrides: &[(String, String)]) -> Result<(), ConfigError> {
         for (path, text) in overrides {
             let value = parse_override(text);
-            self.set_checked(path, value, Origin::Override)
+            self.set_one(path, value, Origin::Override)
                 .map_err(|e| match e {
                     ConfigError::UnknownField { field, hint, .. } => ConfigError::BadOverride {
                         text: format!("{path}={text}"),
@@ -168,16 +214,22 @@ impl Resolved {
                     other => other,
                 })?;
         }
-        Ok(())
+        self.check_complete()
     }
 
-    /// Set one field by dotted path, with the same checks as a file value.
+    /// Set one field by dotted path, with the same checks as a file value. Setting an
+    /// element's kind re-checks the element against the new kind; its required fields
+    /// must then be given by later calls before [`Resolved::check_complete`] passes.
     pub fn set_checked(
         &mut self,
         path: &str,
         raw: RawValue,
         origin: Origin,
     ) -> Result<(), ConfigError> {
+        self.set_one(path, raw, origin)
+    }
+
+    fn set_one(&mut self, path: &str, raw: RawValue, origin: Origin) -> Result<(), ConfigError> {
         // Array element: `<array>.<index>.<field>`
         for (apath, elems) in self.arrays.iter_mut() {
             let prefix = format!("{apath}.");
@@ -194,10 +246,19 @@ impl Resolved {
                         &format!(" (the file has {n} elements in `{apath}`)"),
                     )
                 })?;
+                let prefix = format!("{apath}.{idx}.");
+                let spec = self.specs.iter().find(|s| s.path == *apath);
+                if let Some(spec) = spec.filter(|s| !s.discriminator.is_empty()) {
+                    if field == spec.discriminator {
+                        *elem =
+                            rekind(elem, spec, raw, origin).map_err(|e| with_prefix(e, &prefix))?;
+                        return Ok(());
+                    }
+                }
                 // Errors name the whole path (`events.0.t_s`), as it was written.
                 return elem
-                    .set_checked(field, raw, origin)
-                    .map_err(|e| with_prefix(e, &format!("{apath}.{idx}.")));
+                    .set_one(field, raw, origin)
+                    .map_err(|e| with_prefix(e, &prefix));
             }
         }
         let param = self
@@ -303,16 +364,85 @@ impl Resolved {
 }
 
 /// `e` with `prefix` put before the field it names.
-fn with_prefix(mut e: ConfigError, prefix: &str) -> ConfigError {
-    match &mut e {
-        ConfigError::UnknownField { field, .. }
-        | ConfigError::WrongType { field, .. }
-        | ConfigError::OutOfRange { field, .. }
-        | ConfigError::Missing { field, .. }
-        | ConfigError::Invalid { field, .. } => field.insert_str(0, prefix),
-        ConfigError::Io { .. } | ConfigError::Syntax { .. } | ConfigError::BadOverride { .. } => {}
+fn with_prefix(e: ConfigError, prefix: &str) -> ConfigError {
+    e.under(prefix)
+}
+
+/// The discriminator's own declaration (its value is checked against the variant names).
+fn discriminator_param(spec: &ArraySpec) -> Param {
+    Param::new(
+        spec.discriminator,
+        Kind::Text,
+        Default::Required,
+        "-",
+        "element kind (checked above against the variant names)",
+    )
+}
+
+/// A checked value back as the raw value it was read from.
+fn raw_of_value(v: &Value) -> RawValue {
+    match v {
+        Value::Float(x) => RawValue::Float(*x),
+        Value::Int(x) => RawValue::Int(*x),
+        Value::Bool(x) => RawValue::Bool(*x),
+        Value::Text(x) => RawValue::Text(x.clone()),
+        Value::List(_) => RawValue::Other("an array"),
     }
-    e
+}
+
+/// `elem` re-read as the variant named by `raw`: every field it was given (in the file or
+/// by an override) must be a field of the new kind and is re-checked against its
+/// declaration there; the new kind's defaults are filled in; its required fields are left
+/// for [`Resolved::check_complete`]. Field names in errors are relative to the element.
+fn rekind(
+    elem: &Resolved,
+    spec: &ArraySpec,
+    raw: RawValue,
+    origin: Origin,
+) -> Result<Resolved, ConfigError> {
+    let names: Vec<&str> = spec.variants.iter().map(|v| v.name).collect();
+    let disc = spec.discriminator;
+    let name = match raw {
+        RawValue::Text(s) => s,
+        ref r => {
+            return Err(ConfigError::WrongType {
+                origin,
+                field: disc.to_string(),
+                expected: format!("a string, one of {}", names.join(", ")),
+                found: r.describe(),
+            })
+        }
+    };
+    let Some(variant) = spec.variants.iter().find(|v| v.name == name) else {
+        return Err(ConfigError::OutOfRange {
+            origin,
+            field: disc.to_string(),
+            value: format!("\"{name}\""),
+            allowed: format!("one of {}", names.join(", ")),
+        });
+    };
+    let mut params = variant.params.clone();
+    params.push(discriminator_param(spec));
+    let mut given = BTreeMap::new();
+    for (path, (v, o)) in &elem.values {
+        if path == disc || matches!(o, Origin::Default { .. }) {
+            continue;
+        }
+        let Some(p) = params.iter().find(|p| p.path == *path) else {
+            let known: Vec<&str> = variant.params.iter().map(|p| p.path.as_str()).collect();
+            return Err(ConfigError::UnknownField {
+                origin: o.clone(),
+                field: path.clone(),
+                hint: format!(
+                    " (not a field of {disc} = \"{name}\"; its fields: {})",
+                    known.join(", ")
+                ),
+            });
+        };
+        given.insert(path.clone(), (check(p, raw_of_value(v), o)?, o.clone()));
+    }
+    given.insert(disc.to_string(), (Value::Text(name), origin));
+    Resolved::fill(&elem.file, &params, given, BTreeMap::new(), false)
 }
 
 fn insert_nested(root: &mut JsonMap<String, Json>, path: &str, v: Json) {
@@ -553,8 +683,10 @@ fn walk(
             DeValue::Array(items) if schema.array(&path).is_some() => {
                 let spec = schema.array(&path).expect("checked above");
                 let mut out = Vec::new();
-                for item in items.iter() {
-                    out.push(array_element(ctx, spec, item)?);
+                for (i, item) in items.iter().enumerate() {
+                    // Errors name the element by index (`events.0.duration_s`).
+                    let prefix = format!("{path}.{i}.");
+                    out.push(array_element(ctx, spec, item).map_err(|e| e.under(&prefix))?);
                 }
                 arrays.insert(path, out);
             }
@@ -573,7 +705,8 @@ fn array_element(
     let DeValue::Table(t) = item.get_ref() else {
         return Err(ConfigError::WrongType {
             origin,
-            field: spec.path.clone(),
+            // The caller puts the element's path (`events.0`) in front.
+            field: String::new(),
             expected: "an array of tables".into(),
             found: raw_of(item.get_ref()).describe(),
         });
@@ -587,7 +720,7 @@ fn array_element(
         return element_of(ctx, spec, variant, t, &origin, variant.params.clone());
     }
     let names: Vec<&str> = spec.variants.iter().map(|v| v.name).collect();
-    let disc_field = format!("{}.{}", spec.path, spec.discriminator);
+    let disc_field = spec.discriminator.to_string();
     let kind = t
         .iter()
         .find(|(k, _)| k.get_ref() == spec.discriminator)
@@ -617,13 +750,7 @@ fn array_element(
         });
     };
     let mut params = variant.params.clone();
-    params.push(Param::new(
-        spec.discriminator,
-        Kind::Text,
-        Default::Required,
-        "-",
-        "element kind (checked above against the variant names)",
-    ));
+    params.push(discriminator_param(spec));
     element_of(ctx, spec, variant, t, &origin, params)
 }
 
@@ -661,7 +788,7 @@ fn element_of(
                     ctx.file, spec.path
                 )
             },
-            field: format!("{}.{field}", spec.path),
+            field,
             meaning,
         },
         other => other,
@@ -708,19 +835,150 @@ mod tests {
             path: "ev".into(),
             discriminator: "kind",
             doc: "events",
-            variants: vec![crate::Variant {
-                name: "jump",
-                doc: "a jump",
-                params: vec![Param::new(
-                    "t_s",
-                    Kind::float(0.0, 100.0),
-                    Default::Required,
-                    "s",
-                    "time",
-                )],
-            }],
+            variants: vec![
+                crate::Variant {
+                    name: "jump",
+                    doc: "a jump",
+                    params: vec![Param::new(
+                        "t_s",
+                        Kind::float(0.0, 100.0),
+                        Default::Required,
+                        "s",
+                        "time",
+                    )],
+                },
+                crate::Variant {
+                    name: "step",
+                    doc: "a step",
+                    params: vec![
+                        Param::new(
+                            "t_s",
+                            Kind::float(0.0, 100.0),
+                            Default::Required,
+                            "s",
+                            "time",
+                        ),
+                        Param::new(
+                            "dp",
+                            Kind::float(-1.0, 1.0),
+                            Default::Required,
+                            "pu",
+                            "size",
+                        ),
+                        Param::new(
+                            "w",
+                            Kind::float(0.0, 1.0),
+                            Default::Float(0.5),
+                            "-",
+                            "weight",
+                        ),
+                    ],
+                },
+            ],
         });
         s
+    }
+
+    #[test]
+    fn changing_an_elements_kind_rechecks_it() {
+        let text = "b.req = 0\n[[ev]]\nkind = 'jump'\nt_s = 8\n";
+        let base = Resolved::from_toml(&schema(), "f.toml", text).unwrap();
+        let set = |sets: &[(&str, &str)]| {
+            let sets: Vec<(String, String)> = sets
+                .iter()
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect();
+            let mut r = base.clone();
+            r.apply_overrides(&sets).map(|()| r)
+        };
+        // The new kind's required field is missing: named with its index and range.
+        let e = set(&[("ev.0.kind", "step")]).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::Missing { field, meaning, .. }
+                if field == "ev.0.dp" && meaning.contains("[-1, 1] pu")),
+            "{e}"
+        );
+        // Given by a later override: the new kind with its defaults, the old t_s kept.
+        let r = set(&[("ev.0.kind", "step"), ("ev.0.dp", "0.25")]).unwrap();
+        let ev = &r.array("ev")[0];
+        assert_eq!(
+            (ev.text("kind"), ev.f64("dp"), ev.f64("w"), ev.f64("t_s")),
+            ("step", 0.25, 0.5, 8.0)
+        );
+        // Back to a kind without `dp`: the given field is an error naming it.
+        let e = set(&[
+            ("ev.0.kind", "step"),
+            ("ev.0.dp", "0.25"),
+            ("ev.0.kind", "jump"),
+        ])
+        .unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::BadOverride { message, .. }
+                if message.contains("unknown field `ev.0.dp`")),
+            "{e}"
+        );
+        let e = set(&[("ev.0.kind", "nope")]).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::OutOfRange { field, allowed, .. }
+                if field == "ev.0.kind" && allowed == "one of jump, step"),
+            "{e}"
+        );
+        let e = set(&[("ev.0.kind", "3")]).unwrap_err();
+        assert!(
+            matches!(&e, ConfigError::WrongType { field, .. } if field == "ev.0.kind"),
+            "{e}"
+        );
+        // set_checked alone leaves the check to check_complete.
+        let mut r = base.clone();
+        r.set_checked("ev.0.kind", RawValue::Text("step".into()), Origin::Override)
+            .unwrap();
+        assert!(matches!(
+            r.check_complete(),
+            Err(ConfigError::Missing { .. })
+        ));
+    }
+
+    #[test]
+    fn element_errors_name_the_indexed_path() {
+        let field_of = |text: &str| -> String {
+            match Resolved::from_toml(&schema(), "f.toml", text).unwrap_err() {
+                ConfigError::UnknownField { field, .. }
+                | ConfigError::WrongType { field, .. }
+                | ConfigError::OutOfRange { field, .. }
+                | ConfigError::Missing { field, .. }
+                | ConfigError::Invalid { field, .. } => field,
+                other => panic!("{other}"),
+            }
+        };
+        let head = "b.req = 0\n[[ev]]\nkind = 'jump'\nt_s = 1\n[[ev]]\n";
+        assert_eq!(
+            field_of(&format!("{head}kind = 'step'\nt_s = 1\n")),
+            "ev.1.dp"
+        );
+        assert_eq!(
+            field_of(&format!("{head}kind = 'jump'\nt_s = 200\n")),
+            "ev.1.t_s"
+        );
+        assert_eq!(
+            field_of(&format!("{head}kind = 'jump'\nt_s = 'x'\n")),
+            "ev.1.t_s"
+        );
+        assert_eq!(
+            field_of(&format!("{head}kind = 'jump'\nt_s = 1\nbogus = 1\n")),
+            "ev.1.bogus"
+        );
+        assert_eq!(field_of(&format!("{head}kind = 'zz'\n")), "ev.1.kind");
+        assert_eq!(field_of(&format!("{head}t_s = 1\n")), "ev.1.kind");
+        assert_eq!(field_of("b.req = 0\nev = [1]\n"), "ev.0");
+    }
+
+    #[test]
+    fn duplicate_keys_name_the_key_and_line() {
+        let e =
+            Resolved::from_toml(&schema(), "f.toml", "b.req = 0\n[a]\nn = 3\nn = 4\n").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("f.toml:4:"), "{msg}");
+        assert!(msg.contains("`n`"), "{msg}");
     }
 
     #[test]
@@ -813,7 +1071,7 @@ mod tests {
         assert!(e.to_string().contains("one of jump"), "{e}");
         let e = Resolved::from_toml(&schema(), "f.toml", "b.req = 0\n[[ev]]\nkind = 'jump'\n")
             .unwrap_err();
-        assert!(e.to_string().contains("ev.t_s"), "{e}");
+        assert!(e.to_string().contains("`ev.0.t_s`"), "{e}");
     }
 
     fn list_schema() -> Schema {
@@ -884,12 +1142,12 @@ mod tests {
         assert_eq!((m[1].text("p"), m[1].f64("lo")), ("b", 0.0));
         let e = Resolved::from_toml(&list_schema(), "f.toml", "m = [{ lo = 0.5 }]\n").unwrap_err();
         assert!(
-            matches!(&e, ConfigError::Missing { field, .. } if field == "m.p"),
+            matches!(&e, ConfigError::Missing { field, .. } if field == "m.0.p"),
             "{e}"
         );
         let e = Resolved::from_toml(&list_schema(), "f.toml", "m = [{ p = 'a', kind = 'x' }]\n")
             .unwrap_err();
-        assert!(e.to_string().contains("unknown field `kind`"), "{e}");
+        assert!(e.to_string().contains("unknown field `m.0.kind`"), "{e}");
         let md = list_schema().markdown("T", "i");
         assert!(
             md.contains("## `[[m]]`\n\nuntagged\n") && !md.contains("###"),

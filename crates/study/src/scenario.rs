@@ -210,6 +210,8 @@ impl Scenario {
     /// Build from resolved values (sweeps call this after changing fields).
     pub fn from_resolved(r: Resolved, dir: Option<&Path>) -> Result<Scenario, StudyError> {
         let file = r.file.clone();
+        // An override may have changed an element's kind and left its required fields unset.
+        r.check_complete()?;
         let system = System::from_resolved(&r)?;
         let limiters = limiter_settings(&r)?;
         let (relay, relay_source) = match r.opt_text(RELAY_FILE) {
@@ -243,8 +245,8 @@ impl Scenario {
             ),
         };
         let mut events = Vec::new();
-        for e in r.array("events") {
-            events.push(Event::from_resolved(e)?);
+        for (k, e) in r.array("events").iter().enumerate() {
+            events.push(Event::from_resolved(e).map_err(|e| e.under(&format!("events.{k}.")))?);
         }
         let solver = Solver::from_resolved(&r);
         if solver.step_s > solver.t_end_s {
@@ -397,7 +399,7 @@ mod tests {
         );
         let e = Scenario::from_text("s.toml", "[[events]]\nkind = 'fault'\nt_s = 4\n", None, &[])
             .unwrap_err();
-        assert!(e.to_string().contains("events.duration_s"), "{e}");
+        assert!(e.to_string().contains("`events.0.duration_s`"), "{e}");
         let e = Scenario::from_text(
             "s.toml",
             "[[events]]\nkind = 'phase_jump'\nt_s = 30\njump_rad = 1\n",
