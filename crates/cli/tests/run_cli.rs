@@ -145,7 +145,7 @@ fn bad_scenario_exits_2_and_leaves_output_untouched() {
         (
             "[[events]]\nkind = 'fault'\nt_s = 1\n",
             vec![],
-            "events.duration_s",
+            "events.0.duration_s",
         ),
         ("[limiter]\ni_max_pu = 0.8\n", vec![], "limiter.i_max_pu"),
         (

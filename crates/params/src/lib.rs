@@ -16,10 +16,12 @@
 #[doc(hidden)]
 pub mod declare;
 mod error;
+mod read;
 mod resolve;
 mod schema;
 
 pub use declare::{Choice, FieldValue};
 pub use error::{ConfigError, Origin};
+pub use read::{read_limited, read_text_limited, DATA_LIMIT, TEXT_LIMIT};
 pub use resolve::{parse_override, RawValue, Resolved, Value};
 pub use schema::{ArraySpec, Default, Kind, Param, Schema, Variant};

@@ -815,10 +815,13 @@ pub fn load_results(path: &Path) -> Result<Table, MapError> {
     } else {
         path.to_path_buf()
     };
-    let bytes = std::fs::read(&file).map_err(|source| MapError::Unreadable {
-        path: file.clone(),
-        source,
-    })?;
+    let bytes =
+        gfmswing_study::read_limited(&file, gfmswing_study::DATA_LIMIT).map_err(|source| {
+            MapError::Unreadable {
+                path: file.clone(),
+                source,
+            }
+        })?;
     Table::from_parquet(bytes).map_err(|source| MapError::NotResults { path: file, source })
 }
 
@@ -839,7 +842,7 @@ pub fn map_file(
             results.parent()
         };
         let name = dir
-            .and_then(|d| std::fs::read_to_string(d.join("sweep.json")).ok())
+            .and_then(|d| gfmswing_study::read_text_limited(&d.join("sweep.json")).ok())
             .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
             .and_then(|j| j["name"].as_str().map(str::to_string));
         if let Some(n) = name {

@@ -645,8 +645,21 @@ pub struct Record {
     pub data: Data,
 }
 
+/// An input record file: a `.cfg` with the settings-file limit, `.dat`/`.cff` with the data
+/// limit; missing, not a regular file or too large is bad input (exit code 2).
 fn read_bytes(path: &Path) -> Result<Vec<u8>, StoreError> {
-    std::fs::read(path).map_err(|e| StoreError::io(path, e))
+    let limit = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("cfg"))
+    {
+        gfmswing_params::TEXT_LIMIT
+    } else {
+        gfmswing_params::DATA_LIMIT
+    };
+    gfmswing_params::read_limited(path, limit).map_err(|source| StoreError::Input {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The `.dat` next to a `.cfg`: the same stem, `dat` in the case of the `cfg` extension

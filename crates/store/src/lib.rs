@@ -42,6 +42,14 @@ pub enum StoreError {
     Replay(Box<ReplayError>),
     #[error(transparent)]
     Sweep(Box<SweepDirError>),
+    /// An input file that cannot be read: missing, not a regular file (a FIFO, a device,
+    /// a directory) or over its size limit (`gfmswing_params::read_limited`).
+    #[error("{}: cannot read: {source}", path.display())]
+    Input {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -82,7 +90,8 @@ impl StoreError {
             StoreError::Config(_)
             | StoreError::Comtrade(_)
             | StoreError::Replay(_)
-            | StoreError::Sweep(_) => 2,
+            | StoreError::Sweep(_)
+            | StoreError::Input { .. } => 2,
             StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
     }

@@ -112,16 +112,18 @@ pub struct SweepOutcome {
 
 /// Read a results or chunk file.
 pub fn read_table(path: &Path) -> Result<Table, StoreError> {
-    let bytes = std::fs::read(path).map_err(|e| StoreError::io(path, e))?;
+    let bytes = gfmswing_params::read_limited(path, gfmswing_params::DATA_LIMIT)
+        .map_err(|e| StoreError::io(path, e))?;
     Table::from_parquet(bytes).map_err(|e| StoreError::parquet(path, e))
 }
 
 fn read_manifest(dir: &Path) -> Result<Json, StoreError> {
     let p = dir.join("sweep.json");
-    let text = std::fs::read_to_string(&p).map_err(|source| SweepDirError::NotASweep {
-        dir: dir.to_path_buf(),
-        source,
-    })?;
+    let text =
+        gfmswing_params::read_text_limited(&p).map_err(|source| SweepDirError::NotASweep {
+            dir: dir.to_path_buf(),
+            source,
+        })?;
     serde_json::from_str(&text).map_err(|source| StoreError::Json { path: p, source })
 }
 

@@ -22,6 +22,8 @@ use std::path::PathBuf;
 
 use gfmswing_params::ConfigError;
 
+/// The bounded reading of input files (re-exported for the crates above that read them).
+pub use gfmswing_params::{read_limited, read_text_limited, DATA_LIMIT, TEXT_LIMIT};
 pub use progress::{Progress, NO_PROGRESS};
 pub use vocab::{Fidelity, MarginKind};
 
@@ -63,9 +65,10 @@ impl StudyError {
     }
 }
 
-/// Read a settings file, mapping failures to a `ConfigError::Io` naming it.
+/// Read a settings file (a regular file of at most [`gfmswing_params::TEXT_LIMIT`] bytes),
+/// mapping failures to a `ConfigError::Io` naming it.
 pub fn read_text(path: &std::path::Path) -> Result<String, ConfigError> {
-    std::fs::read_to_string(path).map_err(|e| ConfigError::Io {
+    gfmswing_params::read_text_limited(path).map_err(|e| ConfigError::Io {
         file: path.display().to_string(),
         message: e.to_string(),
     })

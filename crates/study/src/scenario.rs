@@ -271,7 +271,70 @@ impl Scenario {
                 }));
             }
         }
+        for (k, e) in events.iter().enumerate() {
+            let (Event::Fault {
+                t_s, duration_s, ..
+            }
+            | Event::P0Pulse {
+                t_s, duration_s, ..
+            }) = *e
+            else {
+                continue;
+            };
+            if t_s + duration_s >= solver.t_end_s {
+                let what = if matches!(e, Event::Fault { .. }) {
+                    "fault is never cleared"
+                } else {
+                    "pulse never ends"
+                };
+                return Err(StudyError::Config(ConfigError::Invalid {
+                    origin: r.array("events")[k].origin("duration_s"),
+                    field: format!("events.{k}.duration_s"),
+                    message: format!(
+                        "the {what}: it lasts until {} s (t_s + duration_s), not before the end of the run",
+                        t_s + duration_s
+                    ),
+                    allowed: format!(
+                        "(0, {}) s (t_s + duration_s < solver.t_end_s = {} s)",
+                        solver.t_end_s - t_s,
+                        solver.t_end_s
+                    ),
+                }));
+            }
+        }
         let settle = SettleCriteria::from_resolved(&r);
+        if settle.window_s > solver.t_end_s {
+            return Err(r
+                .invalid(
+                    "solver.settle_window_s",
+                    format!(
+                        "the settling window {} s is longer than the run ({} s)",
+                        settle.window_s, solver.t_end_s
+                    ),
+                    format!("(0, {}] s (solver.t_end_s)", solver.t_end_s),
+                )
+                .into());
+        }
+        if relay.f_nominal_hz != system.f_nominal_hz {
+            // From `relay.file`: point at the line naming that file, and name it.
+            let (origin, source) = if r.opt_text(RELAY_FILE).is_some() {
+                (
+                    r.origin(RELAY_FILE),
+                    format!("the relay file {relay_source} is"),
+                )
+            } else {
+                (r.origin("relay.f_nominal_hz"), "the relay is".to_string())
+            };
+            return Err(StudyError::Config(ConfigError::Invalid {
+                origin,
+                field: "relay.f_nominal_hz".into(),
+                message: format!(
+                    "{source} set for {} Hz but the system runs at {} Hz (system.f_nominal_hz)",
+                    relay.f_nominal_hz, system.f_nominal_hz
+                ),
+                allowed: format!("{} Hz (system.f_nominal_hz)", system.f_nominal_hz),
+            }));
+        }
         let outputs = Outputs::from_resolved(&r);
         let name = r.opt_text(NAME).map(str::to_string).unwrap_or_else(|| {
             Path::new(&file)
@@ -378,6 +441,7 @@ pub fn parse_sets(sets: &[String]) -> Result<Vec<(String, String)>, StudyError> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gfmswing_params::RawValue;
 
     #[test]
     fn reference_page_is_current() {
@@ -430,6 +494,80 @@ mod tests {
             Scenario::from_text("s.toml", "[limiter]\nkind = 'fancy'\n", None, &[]).unwrap_err();
         assert!(
             e.to_string().contains("one of none, variable, adaptive"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn questionable_combinations_are_refused() {
+        let fault = "[solver]\nt_end_s = 10\n[[events]]\nkind = 'fault'\nt_s = 4\nduration_s = 6\n";
+        let e = Scenario::from_text("s.toml", fault, None, &[]).unwrap_err();
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("s.toml:6:")
+                && msg.contains("`events.0.duration_s`")
+                && msg.contains("never cleared")
+                && msg.contains("(0, 6) s"),
+            "{msg}"
+        );
+        let ok = fault.replace("duration_s = 6", "duration_s = 5.9");
+        Scenario::from_text("s.toml", &ok, None, &[]).unwrap();
+        let pulse = "[solver]\nt_end_s = 10\n[[events]]\nkind = 'p0_pulse'\nt_s = 4\ndp_pu = 0.1\nduration_s = 7\n";
+        let e = Scenario::from_text("s.toml", pulse, None, &[]).unwrap_err();
+        assert!(e.to_string().contains("`events.0.duration_s`"), "{e}");
+        let e = Scenario::from_text(
+            "s.toml",
+            "[solver]\nt_end_s = 10\nsettle_window_s = 12\n",
+            None,
+            &[],
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().starts_with("s.toml:3:")
+                && e.to_string().contains("`solver.settle_window_s`")
+                && e.to_string().contains("(0, 10] s"),
+            "{e}"
+        );
+        let e =
+            Scenario::from_text("s.toml", "[relay]\nf_nominal_hz = 60\n", None, &[]).unwrap_err();
+        assert!(
+            e.to_string().starts_with("s.toml:2:")
+                && e.to_string().contains("`relay.f_nominal_hz`")
+                && e.to_string().contains("allowed: 50 Hz"),
+            "{e}"
+        );
+        Scenario::from_text(
+            "s.toml",
+            "[system]\nf_nominal_hz = 60\n[relay]\nf_nominal_hz = 60\n",
+            None,
+            &[],
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn a_changed_event_kind_is_checked_not_a_panic() {
+        let text = "[[events]]\nkind = 'p0_step'\nt_s = 4\ndp_pu = 0.1\n";
+        let sets = parse_sets(&["events.0.kind=fault".into()]).unwrap();
+        let e = Scenario::from_text("s.toml", text, None, &sets).unwrap_err();
+        assert!(e.to_string().contains("`events.0.dp_pu`"), "{e}");
+        let text = "[[events]]\nkind = 'phase_jump'\nt_s = 4\njump_rad = 0.1\n";
+        let sets = parse_sets(&["events.0.kind=p0_step".into()]).unwrap();
+        let e = Scenario::from_text("s.toml", text, None, &sets).unwrap_err();
+        assert!(e.to_string().contains("`events.0.jump_rad`"), "{e}");
+        let text = "[[events]]\nkind = 'p0_step'\nt_s = 4\n";
+        let text = format!("{text}dp_pu = 0.1\n");
+        let mut r = Resolved::from_toml(&schema(), "s.toml", &text).unwrap();
+        r.set_checked(
+            "events.0.kind",
+            RawValue::Text("p0_pulse".into()),
+            Origin::Override,
+        )
+        .unwrap();
+        let e = Scenario::from_resolved(r, None).unwrap_err();
+        assert!(
+            matches!(&e, StudyError::Config(ConfigError::Missing { field, .. })
+                if field == "events.0.duration_s"),
             "{e}"
         );
     }
