@@ -153,7 +153,7 @@ fn bad_sweep_files_name_file_line_field_and_range() {
         2,
         &[
             "s.toml:4:8",
-            "axes.kind",
+            "axes.0.kind",
             "one of list, linear, log, random",
         ],
     );

@@ -303,7 +303,11 @@ impl Scenario {
             }
         }
         let settle = SettleCriteria::from_resolved(&r);
-        if settle.window_s > solver.t_end_s {
+        // Only a window that was given: the built-in 2 s default on a short run judges the
+        // whole run, as before.
+        if settle.window_s > solver.t_end_s
+            && !matches!(r.origin("solver.settle_window_s"), Origin::Default { .. })
+        {
             return Err(r
                 .invalid(
                     "solver.settle_window_s",
