@@ -50,6 +50,14 @@ pub enum StoreError {
     /// A folder that must be empty is not (without `--force`).
     #[error("{}: the folder is not empty; choose a new folder or pass --force to replace what it holds", dir.display())]
     NotEmpty { dir: PathBuf },
+    /// An input file that cannot be read: missing, not a regular file (a FIFO, a device,
+    /// a directory) or over its size limit (`gfmswing_params::read_limited`).
+    #[error("{}: cannot read: {source}", path.display())]
+    Input {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -92,7 +100,8 @@ impl StoreError {
             | StoreError::Replay(_)
             | StoreError::Sweep(_)
             | StoreError::Busy { .. }
-            | StoreError::NotEmpty { .. } => 2,
+            | StoreError::NotEmpty { .. }
+            | StoreError::Input { .. } => 2,
             StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
     }
