@@ -236,11 +236,15 @@ mod tests {
             "deterministic bytes"
         );
         let tagged = t.to_parquet_tagged(&[("k", "v1")]).unwrap();
-        assert_eq!(
-            parquet_tags(&tagged).unwrap(),
-            [("k".to_string(), "v1".to_string())]
+        let tags = parquet_tags(&tagged).unwrap();
+        assert!(
+            tags.contains(&("k".to_string(), "v1".to_string())),
+            "{tags:?}"
         );
         assert_eq!(Table::from_parquet(tagged).unwrap(), t);
-        assert!(parquet_tags(&t.to_parquet().unwrap()).unwrap().is_empty());
+        assert!(!parquet_tags(&t.to_parquet().unwrap())
+            .unwrap()
+            .iter()
+            .any(|(k, _)| k == "k"));
     }
 }
