@@ -7,7 +7,7 @@ use gfmswing_model::{conditions_at, Conditions, CurrentLimiter, Event, Source, S
 use num_complex::Complex64;
 
 use crate::integrate::rk4_located;
-use crate::phasor::{check_step, time_grid};
+use crate::phasor::{check_delta_step, check_step, time_grid};
 use crate::trace::Trace;
 use crate::SimError;
 
@@ -115,6 +115,7 @@ pub fn run_emt(
                 state: x.to_vec(),
             });
         }
+        check_delta_step(sys, (t0, t1), (s.swing.delta, x[0]), &mut tr)?;
         s = EmtState::from_array(&x);
         let k = (t1 / solver.step_s).round();
         let on_grid = (t1 - k * solver.step_s).abs() < 1e-9;

@@ -26,6 +26,18 @@ pub enum SimError {
     NoEquilibrium { p0_pu: f64 },
     #[error("the solution diverged at t = {t_s} s (state {state:?})")]
     Diverged { t_s: f64, state: Vec<f64> },
+    /// A step broke an invariant that the exact solution cannot break (docs/equations.md
+    /// §8.3): the fixed-step integration is unstable for these inputs. `partial` is the trace
+    /// up to the last step that passed (its rows are valid); the run has no result.
+    #[error(
+        "the fixed-step integration became unstable at t = {t_s} s: {what} (docs/equations.md §8.3); the trace up to t = {t_last_s} s is kept"
+    )]
+    Unstable {
+        t_s: f64,
+        what: String,
+        t_last_s: f64,
+        partial: Box<Trace>,
+    },
     #[error("not supported: {what}")]
     Unsupported { what: &'static str },
     #[error("solver setting {field} = {value} is invalid: {why}")]

@@ -164,6 +164,57 @@ pub(crate) fn check_step(step_s: f64, t_end_s: f64) -> Result<(), SimError> {
     Ok(())
 }
 
+/// Margin of the per-step δ invariant (docs/equations.md §8.3).
+pub const DELTA_STEP_MARGIN: f64 = 2.0;
+
+/// The largest |Δδ| (rad) one step of length `h` may make (docs/equations.md §8.3): the exact
+/// solution keeps |ω − ω0| ≤ Δω_max (M7) and `dδ/dt = ω_n (Δω − Δω_g)` with the grid at
+/// nominal frequency in both engines (Δω_g = 0), so `|Δδ| ≤ ω_n Δω_max h`; RK4's stage
+/// states may lie outside the limit by about `h·|dΔω/dt|` inside a step, which a step that
+/// resolves the ±Δω_max band at all keeps below Δω_max: hence the margin 2. Event jumps of δ
+/// happen between steps and are not part of a step. `None` when Δω has no limit (the SG).
+pub fn max_delta_step(sys: &System, h: f64) -> Option<f64> {
+    match sys.source {
+        Source::Gfm { apcl, .. } if apcl.dw_max_pu.is_finite() => {
+            Some(DELTA_STEP_MARGIN * sys.omega_n() * apcl.dw_max_pu * h)
+        }
+        _ => None,
+    }
+}
+
+/// The per-step δ invariant of both engines: reads the states, changes nothing. On a
+/// violation the trace recorded so far is moved into the error.
+pub(crate) fn check_delta_step(
+    sys: &System,
+    (t0, t1): (f64, f64),
+    (d0, d1): (f64, f64),
+    tr: &mut Trace,
+) -> Result<(), SimError> {
+    let Some(max) = max_delta_step(sys, t1 - t0) else {
+        return Ok(());
+    };
+    let moved = (d1 - d0).abs();
+    if moved <= max {
+        return Ok(());
+    }
+    Err(SimError::Unstable {
+        t_s: t1,
+        what: format!(
+            "δ moved {:.4}° in one step of {:e} s, but |ω − ω0| ≤ Δω_max = {} pu allows at most {:.4}° \
+             (ω_n·Δω_max·h with margin {DELTA_STEP_MARGIN})",
+            moved.to_degrees(),
+            t1 - t0,
+            match sys.source {
+                Source::Gfm { apcl, .. } => apcl.dw_max_pu,
+                Source::Sg(_) => f64::INFINITY,
+            },
+            max.to_degrees()
+        ),
+        t_last_s: tr.t.last().copied().unwrap_or(t0),
+        partial: Box::new(std::mem::take(tr)),
+    })
+}
+
 /// Run the phasor engine from the exact pre-event equilibrium.
 ///
 /// At an event time two rows are recorded: the state reached by the step that ends there
@@ -210,6 +261,7 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
         let (t0, t1) = (w[0], w[1]);
         let h = t1 - t0;
         let c = cond;
+        let d_before = x[0];
         x = step_located(sys, &net, &b, &c, &x, h);
         if x.iter().any(|v| !v.is_finite()) {
             return Err(SimError::Diverged {
@@ -217,6 +269,7 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
                 state: x.to_vec(),
             });
         }
+        check_delta_step(sys, (t0, t1), (d_before, x[0]), &mut tr)?;
         let is_break = breaks.binary_search_by(|v| v.total_cmp(&t1)).is_ok();
         record(&mut tr, sys, &net, &cond, t1, &x, theta_g);
         if is_break {
