@@ -31,8 +31,8 @@ impl Default for Solver {
 gfmswing_params::declare! {
     Solver in "solver" {
         step_s: gfmswing_params::Kind::Float { min: 1e-6, max: 0.1, min_exclusive: false, max_exclusive: false },
-            "s", "fixed integration step (event times are inserted exactly)";
-        t_end_s: gfmswing_params::Kind::positive(1e5), "s", "end of the simulation";
+            "s", "fixed integration step (event times are inserted exactly); a phasor run needs step_s ≤ 4·2.97·H·D_p (the SG: 4·2.97·H/D), else its swing loop is outside RK4's stability region and the run is refused (docs/equations.md §8.3)";
+        t_end_s: gfmswing_params::Kind::positive(1e5), "s", "end of the simulation; the time grid and trace, about (t_end_s/step)·(16 + 113/rows-per-step) bytes, must fit in GFMSWING_MAX_TRACE_MB (default 2048 MB), else the run is refused (docs/equations.md §8.4)";
     }
 }
 

@@ -33,6 +33,24 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// Bytes one row holds: six `f64` columns (t, δ, Δω, P, ΔV, θ_g), four complex columns
+    /// (I, I_line, V_B, Z_VI) and the fault flag.
+    pub const BYTES_PER_ROW: usize = 6 * std::mem::size_of::<f64>()
+        + 4 * std::mem::size_of::<Complex64>()
+        + std::mem::size_of::<bool>();
+
+    /// What an engine holds for a run before it returns (bytes): the time grid of every
+    /// step (`t_end/step + 1` points plus the event breakpoints; 16 B a point, since the grid
+    /// is built as a sorted copy of itself) and the trace, one row every `record_every`
+    /// steps plus two at every breakpoint (the phasor engine records every step:
+    /// `record_every = 1`). Computed in `f64`, so absurd inputs give a large number, not an
+    /// overflow.
+    pub fn estimate_bytes(step_s: f64, t_end_s: f64, record_every: usize, breakpoints: usize) -> f64 {
+        let steps = (t_end_s / step_s).floor() + 2.0 + breakpoints as f64;
+        let rows = steps / record_every.max(1) as f64 + 2.0 * breakpoints as f64 + 1.0;
+        16.0 * steps + Self::BYTES_PER_ROW as f64 * rows
+    }
+
     pub fn len(&self) -> usize {
         self.t.len()
     }

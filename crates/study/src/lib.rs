@@ -45,6 +45,12 @@ pub enum StudyError {
     NoCases { dir: PathBuf },
     #[error("--shard `{text}`: expected K/N with 1 ≤ K ≤ N (e.g. 3/8)")]
     Shard { text: String },
+    #[error("environment variable {var} = `{value}`: allowed: {allowed}")]
+    Env {
+        var: &'static str,
+        value: String,
+        allowed: &'static str,
+    },
     #[error("thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
 }
@@ -57,7 +63,8 @@ impl StudyError {
             | StudyError::Margin(_)
             | StudyError::CaseDir { .. }
             | StudyError::NoCases { .. }
-            | StudyError::Shard { .. } => 2,
+            | StudyError::Shard { .. }
+            | StudyError::Env { .. } => 2,
             StudyError::Sim(_) | StudyError::ThreadPool(_) => 1,
         }
     }

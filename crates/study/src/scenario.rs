@@ -269,6 +269,20 @@ impl Scenario {
                 }));
             }
         }
+        let fidelity = ModelChoice::read_at(&r, "", ModelChoice::default()).fidelity;
+        let emt_substeps = EmtStep::from_resolved(&r).substeps_per_sample as usize;
+        if fidelity == Fidelity::Phasor {
+            check_swing_step(&r, &system, solver.step_s)?;
+        }
+        let breakpoints = events.iter().map(|e| e.breakpoints().len()).sum();
+        let (step, every) = match fidelity {
+            Fidelity::Phasor => (solver.step_s, 1),
+            Fidelity::Emt => (
+                1.0 / (relay.f_nominal_hz * relay.samples_per_cycle as f64 * emt_substeps as f64),
+                emt_substeps,
+            ),
+        };
+        check_memory(&r, step, solver.t_end_s, every, breakpoints, fidelity)?;
         let settle = SettleCriteria::from_resolved(&r);
         let outputs = Outputs::from_resolved(&r);
         let name = r.opt_text(NAME).map(str::to_string).unwrap_or_else(|| {
@@ -277,9 +291,7 @@ impl Scenario {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| file.clone())
         });
-        let fidelity = ModelChoice::read_at(&r, "", ModelChoice::default()).fidelity;
         let emt = EmtParams::from_resolved(&r);
-        let emt_substeps = EmtStep::from_resolved(&r).substeps_per_sample as usize;
         let comtrade =
             crate::export::ExportSettings::from_resolved(&r, system.f_nominal_hz, &name)?;
         Ok(Scenario {
@@ -338,6 +350,123 @@ impl Scenario {
     pub fn strategy(&self) -> Strategy {
         self.system.source.strategy()
     }
+}
+
+/// The largest |z| on the boundary of classical RK4's stability region
+/// `|1 + z + z²/2 + z³/6 + z⁴/24| ≤ 1` in the closed left half-plane (2.96, at 98° from the
+/// positive real axis, on a 0.001 radial grid; on the negative real axis it is 2.7853): a
+/// linear mode with `|hλ|` beyond it grows at every step (docs/equations.md §8.3).
+pub const RK4_RADIUS: f64 = 2.97;
+
+/// The phasor engine's RK4 step against the swing loop's fast eigenvalue (docs/equations.md
+/// §8.3). Linearised at the pre-event equilibrium (Δω = 0, inside its limit), the swing
+/// equations without a P filter are `λ² + aλ + b = 0` with `a = 1/(2 H D_p)` (the SG:
+/// `D/(2H)`) and `b = ω_n K/(2H)`, K = dP/dδ. Whatever K, one root has `|λ| ≥ a/2`
+/// (overdamped: `a/2 + √(a²/4 − b)`; underdamped: `|λ| = √b > a/2`), so `h·a > 2·RK4_RADIUS`
+/// puts it outside RK4's region: the run is unstable from the first steps. Runs with a P
+/// filter (a third state) are left to the engine's per-step check.
+fn check_swing_step(r: &Resolved, system: &System, h: f64) -> Result<(), StudyError> {
+    let (a, fields, what) = match system.source {
+        gfmswing_model::Source::Gfm { apcl, .. } if apcl.p_filter_s == 0.0 => (
+            1.0 / (2.0 * apcl.h_s * apcl.d_p),
+            ["controls.h_s", "controls.d_p"],
+            format!("H = {} s, D_p = {} pu: a = 1/(2 H D_p)", apcl.h_s, apcl.d_p),
+        ),
+        gfmswing_model::Source::Gfm { .. } => return Ok(()),
+        gfmswing_model::Source::Sg(sg) => (
+            sg.d_pu / (2.0 * sg.h_s),
+            ["source.sg.h_s", "source.sg.d_pu"],
+            format!("the SG's H = {} s, D = {} pu: a = D/(2H)", sg.h_s, sg.d_pu),
+        ),
+    };
+    if h * a <= 2.0 * RK4_RADIUS {
+        return Ok(());
+    }
+    let field = fields
+        .iter()
+        .chain(&["solver.step_s"])
+        .find(|f| matches!(r.origin(f), Origin::Override))
+        .copied()
+        .unwrap_or("solver.step_s");
+    Err(r
+        .invalid(
+            field,
+            format!(
+                "solver.step_s = {h} s is unstable for the swing loop ({what} = {a:.4e} s⁻¹; \
+                 a root with |λ| ≥ a/2 gives h·|λ| ≥ {:.3}, outside RK4's stability region \
+                 |hλ| ≤ {RK4_RADIUS}; docs/equations.md §8.3)",
+                h * a / 2.0
+            ),
+            format!(
+                "solver.step_s ≤ 2·{RK4_RADIUS}/a = {:.4e} s, or a larger {}·{}",
+                2.0 * RK4_RADIUS / a,
+                fields[0],
+                fields[1]
+            ),
+        )
+        .into())
+}
+
+/// The environment variable that sets the memory limit of one run's trace (MB).
+pub const MAX_TRACE_MB_VAR: &str = "GFMSWING_MAX_TRACE_MB";
+/// The limit when [`MAX_TRACE_MB_VAR`] is unset.
+pub const DEFAULT_MAX_TRACE_MB: f64 = 2048.0;
+
+/// The memory limit of one run's time grid and trace, in MB (docs/equations.md §8.4).
+pub fn max_trace_mb() -> Result<f64, StudyError> {
+    match std::env::var(MAX_TRACE_MB_VAR) {
+        Err(_) => Ok(DEFAULT_MAX_TRACE_MB),
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(x) if x > 0.0 && x.is_finite() => Ok(x),
+            _ => Err(StudyError::Env {
+                var: MAX_TRACE_MB_VAR,
+                value: v,
+                allowed: "a positive number of MB",
+            }),
+        },
+    }
+}
+
+/// Refuse a run whose time grid and trace ([`gfmswing_sim::Trace::estimate_bytes`]) would
+/// exceed [`max_trace_mb`]: it would abort allocating (docs/equations.md §8.4).
+fn check_memory(
+    r: &Resolved,
+    step_s: f64,
+    t_end_s: f64,
+    record_every: usize,
+    breakpoints: usize,
+    fidelity: Fidelity,
+) -> Result<(), StudyError> {
+    let limit_mb = max_trace_mb()?;
+    let mb = gfmswing_sim::Trace::estimate_bytes(step_s, t_end_s, record_every, breakpoints)
+        / (1024.0 * 1024.0);
+    if mb <= limit_mb {
+        return Ok(());
+    }
+    let field = ["solver.step_s", "emt.substeps_per_sample"]
+        .iter()
+        .find(|f| matches!(r.origin(f), Origin::Override))
+        .copied()
+        .unwrap_or("solver.t_end_s");
+    let step = match fidelity {
+        Fidelity::Phasor => format!("solver.step_s = {step_s} s"),
+        Fidelity::Emt => format!(
+            "the EMT step {step_s:e} s (relay sampling / emt.substeps_per_sample), a row every {record_every} steps"
+        ),
+    };
+    Err(r
+        .invalid(
+            field,
+            format!(
+                "solver.t_end_s = {t_end_s} s with {step} needs about {mb:.0} MB for the time grid \
+                 and the trace, above the limit of {limit_mb} MB ({MAX_TRACE_MB_VAR})"
+            ),
+            format!(
+                "a shorter solver.t_end_s or a longer step (about {:.0}× fewer steps), or raise {MAX_TRACE_MB_VAR}",
+                (mb / limit_mb).ceil()
+            ),
+        )
+        .into())
 }
 
 /// The declaration of scenario field `path` as `base` has it (array elements by index:
