@@ -45,7 +45,12 @@ impl Trace {
     /// steps plus two at every breakpoint (the phasor engine records every step:
     /// `record_every = 1`). Computed in `f64`, so absurd inputs give a large number, not an
     /// overflow.
-    pub fn estimate_bytes(step_s: f64, t_end_s: f64, record_every: usize, breakpoints: usize) -> f64 {
+    pub fn estimate_bytes(
+        step_s: f64,
+        t_end_s: f64,
+        record_every: usize,
+        breakpoints: usize,
+    ) -> f64 {
         let steps = (t_end_s / step_s).floor() + 2.0 + breakpoints as f64;
         let rows = steps / record_every.max(1) as f64 + 2.0 * breakpoints as f64 + 1.0;
         16.0 * steps + Self::BYTES_PER_ROW as f64 * rows
