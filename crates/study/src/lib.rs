@@ -47,6 +47,12 @@ pub enum StudyError {
     NoCases { dir: PathBuf },
     #[error("--shard `{text}`: expected K/N with 1 ≤ K ≤ N (e.g. 3/8)")]
     Shard { text: String },
+    #[error("environment variable {var} = `{value}`: allowed: {allowed}")]
+    Env {
+        var: &'static str,
+        value: String,
+        allowed: &'static str,
+    },
     #[error("thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
     #[error(
@@ -69,7 +75,8 @@ impl StudyError {
             | StudyError::CaseDir { .. }
             | StudyError::NoCases { .. }
             | StudyError::Shard { .. }
-            | StudyError::Threads { .. } => 2,
+            | StudyError::Threads { .. }
+            | StudyError::Env { .. } => 2,
             StudyError::Sim(_) | StudyError::ThreadPool(_) => 1,
         }
     }
