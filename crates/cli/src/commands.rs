@@ -4,6 +4,7 @@ use std::path::Path;
 
 use gfmswing_relay::SchemeKind;
 use gfmswing_report::{html, replay_fig, run_figures, theory as theory_report};
+use gfmswing_sim::SimError;
 use gfmswing_store::comtrade_io::{self, ReplayResult};
 use gfmswing_store::folder::OutputFolder;
 use gfmswing_store::{reproduction, run_files};
@@ -11,7 +12,7 @@ use gfmswing_study::reproduce::{self, Reproduction};
 use gfmswing_study::run::{run, RunResult};
 use gfmswing_study::scenario::Scenario;
 use gfmswing_study::theory::TheoryInputs;
-use gfmswing_study::{Fidelity, Progress};
+use gfmswing_study::{Fidelity, Progress, StudyError};
 use rayon::prelude::*;
 
 use crate::Error;
@@ -19,10 +20,60 @@ use crate::Error;
 /// `gfmswing run`: simulate, then write the tables, waveforms and event logs, the figures
 /// (if `outputs.plots`), and `summary.json` last. The scenario was validated before this is
 /// called, so bad input never leaves a partial folder.
+///
+/// A run the engine stopped as numerically unstable (`SimError::Unstable`) leaves its partial
+/// trace (`trace.parquet`/`trace.csv` up to the detection) and `incomplete.json` (the error,
+/// the time of detection, `"complete": false`), and no `summary.json`; the error is returned.
 pub fn run_and_write(sc: &Scenario, out: &Path) -> Result<RunResult, Error> {
-    let r = run(sc)?;
-    write_run(sc, &r, out)?;
-    Ok(r)
+    match run(sc) {
+        Ok(r) => {
+            write_run(sc, &r, out)?;
+            Ok(r)
+        }
+        Err(e @ StudyError::Sim(SimError::Unstable { .. })) => {
+            if let StudyError::Sim(SimError::Unstable { t_s, partial, .. }) = &e {
+                write_partial(sc, partial, *t_s, &e.to_string(), out)?;
+            }
+            Err(e.into())
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// The file that marks a run stopped before its end.
+pub const INCOMPLETE: &str = "incomplete.json";
+
+fn write_partial(
+    sc: &Scenario,
+    partial: &gfmswing_sim::Trace,
+    t_s: f64,
+    error: &str,
+    out: &Path,
+) -> Result<(), Error> {
+    let folder = OutputFolder::claim(out)?;
+    let mut known = run_files::run_files();
+    known.extend(run_figures::figure_files());
+    known.push(INCOMPLETE.to_string());
+    folder.clear(&known)?;
+    let o = &sc.outputs;
+    run_files::write_table(
+        out,
+        "trace",
+        &run_files::trace_table(partial),
+        o.csv,
+        o.parquet,
+    )?;
+    gfmswing_store::write_json(
+        &out.join(INCOMPLETE),
+        &serde_json::json!({
+            "complete": false,
+            "error": error,
+            "detected_at_s": t_s,
+            "rows": partial.len(),
+            "scenario_file": sc.file,
+        }),
+    )?;
+    Ok(())
 }
 
 /// Write one finished run into `out`: the folder is locked against other gfmswing processes
@@ -33,6 +84,7 @@ pub fn write_run(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), Error> 
     let folder = OutputFolder::claim(out)?;
     let mut known = run_files::run_files();
     known.extend(run_figures::figure_files());
+    known.push(INCOMPLETE.to_string());
     folder.clear(&known)?;
     run_files::write_run_data(sc, r, out)?;
     if sc.outputs.plots {

@@ -274,3 +274,37 @@ fn a_full_disk_leaves_no_folder_that_looks_complete() {
         "no half-written temporary files: {temps:?}"
     );
 }
+
+/// A run the engine stops as numerically unstable (here H = 1.8 ms, h/(2 H D_p) = 5.6:
+/// beyond RK4's stability on the real axis, 2.785, but inside what validation refuses, 5.94)
+/// exits 1 and leaves its partial trace and `incomplete.json`, never a summary.
+#[test]
+fn an_unstable_run_keeps_its_partial_trace_and_no_summary() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("unstable");
+    let o = short_run(
+        &out,
+        &["--set", "controls.h_s=0.0018", "--set", "outputs.csv=false"],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("unstable"), "{err}");
+    assert!(!out.join("summary.json").exists());
+    let inc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("incomplete.json")).unwrap())
+            .unwrap();
+    assert_eq!(inc["complete"], false);
+    let t = inc["detected_at_s"].as_f64().unwrap();
+    assert!(t > 0.0 && t < 1.0, "{inc}");
+    let rows = inc["rows"].as_u64().unwrap();
+    assert!(rows > 0 && out.join("trace.parquet").exists(), "{inc}");
+    // A later good run into the same folder removes the marker.
+    ok(short_run(&out, &[]));
+    assert!(!out.join("incomplete.json").exists());
+    assert!(out.join("summary.json").exists());
+}
