@@ -576,7 +576,7 @@ fn announce_sweep(
     let points = shard.count(sw.len());
     let workers =
         threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let estimate = match plan::point_cost_s(sw, 1, std::time::Duration::from_secs(2)) {
+    let estimate = match study_sweep::point_cost_s(sw, 1, std::time::Duration::from_secs(2)) {
         Some(c) => format!(
             "about {} on {workers} thread{} (estimate from one sample point)",
             plan::human(c * points as f64 / workers.max(1) as f64),

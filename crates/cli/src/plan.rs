@@ -8,9 +8,9 @@
 //! extrapolated to each shard's point count and thread count.
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use gfmswing_study::sweep::{Shard, Sweep};
+use gfmswing_study::sweep::{time_samples, Shard, Sweep};
 use gfmswing_study::StudyError;
 
 /// The docs' job-array script, verbatim.
@@ -22,44 +22,6 @@ pub const MAX_SAMPLES: usize = 8;
 pub const SAMPLE_BUDGET: Duration = Duration::from_secs(10);
 /// CPUs per task when `--threads` is not given (the docs' script's).
 pub const DEFAULT_CPUS: usize = 4;
-
-/// The sample points of a sweep of `len` points: up to `k` distinct indices at golden-ratio
-/// spacing over the index (a low-discrepancy sequence, so every region of the sweep and
-/// every axis's fast-varying values are visited), in the order they are run. The same on
-/// every machine.
-pub fn sample_indices(len: usize, k: usize) -> Vec<usize> {
-    if len <= k {
-        return (0..len).collect();
-    }
-    let phi = (5f64.sqrt() - 1.0) / 2.0;
-    let mut out = Vec::with_capacity(k);
-    let mut j = 0u64;
-    while out.len() < k {
-        let x = (0.5 + j as f64 * phi).fract();
-        let i = ((x * len as f64) as usize).min(len - 1);
-        if !out.contains(&i) {
-            out.push(i);
-        }
-        j += 1;
-    }
-    out
-}
-
-/// The mean time of one point on one thread, from up to `max` sample points
-/// ([`sample_indices`]) run until `budget` is spent (after at least one).
-pub fn point_cost_s(sw: &Sweep, max: usize, budget: Duration) -> Option<f64> {
-    let t0 = Instant::now();
-    let mut times = Vec::new();
-    for i in sample_indices(sw.len(), max) {
-        let t = Instant::now();
-        let _ = sw.evaluate(i);
-        times.push(t.elapsed().as_secs_f64());
-        if t0.elapsed() > budget {
-            break;
-        }
-    }
-    (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64)
-}
 
 /// Seconds as a short human duration.
 pub fn human(s: f64) -> String {
@@ -185,21 +147,10 @@ pub fn print_plan(
     let chunks = most.div_ceil(sw.chunk_size);
 
     // Time the samples on this thread, one after the other.
-    let planned = sample_indices(len, MAX_SAMPLES);
-    let t0 = Instant::now();
-    let mut times = Vec::new();
-    let mut failed = 0;
-    for &i in &planned {
-        let t = Instant::now();
-        if sw.evaluate(i).outcome.is_err() {
-            failed += 1;
-        }
-        times.push(t.elapsed().as_secs_f64());
-        if t0.elapsed() > SAMPLE_BUDGET {
-            break;
-        }
-    }
-    let timed = &planned[..times.len()];
+    let samples = time_samples(&sw, MAX_SAMPLES, SAMPLE_BUDGET);
+    let timed: Vec<usize> = samples.iter().map(|s| s.0).collect();
+    let times: Vec<f64> = samples.iter().map(|s| s.1).collect();
+    let failed = samples.iter().filter(|s| s.2).count();
     let mean = if times.is_empty() {
         0.0
     } else {
@@ -304,24 +255,6 @@ pub fn print_plan(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn samples_are_distinct_deterministic_and_spread() {
-        assert_eq!(sample_indices(3, 8), [0, 1, 2]);
-        let s = sample_indices(48, 8);
-        assert_eq!(s, sample_indices(48, 8));
-        assert_eq!(s.len(), 8);
-        let mut d = s.clone();
-        d.sort_unstable();
-        d.dedup();
-        assert_eq!(d.len(), 8, "{s:?}");
-        // Every quarter of the index, and all four values of a fastest axis of 4.
-        for q in 0..4 {
-            assert!(s.iter().any(|&i| i * 4 / 48 == q), "{s:?}");
-            assert!(s.iter().any(|&i| i % 4 == q), "{s:?}");
-        }
-        assert_eq!(sample_indices(1_000_000, 8).len(), 8);
-    }
 
     #[test]
     fn time_limits_and_durations() {

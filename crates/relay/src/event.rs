@@ -141,14 +141,6 @@ impl Element {
     pub fn parse(s: &str) -> Option<Element> {
         Element::ALL.into_iter().find(|e| e.name() == s)
     }
-
-    /// A zone or OST: an element that trips.
-    pub fn trips(self) -> bool {
-        match self {
-            Element::Zone(_) | Element::Ost => true,
-            Element::Region(_) | Element::Psb | Element::Psd => false,
-        }
-    }
 }
 
 impl Serialize for Element {
@@ -253,6 +245,15 @@ impl RelayEvent {
             element,
             event,
         }
+    }
+
+    /// An event from its `events.csv` names (`"Z2"`, `"trip"`), if both are known.
+    pub fn from_names(t_s: f64, element: &str, event: &str) -> Option<RelayEvent> {
+        Some(RelayEvent::new(
+            t_s,
+            Element::parse(element)?,
+            EventKind::parse(event)?,
+        ))
     }
 
     /// Is this `element event`?

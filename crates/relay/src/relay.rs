@@ -231,13 +231,7 @@ mod tests {
 
     #[test]
     fn outcome_summarises_events() {
-        let e = |t: f64, el: &str, ev: &str| {
-            RelayEvent::new(
-                t,
-                Element::parse(el).unwrap(),
-                EventKind::parse(ev).unwrap(),
-            )
-        };
+        let e = |t: f64, el: &str, ev: &str| RelayEvent::from_names(t, el, ev).unwrap();
         let o = RelayOutcome::from_events(
             vec![
                 e(0.1, "OUT", "entered"),

@@ -210,13 +210,7 @@ mod tests {
         RelayOutcome::from_events(
             events
                 .iter()
-                .map(|&(t, el, ev)| {
-                    RelayEvent::new(
-                        t,
-                        Element::parse(el).unwrap(),
-                        EventKind::parse(ev).unwrap(),
-                    )
-                })
+                .map(|&(t, el, ev)| RelayEvent::from_names(t, el, ev).unwrap())
                 .collect(),
             Vec::new(),
         )

@@ -1147,13 +1147,7 @@ mod tests {
 
     #[test]
     fn digital_states_follow_the_log() {
-        let e = |t: f64, el: &str, ev: &str| {
-            RelayEvent::new(
-                t,
-                gfmswing_relay::Element::parse(el).unwrap(),
-                gfmswing_relay::EventKind::parse(ev).unwrap(),
-            )
-        };
+        let e = |t: f64, el: &str, ev: &str| RelayEvent::from_names(t, el, ev).unwrap();
         let events = vec![
             e(0.1, "OUT", "entered"),
             e(0.2, "PSB", "on"),

@@ -52,10 +52,6 @@ impl OutputFolder {
         }
     }
 
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// Remove the files named in `known` that exist, `summary.json` first.
     pub fn clear<S: AsRef<str>>(&self, known: &[S]) -> Result<(), StoreError> {
         let mut names: Vec<&str> = known.iter().map(AsRef::as_ref).collect();
@@ -69,14 +65,6 @@ impl OutputFolder {
             }
         }
         Ok(())
-    }
-
-    /// Is the folder empty but for its lock file?
-    pub fn is_empty(&self) -> Result<bool, StoreError> {
-        let entries = std::fs::read_dir(&self.dir).map_err(|e| StoreError::io(&self.dir, e))?;
-        Ok(entries
-            .filter_map(|e| e.ok())
-            .all(|e| e.file_name() == LOCK_FILE))
     }
 }
 
@@ -103,7 +91,6 @@ mod tests {
             std::fs::write(d.path().join(f), b"x").unwrap();
         }
         let o = OutputFolder::claim(d.path()).unwrap();
-        assert!(!o.is_empty().unwrap());
         o.clear(&["trace.csv", "summary.json", "rx.svg"]).unwrap();
         assert!(!d.path().join("summary.json").exists());
         assert!(!d.path().join("trace.csv").exists());

@@ -22,13 +22,8 @@ impl Choice for ExportFormat {
         }
     }
     fn parse(s: &str) -> Option<ExportFormat> {
-        Some(ExportFormat(match s {
-            "ascii" => DataFormat::Ascii,
-            "binary" => DataFormat::Binary,
-            "binary32" => DataFormat::Binary32,
-            "float32" => DataFormat::Float32,
-            _ => return None,
-        }))
+        // The schema admits only `FORMATS` (lower case); the `ft` words are the same names.
+        DataFormat::from_name(s).map(ExportFormat)
     }
 }
 

@@ -16,6 +16,7 @@
 //! `gfmswing_store::sweep_dir`.
 
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 use gfmswing_params::{
     parse_override, ArraySpec, ConfigError, Default as D, Kind, Origin, Param, RawValue, Resolved,
@@ -1226,9 +1227,71 @@ pub fn run_sweep_file(path: &Path) -> Result<Table, StudyError> {
     run_sweep(&Sweep::load(path)?, None, crate::NO_PROGRESS)
 }
 
+/// The sample points of a sweep of `len` points: up to `k` distinct indices at golden-ratio
+/// spacing over the index (a low-discrepancy sequence, so every region of the sweep and
+/// every axis's fast-varying values are visited), in the order they are run. The same on
+/// every machine.
+pub fn sample_indices(len: usize, k: usize) -> Vec<usize> {
+    if len <= k {
+        return (0..len).collect();
+    }
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let mut out = Vec::with_capacity(k);
+    let mut j = 0u64;
+    while out.len() < k {
+        let x = (0.5 + j as f64 * phi).fract();
+        let i = ((x * len as f64) as usize).min(len - 1);
+        if !out.contains(&i) {
+            out.push(i);
+        }
+        j += 1;
+    }
+    out
+}
+
+/// Up to `max` sample points ([`sample_indices`]) run one after the other on this thread
+/// until `budget` is spent (after at least one): `(point, seconds, failed)` each.
+pub fn time_samples(sw: &Sweep, max: usize, budget: Duration) -> Vec<(usize, f64, bool)> {
+    let t0 = Instant::now();
+    let mut out = Vec::new();
+    for i in sample_indices(sw.len(), max) {
+        let t = Instant::now();
+        let failed = sw.evaluate(i).outcome.is_err();
+        out.push((i, t.elapsed().as_secs_f64(), failed));
+        if t0.elapsed() > budget {
+            break;
+        }
+    }
+    out
+}
+
+/// The mean time of one point on one thread, from [`time_samples`].
+pub fn point_cost_s(sw: &Sweep, max: usize, budget: Duration) -> Option<f64> {
+    let s = time_samples(sw, max, budget);
+    (!s.is_empty()).then(|| s.iter().map(|x| x.1).sum::<f64>() / s.len() as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn samples_are_distinct_deterministic_and_spread() {
+        assert_eq!(sample_indices(3, 8), [0, 1, 2]);
+        let s = sample_indices(48, 8);
+        assert_eq!(s, sample_indices(48, 8));
+        assert_eq!(s.len(), 8);
+        let mut d = s.clone();
+        d.sort_unstable();
+        d.dedup();
+        assert_eq!(d.len(), 8, "{s:?}");
+        // Every quarter of the index, and all four values of a fastest axis of 4.
+        for q in 0..4 {
+            assert!(s.iter().any(|&i| i * 4 / 48 == q), "{s:?}");
+            assert!(s.iter().any(|&i| i % 4 == q), "{s:?}");
+        }
+        assert_eq!(sample_indices(1_000_000, 8).len(), 8);
+    }
 
     #[test]
     fn sweep_reference_is_current() {
