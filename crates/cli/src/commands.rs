@@ -40,6 +40,16 @@ pub fn run_and_write(sc: &Scenario, out: &Path) -> Result<RunResult, Error> {
     }
 }
 
+/// Lock a run's folder and remove every output an earlier run may have left there.
+fn claim_run_folder(out: &Path) -> Result<OutputFolder, Error> {
+    let folder = OutputFolder::claim(out)?;
+    let mut known = run_files::run_files();
+    known.extend(run_figures::figure_files());
+    known.push(INCOMPLETE.to_string());
+    folder.clear(&known)?;
+    Ok(folder)
+}
+
 /// The file that marks a run stopped before its end.
 pub const INCOMPLETE: &str = "incomplete.json";
 
@@ -50,11 +60,7 @@ fn write_partial(
     error: &str,
     out: &Path,
 ) -> Result<(), Error> {
-    let folder = OutputFolder::claim(out)?;
-    let mut known = run_files::run_files();
-    known.extend(run_figures::figure_files());
-    known.push(INCOMPLETE.to_string());
-    folder.clear(&known)?;
+    let _folder = claim_run_folder(out)?;
     let o = &sc.outputs;
     run_files::write_table(
         out,
@@ -81,11 +87,7 @@ fn write_partial(
 /// `summary.json` first), so the folder holds this run's files only and has a summary only
 /// when it is complete.
 pub fn write_run(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), Error> {
-    let folder = OutputFolder::claim(out)?;
-    let mut known = run_files::run_files();
-    known.extend(run_figures::figure_files());
-    known.push(INCOMPLETE.to_string());
-    folder.clear(&known)?;
+    let _folder = claim_run_folder(out)?;
     run_files::write_run_data(sc, r, out)?;
     if sc.outputs.plots {
         run_figures::write_run_figures(sc, r, out)?;
