@@ -53,7 +53,9 @@ fn claim_run_folder(out: &Path) -> Result<OutputFolder, Error> {
 /// The file that marks a run stopped before its end.
 pub const INCOMPLETE: &str = "incomplete.json";
 
-fn write_partial(
+/// Write what a run stopped by the engine's instability check leaves (see
+/// [`run_and_write`]): the partial trace and [`INCOMPLETE`], no summary.
+pub fn write_partial(
     sc: &Scenario,
     partial: &gfmswing_sim::Trace,
     t_s: f64,

@@ -4,6 +4,17 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+
+/// Print a line to stdout, ignoring a closed pipe (`gfmswing run … | head -1`): what a
+/// command reports on stdout is a courtesy, its results are the files it writes, and a
+/// reader that has seen enough must not turn the run into a panic (exit 101) before those
+/// are written.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($t)*);
+    }};
+}
 use gfmswing::commands;
 use gfmswing::progress::{progress_default, Bar};
 use gfmswing::Error;
@@ -355,9 +366,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                         )
                     })
                     .collect();
-                println!("{:4} {}", c.id, v.join(", "));
+                say!("{:4} {}", c.id, v.join(", "));
             }
-            println!(
+            say!(
                 "wrote {}/index.html ({} runs, {} margins, {:.1} s)",
                 out.display(),
                 rep.runs.len(),
@@ -370,7 +381,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             let inp = TheoryInputs::load(system.as_deref(), relay.as_deref())?;
             let o = commands::theory_and_write(&inp, &out)?;
             let c = &o.critical;
-            println!(
+            say!(
                 "theory: δ_th = {:.2}°, δ_lim = {:.2}°, k_VI = {:.4}, |Z_Σ| = {:.4} pu, φ = {:.2}°",
                 c["delta_th_deg"].as_f64().unwrap_or(f64::NAN),
                 c["delta_lim_deg"].as_f64().unwrap_or(f64::NAN),
@@ -378,7 +389,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 c["z_sigma_pu"].as_f64().unwrap_or(f64::NAN),
                 c["phi_deg"].as_f64().unwrap_or(f64::NAN),
             );
-            println!("wrote {}/{{trajectory.csv, pdelta.csv, critical.json, rx.svg, rx.png, pdelta.svg, pdelta.png, limiters.csv, rx_limiters.svg, rx_limiters.png}}", out.display());
+            say!("wrote {}/{{trajectory.csv, pdelta.csv, critical.json, rx.svg, rx.png, pdelta.svg, pdelta.png, limiters.csv, rx_limiters.svg, rx_limiters.png}}", out.display());
             Ok(())
         }
         Command::Run {
@@ -401,7 +412,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let r = commands::run_and_write(&sc, &out)?;
             let a = &r.analysis;
-            println!(
+            say!(
                 "{}: {} ({} pole slip{}), δ max {:.2}°, final {:.2}°, I max {:.3} pu",
                 sc.name,
                 if a.stable { "stable" } else { "not stable" },
@@ -411,7 +422,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 a.final_delta_deg,
                 a.max_i_pu
             );
-            println!(
+            say!(
                 "relay: PSB {}, OST {}, zone trips [{}], verdict {} (ground truth: {})",
                 r.relay.psb,
                 r.relay.ost,
@@ -421,7 +432,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             if r.schemes.len() > 1 {
                 for s in &r.schemes {
-                    println!(
+                    say!(
                         "  {:<11} PSB {}, OST {}, zone trips [{}], verdict {}",
                         s.scheme.name(),
                         s.relay.psb,
@@ -432,13 +443,13 @@ fn run(cli: Cli) -> Result<(), Error> {
                 }
             }
             if let Some(ex) = &sc.comtrade {
-                println!(
+                say!(
                     "COMTRADE: comtrade.cfg + comtrade.dat ({}, {} Hz)",
                     ex.format.name(),
                     ex.rate_hz
                 );
             }
-            println!("wrote {}", out.display());
+            say!("wrote {}", out.display());
             Ok(())
         }
         Command::Replay {
@@ -455,10 +466,10 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &out,
                 &scheme_kinds(&schemes),
             )?;
-            println!("{}", gfmswing_store::comtrade_io::describe(&r));
+            say!("{}", gfmswing_store::comtrade_io::describe(&r));
             if r.by_scheme.len() > 1 {
                 for (k, o) in &r.by_scheme {
-                    println!(
+                    say!(
                         "  {:<11} PSB {}, OST {} ({}), zone trips [{}]",
                         k.name(),
                         o.psb,
@@ -468,7 +479,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     );
                 }
             }
-            println!(
+            say!(
                 "wrote {}/{{events.csv, summary.json, rx.svg, rx.png}}",
                 out.display()
             );
@@ -506,7 +517,7 @@ fn run(cli: Cli) -> Result<(), Error> {
         ),
         Command::Merge { dirs, out, force } => {
             let o = sweep_dir::merge(&dirs, &out, force)?;
-            println!(
+            say!(
                 "merged {} shard folders: {} points ({} failed); wrote {}/{{results.parquet, results.csv, sweep.json}}",
                 dirs.len(),
                 o.table.rows(),
@@ -533,7 +544,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 title,
             };
             let (_, svg, png) = map::map_file(&results, &req, &out)?;
-            println!("wrote {} and {}", svg.display(), png.display());
+            say!("wrote {} and {}", svg.display(), png.display());
             Ok(())
         }
         Command::Margin {
@@ -550,10 +561,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             let (lo, hi) = study_margin::default_bounds(&sc, &param, lo, hi)?;
             let tol = tol.unwrap_or_else(|| study_margin::default_tol(lo, hi));
             let m = study_margin::margin_with(&sc, &param, lo, hi, tol, criterion.into())?;
-            println!("{}", study_margin::describe(&m));
+            say!("{}", study_margin::describe(&m));
             if let Some(p) = out {
                 gfmswing_store::write_json(&p, &m.to_json())?;
-                println!("wrote {}", p.display());
+                say!("wrote {}", p.display());
             }
             Ok(())
         }
@@ -586,7 +597,9 @@ fn announce_sweep(
     };
     eprintln!(
         "sweep {} (shard {}/{}): {points} points; {estimate}",
-        sw.name, shard.k, shard.n
+        sw.name,
+        shard.k,
+        shard.n
     );
     if points <= CONFIRM_POINTS || yes {
         return Ok(());
@@ -630,7 +643,7 @@ fn cmd_sweep(
     drop(study_sweep::thread_pool(opts.threads)?);
     announce_sweep(&sw, opts.shard, opts.threads, yes)?;
     let o = sweep_dir::run_to_dir(&sw, out, &opts, &Bar::new(progress_default()))?;
-    println!(
+    say!(
         "sweep {} (shard {}/{}): {} points, {} run now, {} from an earlier run, {} failed (see the error column)",
         sw.name,
         opts.shard.k,
@@ -640,7 +653,7 @@ fn cmd_sweep(
         o.reused,
         o.failed
     );
-    println!(
+    say!(
         "wrote {}/{{results.parquet, results.csv, sweep.json}}",
         out.display()
     );

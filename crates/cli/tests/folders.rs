@@ -275,25 +275,27 @@ fn a_full_disk_leaves_no_folder_that_looks_complete() {
     );
 }
 
-/// A run the engine stops as numerically unstable (here H = 1.8 ms, h/(2 H D_p) = 5.6:
-/// beyond RK4's stability on the real axis, 2.785, but inside what validation refuses, 5.94)
-/// exits 1 and leaves its partial trace and `incomplete.json`, never a summary.
+/// A run the engine stops as numerically unstable leaves its partial trace and
+/// `incomplete.json`, never a summary. Validation now refuses every input known to reach
+/// the engine's per-step check (docs/equations.md §8.3: H = 1e-4 s is refused before the
+/// first step), so the engine is run directly here on such an input, as `run_and_write`
+/// runs it, and its error is written by the same function; the CLI refuses it with exit 2.
 #[test]
 fn an_unstable_run_keeps_its_partial_trace_and_no_summary() {
+    use gfmswing_sim::SimError;
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("unstable");
-    let o = short_run(
-        &out,
-        &["--set", "controls.h_s=0.0018", "--set", "outputs.csv=false"],
-    );
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("unstable"), "{err}");
+    let sets = [("controls.h_s".to_string(), "0.0001".to_string())];
+    let mut sc =
+        gfmswing_study::scenario::Scenario::load(&case("case-a-none.toml"), &sets).unwrap();
+    sc.outputs.csv = false;
+    let Err(SimError::Unstable {
+        t_s, partial, what, ..
+    }) = gfmswing_sim::run_phasor(&sc.system, &sc.events, &sc.solver)
+    else {
+        panic!("H = 1e-4 s at 1 ms must stop at the per-step check");
+    };
+    gfmswing::commands::write_partial(&sc, &partial, t_s, &what, &out).unwrap();
     assert!(!out.join("summary.json").exists());
     let inc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("incomplete.json")).unwrap())
@@ -303,8 +305,44 @@ fn an_unstable_run_keeps_its_partial_trace_and_no_summary() {
     assert!(t > 0.0 && t < 1.0, "{inc}");
     let rows = inc["rows"].as_u64().unwrap();
     assert!(rows > 0 && out.join("trace.parquet").exists(), "{inc}");
+    // The CLI refuses the same input before the first step (exit 2), leaving the folder.
+    let o = short_run(&out, &["--set", "controls.h_s=0.0001"]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.join("incomplete.json").exists());
     // A later good run into the same folder removes the marker.
     ok(short_run(&out, &[]));
     assert!(!out.join("incomplete.json").exists());
+    assert!(out.join("summary.json").exists());
+}
+
+/// A reader that closes stdout early (`gfmswing run … | head -1`) neither panics the run
+/// (exit 101) nor stops it before its files are written.
+#[test]
+fn a_closed_stdout_pipe_is_not_a_failure() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("piped");
+    let mut child = bin()
+        .arg("run")
+        .arg(case("case-a-none.toml"))
+        .arg("--out")
+        .arg(&out)
+        .args(["--set", "solver.t_end_s=1", "--set", "events.0.t_s=0.5"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(out.join("summary.json").exists());
 }

@@ -419,6 +419,23 @@ fn three_shards_merge_to_the_single_run() {
     run_to_dir(&other, &od, &SweepOptions::default(), NO_PROGRESS).unwrap();
     let m = usage(merge(&[whole.clone(), od], &d.path().join("m5"), false));
     assert!(m.contains("hold different sweeps"), "{m}");
+    // A damaged input (truncated results, garbled manifest) is bad input, named.
+    let good = std::fs::read(dirs[2].join("results.parquet")).unwrap();
+    std::fs::write(dirs[2].join("results.parquet"), &good[..good.len() / 2]).unwrap();
+    let m = usage(merge(&dirs, &d.path().join("m7"), false));
+    assert!(
+        m.contains("results.parquet: cannot be read as a sweep's results"),
+        "{m}"
+    );
+    std::fs::write(dirs[2].join("results.parquet"), &good).unwrap();
+    let manifest = std::fs::read(dirs[2].join("sweep.json")).unwrap();
+    std::fs::write(dirs[2].join("sweep.json"), b"{\"format\": ").unwrap();
+    let m = usage(merge(&dirs, &d.path().join("m8"), false));
+    assert!(
+        m.contains("sweep.json: cannot be read as a sweep's manifest"),
+        "{m}"
+    );
+    std::fs::write(dirs[2].join("sweep.json"), &manifest).unwrap();
     std::fs::remove_file(dirs[1].join("results.parquet")).unwrap();
     let m = usage(merge(&dirs, &d.path().join("m6"), false));
     assert!(m.contains("shard 2/3 is incomplete"), "{m}");

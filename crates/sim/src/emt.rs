@@ -20,7 +20,7 @@ pub struct EmtSolver {
     pub record_every: usize,
 }
 
-fn bounds(sys: &System) -> [(f64, f64); N] {
+pub(crate) fn bounds(sys: &System) -> [(f64, f64); N] {
     let mut b = [(f64::NEG_INFINITY, f64::INFINITY); N];
     if let Source::Gfm { apcl, limiter } = sys.source {
         b[1] = (-apcl.dw_max_pu, apcl.dw_max_pu);

@@ -9,12 +9,14 @@ pub mod analysis;
 pub mod emt;
 pub mod integrate;
 pub mod phasor;
+pub mod stability;
 pub mod trace;
 
 pub use analysis::{analyse, Analysis, SettleCriteria};
 pub use emt::{run_emt, EmtSolver};
 pub use integrate::rk4_step;
 pub use phasor::{run_phasor, Solver};
+pub use stability::{emt_step_check, phasor_step_check, UnstableStep};
 pub use trace::Trace;
 
 /// Why a run could not produce a trace.

@@ -31,7 +31,7 @@ impl Default for Solver {
 gfmswing_params::declare! {
     Solver in "solver" {
         step_s: gfmswing_params::Kind::Float { min: 1e-6, max: 0.1, min_exclusive: false, max_exclusive: false },
-            "s", "fixed integration step (event times are inserted exactly); a phasor run needs step_s ≤ 4·2.97·H·D_p (the SG: 4·2.97·H/D), else its swing loop is outside RK4's stability region and the run is refused (docs/equations.md §8.3)";
+            "s", "fixed integration step (event times are inserted exactly); must not amplify any mode of the model linearised at its equilibria — for the swing loop about step_s ≤ 2.785·2·H·D_p (the SG: 2.785·2·H/D), with a P filter also step_s ≤ 2.785·p_filter_s — else the run is refused naming the bound (docs/equations.md §8.3)";
         t_end_s: gfmswing_params::Kind::positive(1e5), "s", "end of the simulation; the time grid and trace, about (t_end_s/step)·(16 + 113/rows-per-step) bytes, must fit in GFMSWING_MAX_TRACE_MB (default 2048 MB), else the run is refused (docs/equations.md §8.4)";
     }
 }
@@ -70,7 +70,7 @@ pub fn time_grid(step: f64, t_end: f64, events: &[Event]) -> Vec<f64> {
 
 /// Bounds of the limited-integrator states: Δω in ±Δω_max (M7, GFM only) and the adaptive
 /// PI integrator in [0, ΔV_max] (M6).
-fn bounds(sys: &System) -> [(f64, f64); 4] {
+pub(crate) fn bounds(sys: &System) -> [(f64, f64); 4] {
     let free = (f64::NEG_INFINITY, f64::INFINITY);
     let dw = match sys.source {
         Source::Gfm { apcl, .. } => (-apcl.dw_max_pu, apcl.dw_max_pu),
@@ -97,7 +97,7 @@ fn step_located(
 
 /// Right-hand side of the phasor model at fixed conditions.
 #[inline]
-fn rates(sys: &System, net: &Prepared, c: &Conditions, x: &[f64; 4]) -> [f64; 4] {
+pub(crate) fn rates(sys: &System, net: &Prepared, c: &Conditions, x: &[f64; 4]) -> [f64; 4] {
     let (q, _, _) = net.solve(x[0], x[3]);
     let p = q.p();
     let s = SwingState {

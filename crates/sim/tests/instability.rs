@@ -84,3 +84,61 @@ fn case_a_passes_the_check() {
     };
     run_phasor(&sys, &case_a_jump(), &sol).unwrap();
 }
+
+/// The step check of `gfmswing_sim::stability` is exact, not only sufficient: with
+/// H = 0.0025 s (swing-loop fast root near −1/(2 H D_p) = −4000 s⁻¹) the largest stable step
+/// it reports is where the engine's behaviour changes. A small phase jump at 0.1 s decays
+/// to the equilibrium with 3 % less than that step, and grows to the Δω clamp (or ends with
+/// `SimError::Unstable`) with 3 % more, although |Δω| stays inside its limit, so the per-step
+/// invariant alone cannot tell.
+#[test]
+fn step_check_marks_where_the_engine_becomes_unstable() {
+    let sys = system("[controls]\nh_s = 0.0025\n");
+    let kick = [Event::PhaseJump {
+        t_s: 0.1,
+        jump_rad: 0.01,
+    }];
+    let u = gfmswing_sim::phasor_step_check(&sys, &kick, 1e-3).expect("1 ms is unstable");
+    assert!(u.growth > 1.1, "{u:?}");
+    let h_max = u.h_max.expect("a smaller step is stable");
+    // The fast root of λ² + aλ + b, a = 4000 s⁻¹, is near −a: h_max near 2.785/a.
+    assert!((h_max * 4000.0 / 2.785 - 1.0).abs() < 0.02, "{h_max}");
+    assert!(gfmswing_sim::phasor_step_check(&sys, &kick, 0.97 * h_max).is_none());
+    let late_dw = |h: f64| -> f64 {
+        match run_phasor(
+            &sys,
+            &kick,
+            &Solver {
+                step_s: h,
+                t_end_s: 1.5,
+            },
+        ) {
+            Ok(tr) => {
+                tr.t.iter()
+                    .zip(&tr.dw)
+                    .filter(|(t, _)| **t > 1.2)
+                    .fold(0.0_f64, |m, (_, w)| m.max(w.abs()))
+            }
+            Err(SimError::Unstable { .. }) => f64::INFINITY,
+            Err(e) => panic!("{e}"),
+        }
+    };
+    let (below, above) = (late_dw(0.97 * h_max), late_dw(1.03 * h_max));
+    assert!(below < 1e-7, "stable step: late |Δω| = {below}");
+    assert!(above > 1e-3, "unstable step: late |Δω| = {above}");
+}
+
+/// The defaults (Table I, H = 7 s, D_p = 0.05) pass both engines' checks at their default
+/// steps: phasor 1 ms; EMT 1/(50 Hz · 20 samples per cycle · 10 substeps) = 0.1 ms.
+#[test]
+fn defaults_pass_the_step_check() {
+    let sys = system("");
+    assert_eq!(
+        gfmswing_sim::phasor_step_check(&sys, &case_a_jump(), 1e-3),
+        None
+    );
+    assert_eq!(
+        gfmswing_sim::emt_step_check(&sys, &EmtParams::default(), 1.0 / (50.0 * 20.0 * 10.0)),
+        None
+    );
+}

@@ -44,6 +44,14 @@ pub enum SweepDirError {
     },
     #[error("merge: no input folders")]
     NoInputs,
+    /// An input of `merge` that exists but cannot be read as what it should be (a damaged
+    /// results.parquet or sweep.json): bad input, exit 2.
+    #[error("{}: cannot be read as a sweep's {what} ({why}); re-run that shard with --resume", path.display())]
+    Damaged {
+        path: PathBuf,
+        what: &'static str,
+        why: String,
+    },
     #[error("merge: --out {} is one of the inputs; choose a new folder", dir.display())]
     OutIsInput { dir: PathBuf },
     #[error("{}: sweep.json has format {found} (expected {FORMAT})", dir.display())]
@@ -127,7 +135,34 @@ fn read_manifest(dir: &Path) -> Result<Json, StoreError> {
             dir: dir.to_path_buf(),
             source,
         })?;
-    serde_json::from_str(&text).map_err(|source| StoreError::Json { path: p, source })
+    serde_json::from_str(&text).map_err(|e| {
+        SweepDirError::Damaged {
+            path: p,
+            what: "manifest (sweep.json)",
+            why: e.to_string(),
+        }
+        .into()
+    })
+}
+
+/// A results file given to `merge`: any failure to read it is the input's fault (exit 2).
+fn input_table(path: &Path) -> Result<(Option<String>, Table), StoreError> {
+    let damaged = |e: StoreError| -> StoreError {
+        SweepDirError::Damaged {
+            path: path.to_path_buf(),
+            what: "results (results.parquet)",
+            why: match e {
+                StoreError::Io { source, .. } | StoreError::Input { source, .. } => {
+                    source.to_string()
+                }
+                StoreError::Parquet { source, .. } => source.to_string(),
+                other => other.to_string(),
+            },
+        }
+        .into()
+    };
+    let fp = fingerprint_of(path).map_err(damaged)?;
+    Ok((fp, read_table(path).map_err(damaged)?))
 }
 
 /// The Parquet metadata key that ties chunks and results to their sweep.
@@ -135,7 +170,8 @@ pub const FINGERPRINT_TAG: &str = "gfmswing.sweep.fingerprint";
 
 /// The sweep fingerprint a chunk or results file carries, if any.
 pub fn fingerprint_of(path: &Path) -> Result<Option<String>, StoreError> {
-    let bytes = std::fs::read(path).map_err(|e| StoreError::io(path, e))?;
+    let bytes = gfmswing_params::read_limited(path, gfmswing_params::DATA_LIMIT)
+        .map_err(|e| StoreError::io(path, e))?;
     let tags = crate::table::parquet_tags(&bytes).map_err(|e| StoreError::parquet(path, e))?;
     Ok(tags
         .into_iter()
@@ -383,10 +419,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<SweepOutcome, 
             }
             .into());
         }
-        if fingerprint_of(&p)?.as_deref() != Some(fingerprint(m).as_str()) {
+        let (fp, t) = input_table(&p)?;
+        if fp.as_deref() != Some(fingerprint(m).as_str()) {
             return Err(SweepDirError::ForeignResults { path: p }.into());
         }
-        let t = read_table(&p)?;
         match table.as_mut() {
             None => table = Some(t),
             Some(all) => all

@@ -2,11 +2,15 @@
 //! the ground truth and judge each scheme; the summary as the files show it.
 
 use gfmswing_model::Event;
+use gfmswing_params::Origin;
 use gfmswing_relay::{
     run_phasors, run_samples, verdict, GroundTruth, RelayOutcome, SampledRecord, SchemeKind,
     Verdict,
 };
-use gfmswing_sim::{analyse, run_emt, run_phasor, Analysis, EmtSolver, SimError, Trace};
+use gfmswing_sim::{
+    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, Analysis, EmtSolver, SimError,
+    Trace,
+};
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
 use serde_json::{json, Value};
@@ -133,9 +137,76 @@ pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
     Ok(())
 }
 
+/// The fixed integration step against the model's own time constants (docs/equations.md
+/// §8.3): at every equilibrium of the run's conditions (the EMT model: its pre-event steady
+/// state) RK4's step matrix `R(hJ)` of the linearised model must not amplify any
+/// deviation; otherwise a mode the model damps grows at every step and the trace is
+/// numerical noise. Refused with exit 2, naming the field the user changed (else the step)
+/// and the largest stable step.
+pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
+    let emt = sc.fidelity == Fidelity::Emt;
+    let (h, found) = if emt {
+        let h = sc.emt_step_s();
+        (h, emt_step_check(&sc.system, &sc.emt, h))
+    } else {
+        let h = sc.solver.step_s;
+        (h, phasor_step_check(&sc.system, &sc.events, h))
+    };
+    let Some(u) = found else {
+        return Ok(());
+    };
+    let (step_field, shrink) = if emt {
+        (
+            "emt.substeps_per_sample",
+            "a larger emt.substeps_per_sample (step = 1/(f_n · samples_per_cycle · substeps))",
+        )
+    } else {
+        ("solver.step_s", "a smaller solver.step_s")
+    };
+    let r = &sc.resolved;
+    let causes = [
+        "controls.h_s",
+        "controls.d_p",
+        "controls.p_filter_s",
+        "source.sg.h_s",
+        "source.sg.d_pu",
+    ];
+    let field = causes
+        .iter()
+        .chain(&[step_field])
+        .find(|f| matches!(r.origin(f), Origin::Override))
+        .copied()
+        .unwrap_or(step_field);
+    let allowed = match u.h_max {
+        Some(hm) => format!(
+            "a step ≤ {hm:.4e} s at these parameters ({shrink}), or a larger inertia, droop constant or filter time constant"
+        ),
+        None => "no step down to 1e-6 of this one is stable: the linearised model itself grows"
+            .to_string(),
+    };
+    let model = if u.model_rate > 0.0 {
+        format!(
+            " (the model itself grows by only {:.4})",
+            (u.model_rate * h).exp()
+        )
+    } else {
+        String::new()
+    };
+    Err(StudyError::Config(r.invalid(
+        field,
+        format!(
+            "the integration step {h:e} s is unstable at {}: RK4 amplifies a deviation by \
+             {:.4} per step{model} (spectral radius of R(hJ); docs/equations.md §8.3)",
+            u.at, u.growth
+        ),
+        allowed,
+    )))
+}
+
 /// Simulate and judge (no files).
 pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
     check_schemes(sc)?;
+    check_fixed_step(sc)?;
     let emt = sc.fidelity == Fidelity::Emt;
     let trace = if emt {
         let solver = EmtSolver {

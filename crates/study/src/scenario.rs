@@ -304,9 +304,6 @@ impl Scenario {
         }
         let fidelity = ModelChoice::read_at(&r, "", ModelChoice::default()).fidelity;
         let emt_substeps = EmtStep::from_resolved(&r).substeps_per_sample as usize;
-        if fidelity == Fidelity::Phasor {
-            check_swing_step(&r, &system, solver.step_s)?;
-        }
         let breakpoints = events.iter().map(|e| e.breakpoints().len()).sum();
         let (step, every) = match fidelity {
             Fidelity::Phasor => (solver.step_s, 1),
@@ -419,61 +416,6 @@ impl Scenario {
     pub fn strategy(&self) -> Strategy {
         self.system.source.strategy()
     }
-}
-
-/// The largest |z| on the boundary of classical RK4's stability region
-/// `|1 + z + z²/2 + z³/6 + z⁴/24| ≤ 1` in the closed left half-plane (2.96, at 98° from the
-/// positive real axis, on a 0.001 radial grid; on the negative real axis it is 2.7853): a
-/// linear mode with `|hλ|` beyond it grows at every step (docs/equations.md §8.3).
-pub const RK4_RADIUS: f64 = 2.97;
-
-/// The phasor engine's RK4 step against the swing loop's fast eigenvalue (docs/equations.md
-/// §8.3). Linearised at the pre-event equilibrium (Δω = 0, inside its limit), the swing
-/// equations without a P filter are `λ² + aλ + b = 0` with `a = 1/(2 H D_p)` (the SG:
-/// `D/(2H)`) and `b = ω_n K/(2H)`, K = dP/dδ. Whatever K, one root has `|λ| ≥ a/2`
-/// (overdamped: `a/2 + √(a²/4 − b)`; underdamped: `|λ| = √b > a/2`), so `h·a > 2·RK4_RADIUS`
-/// puts it outside RK4's region: the run is unstable from the first steps. Runs with a P
-/// filter (a third state) are left to the engine's per-step check.
-fn check_swing_step(r: &Resolved, system: &System, h: f64) -> Result<(), StudyError> {
-    let (a, fields, what) = match system.source {
-        gfmswing_model::Source::Gfm { apcl, .. } if apcl.p_filter_s == 0.0 => (
-            1.0 / (2.0 * apcl.h_s * apcl.d_p),
-            ["controls.h_s", "controls.d_p"],
-            format!("H = {} s, D_p = {} pu: a = 1/(2 H D_p)", apcl.h_s, apcl.d_p),
-        ),
-        gfmswing_model::Source::Gfm { .. } => return Ok(()),
-        gfmswing_model::Source::Sg(sg) => (
-            sg.d_pu / (2.0 * sg.h_s),
-            ["source.sg.h_s", "source.sg.d_pu"],
-            format!("the SG's H = {} s, D = {} pu: a = D/(2H)", sg.h_s, sg.d_pu),
-        ),
-    };
-    if h * a <= 2.0 * RK4_RADIUS {
-        return Ok(());
-    }
-    let field = fields
-        .iter()
-        .chain(&["solver.step_s"])
-        .find(|f| matches!(r.origin(f), Origin::Override))
-        .copied()
-        .unwrap_or("solver.step_s");
-    Err(r
-        .invalid(
-            field,
-            format!(
-                "solver.step_s = {h} s is unstable for the swing loop ({what} = {a:.4e} s⁻¹; \
-                 a root with |λ| ≥ a/2 gives h·|λ| ≥ {:.3}, outside RK4's stability region \
-                 |hλ| ≤ {RK4_RADIUS}; docs/equations.md §8.3)",
-                h * a / 2.0
-            ),
-            format!(
-                "solver.step_s ≤ 2·{RK4_RADIUS}/a = {:.4e} s, or a larger {}·{}",
-                2.0 * RK4_RADIUS / a,
-                fields[0],
-                fields[1]
-            ),
-        )
-        .into())
 }
 
 /// The environment variable that sets the memory limit of one run's trace (MB).

@@ -469,8 +469,8 @@ impl Sweep {
         let base_scenario = Scenario::from_resolved(base.clone(), base_dir.as_deref())?;
         let seed = r.int(keys::SEED) as u64;
         let mut axes: Vec<Axis> = Vec::new();
-        for elem in r.array("axes") {
-            let axis = read_axis(&base, elem, seed)?;
+        for (k, elem) in r.array("axes").iter().enumerate() {
+            let axis = read_axis(&base, elem, k, seed)?;
             if let Some(k) = axes.iter().position(|a| a.field == axis.field) {
                 return Err(invalid(
                     &elem.origin(keys::FIELD),
@@ -498,8 +498,8 @@ impl Sweep {
                 })?;
         }
         let mut margins = Vec::new();
-        for m in r.array("margins") {
-            let spec = read_margin(&base, m)?;
+        for (k, m) in r.array("margins").iter().enumerate() {
+            let spec = read_margin(&base, m, k)?;
             let origin = m.origin(keys::PARAM);
             if axes.iter().any(|a| a.field == spec.field) {
                 return Err(invalid(
@@ -867,7 +867,13 @@ impl Sweep {
     }
 }
 
-fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyError> {
+/// Axis `index` of the sweep file (its own fields are named `axes.{index}.…`).
+fn read_axis(
+    base: &Resolved,
+    elem: &Resolved,
+    index: usize,
+    seed: u64,
+) -> Result<Axis, StudyError> {
     let field = elem.text(keys::FIELD).to_string();
     let field_origin = elem.origin(keys::FIELD);
     let kind = elem.text("kind").to_string();
@@ -924,7 +930,7 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
                     if f(key) <= 0.0 {
                         return Err(StudyError::Config(ConfigError::OutOfRange {
                             origin: elem.origin(key),
-                            field: format!("axes.{key}"),
+                            field: format!("axes.{index}.{key}"),
                             value: format!("{}", f(key)),
                             allowed: "(0, inf) for a log axis".into(),
                         }));
@@ -956,7 +962,7 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
             if lo > hi {
                 return Err(invalid(
                     &elem.origin(keys::HI),
-                    "axes.hi",
+                    &format!("axes.{index}.hi"),
                     format!("hi = {hi} is below lo = {lo}"),
                     &format!("[{lo}, inf)"),
                 ));
@@ -965,7 +971,7 @@ fn read_axis(base: &Resolved, elem: &Resolved, seed: u64) -> Result<Axis, StudyE
             if log && lo <= 0.0 {
                 return Err(StudyError::Config(ConfigError::OutOfRange {
                     origin: elem.origin(keys::LO),
-                    field: "axes.lo".into(),
+                    field: format!("axes.{index}.lo"),
                     value: format!("{lo}"),
                     allowed: "(0, inf) for distribution = \"log_uniform\"".into(),
                 }));
@@ -1020,7 +1026,7 @@ fn group_axes(r: &Resolved, axes: &[Axis], combine: &str) -> Result<Vec<Vec<usiz
             if let Some(g) = &a.group {
                 return Err(invalid(
                     &r.array("axes")[k].origin(keys::GROUP),
-                    "axes.group",
+                    &format!("axes.{k}.group"),
                     format!("group `{g}` has no meaning with combine = \"zip\" (all axes move together)"),
                     "no group, or combine = \"cartesian\"",
                 ));
@@ -1066,7 +1072,8 @@ fn group_axes(r: &Resolved, axes: &[Axis], combine: &str) -> Result<Vec<Vec<usiz
     Ok(groups.into_iter().map(|(_, m)| m).collect())
 }
 
-fn read_margin(base: &Resolved, m: &Resolved) -> Result<MarginSpec, StudyError> {
+/// Margin `index` of the sweep file (its own fields are named `margins.{index}.…`).
+fn read_margin(base: &Resolved, m: &Resolved, index: usize) -> Result<MarginSpec, StudyError> {
     let field = m.text(keys::PARAM).to_string();
     margin::check_field(base, &field, &m.origin(keys::PARAM))?;
     let (lo, hi) = (m.f64(keys::LO), m.f64(keys::HI));
@@ -1077,7 +1084,7 @@ fn read_margin(base: &Resolved, m: &Resolved) -> Result<MarginSpec, StudyError> 
     if lo >= hi {
         return Err(invalid(
             &m.origin(keys::HI),
-            "margins.hi",
+            &format!("margins.{index}.hi"),
             format!("hi = {hi} is not above lo = {lo}"),
             &format!("({lo}, inf)"),
         ));
@@ -1274,6 +1281,24 @@ pub fn point_cost_s(sw: &Sweep, max: usize, budget: Duration) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Errors about an axis's or a margin's own fields name the indexed path
+    /// (`axes.1.hi`), like errors about event fields (`events.0.duration_s`).
+    #[test]
+    fn axis_and_margin_errors_name_the_indexed_path() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper");
+        let head = "base = \"case-a-none.toml\"\n[[axes]]\nkind = \"list\"\nfield = \"controls.d_p\"\nvalues = [0.05]\n";
+        for (body, field) in [
+            ("[[axes]]\nkind = \"random\"\nfield = \"controls.h_s\"\nlo = 2.0\nhi = 1.0\nn = 3\n", "axes.1.hi"),
+            ("[[axes]]\nkind = \"log\"\nfield = \"controls.h_s\"\nstart = 0.0\nstop = 1.0\nn = 3\n", "axes.1.start"),
+            ("[[axes]]\nkind = \"random\"\ndistribution = \"log_uniform\"\nfield = \"controls.h_s\"\nlo = 0.0\nhi = 1.0\nn = 3\n", "axes.1.lo"),
+            ("[[margins]]\nparam = \"events.0.jump_rad\"\nlo = -1.0\nhi = -2.0\n", "margins.0.hi"),
+        ] {
+            let text = format!("{head}{body}");
+            let e = Sweep::from_text("s.toml", &text, Some(&dir)).expect_err(body);
+            assert!(e.to_string().contains(&format!("`{field}`")), "{field}: {e}");
+        }
+    }
 
     #[test]
     fn samples_are_distinct_deterministic_and_spread() {

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use gfmswing_study::run::run;
 use gfmswing_study::scenario::Scenario;
+use gfmswing_study::Fidelity;
 
 fn paper(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -27,18 +28,33 @@ fn all_sixteen_paper_cases_run_without_error() {
     }
 }
 
+/// Inside the declared ranges, inputs for which fixed-step RK4 amplifies a mode the model
+/// damps are refused before a step is taken (docs/equations.md §8.3), naming the field that
+/// was changed. H = 0.0025 s gives the swing loop a fast root near −1/(2 H D_p) = −4000 s⁻¹,
+/// h·λ ≈ −4 beyond RK4's −2.785: before the exact check it ran to exit 0 with a trace that
+/// oscillated inside the Δω clamp. A P filter of 0.2 ms has λ = −5000 s⁻¹ (a third state).
 #[test]
-fn small_inertia_or_droop_is_refused_not_a_result() {
-    for set in ["controls.h_s=0.0001", "controls.d_p=1e-6"] {
+fn small_inertia_droop_or_filter_is_refused_not_a_result() {
+    for (set, fidelity) in [
+        ("controls.h_s=0.0001", Fidelity::Phasor),
+        ("controls.d_p=1e-6", Fidelity::Phasor),
+        ("controls.h_s=0.0025", Fidelity::Phasor),
+        ("controls.p_filter_s=0.0002", Fidelity::Phasor),
+        ("controls.h_s=0.000001", Fidelity::Emt),
+    ] {
+        let (field, value) = set.split_once('=').unwrap();
         let o = [
-            (
-                set.split('=').next().unwrap().to_string(),
-                set.split('=').nth(1).unwrap().to_string(),
-            ),
+            (field.to_string(), value.to_string()),
             ("solver.t_end_s".to_string(), "12".to_string()),
         ];
-        let e = Scenario::load(&paper("case-a-none.toml"), &o).unwrap_err();
-        assert_eq!(e.exit_code(), 2, "{e}");
-        assert!(e.to_string().contains("RK4"), "{e}");
+        let mut sc = Scenario::load(&paper("case-a-none.toml"), &o).unwrap();
+        sc.fidelity = fidelity;
+        let e = run(&sc).err().unwrap_or_else(|| panic!("{set}: a result"));
+        assert_eq!(e.exit_code(), 2, "{set}: {e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("RK4") && msg.contains(&format!("`{field}`")),
+            "{set}: {msg}"
+        );
     }
 }

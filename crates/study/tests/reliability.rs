@@ -126,3 +126,138 @@ fn out_of_range_values_from_the_declarations_are_refused_by_name() {
     assert!(accepted.is_empty(), "accepted: {accepted:#?}");
     assert!(refused > 300, "only {refused} cases generated");
 }
+
+/// A small deterministic generator (SplitMix64), so the sampled inputs are the same on every
+/// machine and run.
+struct SplitMix(u64);
+impl SplitMix {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
+    }
+}
+
+/// What one run at step `h` says: `Err(exit code)` if refused (2) or stopped as
+/// numerically unstable (1), else (stable, pole slips, max δ and final δ in degrees, the
+/// largest |Δω| in the last 2 s in pu).
+type Answer = (bool, u32, f64, f64, f64);
+type Outcome = Result<Answer, u8>;
+
+/// Two answers agree: the same stability and slips, δ within 0.05° and the late |Δω|
+/// within 1e-4 pu (1 % of its limit). RK4 at 1 ms is within ~1e-3° of the fine step on
+/// these dynamics; a numerically unstable run is off by degrees in δ, or its Δω saws
+/// between the ±Δω_max clamps while δ, which averages it, looks plausible.
+fn agree(a: &Answer, b: &Answer) -> bool {
+    a.0 == b.0
+        && a.1 == b.1
+        && (a.2 - b.2).abs() < 0.05
+        && (a.3 - b.3).abs() < 0.05
+        && (a.4 - b.4).abs() < 1e-4
+}
+
+fn outcome(file: &Path, sets: &[(String, String)], h: f64) -> Result<Outcome, String> {
+    let mut sets = sets.to_vec();
+    sets.push(("solver.step_s".into(), format!("{h:e}")));
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        Scenario::load(file, &sets).and_then(|sc| gfmswing_study::run::run(&sc))
+    }));
+    match r {
+        Err(_) => Err(format!("panic at {sets:?}")),
+        Ok(Ok(res)) => {
+            let a = &res.analysis;
+            let (t, dw) = (&res.trace.t, &res.trace.dw);
+            let t_late = t.last().copied().unwrap_or(0.0) - 2.0;
+            let late_dw = t
+                .iter()
+                .zip(dw)
+                .filter(|(t, _)| **t >= t_late)
+                .fold(0.0_f64, |m, (_, w)| m.max(w.abs()));
+            Ok(Ok((
+                a.stable,
+                a.pole_slips,
+                a.max_delta_deg,
+                a.final_delta_deg,
+                late_dw,
+            )))
+        }
+        Ok(Err(e)) => match e.exit_code() {
+            // Refused before the first step (exit 2) or stopped by the per-step invariant
+            // (exit 1): an error, not an answer.
+            c @ (1 | 2) => Ok(Err(c)),
+            c => Err(format!("exit code {c} at {sets:?}: {e}")),
+        },
+    }
+}
+
+/// No in-range input gives an answer with impossible physics. Inertia, droop and P filter
+/// are drawn log-uniformly over (most of) their declared ranges on Case A (20 s, the phase
+/// jump at 8 s) and run at the paper's 1 ms step. An answer is possible only if it is the
+/// converged one: runs at a half and a quarter of the step (which agree with each other,
+/// else the point sits on a stability boundary and is skipped) must give the same
+/// stability, pole slips, max and final δ and late |Δω| ([`agree`]).
+/// Every 1-ms run must be either an error or that converged answer (issue 16, item 1).
+#[test]
+fn in_range_inputs_give_converged_answers_or_errors() {
+    let a = case("case-a-none.toml");
+    let mut rng = SplitMix(16);
+    const N: usize = 60;
+    let (mut answers, mut refused, mut stopped, mut borderline) = (0, 0, 0, 0);
+    let mut impossible = Vec::new();
+    for _ in 0..N {
+        let h_s = rng.log_uniform(1e-3, 20.0);
+        let d_p = rng.log_uniform(1e-4, 1.0);
+        let p_filter = if rng.unit() < 0.5 {
+            0.0
+        } else {
+            rng.log_uniform(1e-4, 0.5)
+        };
+        let sets = vec![
+            ("controls.h_s".to_string(), format!("{h_s:e}")),
+            ("controls.d_p".to_string(), format!("{d_p:e}")),
+            ("controls.p_filter_s".to_string(), format!("{p_filter:e}")),
+        ];
+        let answer = match outcome(&a, &sets, 1e-3).unwrap() {
+            Ok(answer) => answer,
+            Err(2) => {
+                refused += 1;
+                continue;
+            }
+            Err(_) => {
+                stopped += 1;
+                continue;
+            }
+        };
+        let (Ok(r2), Ok(r4)) = (
+            outcome(&a, &sets, 5e-4).unwrap(),
+            outcome(&a, &sets, 2.5e-4).unwrap(),
+        ) else {
+            borderline += 1;
+            continue;
+        };
+        if !agree(&r2, &r4) {
+            borderline += 1;
+            continue;
+        }
+        answers += 1;
+        if !agree(&answer, &r4) {
+            impossible.push(format!("{sets:?}: 1 ms gives {answer:?}, 0.25 ms {r4:?}"));
+        }
+    }
+    println!(
+        "reliability: {N} sampled in-range (H, D_p, P filter) points at 1 ms: {answers} converged \
+         answers, {refused} refused (exit 2), {stopped} stopped as unstable (exit 1), \
+         {borderline} on a boundary (skipped), {} impossible answers",
+        impossible.len()
+    );
+    assert!(impossible.is_empty(), "{impossible:#?}");
+    assert!(
+        answers >= 15 && refused >= 10,
+        "the sample must exercise both sides"
+    );
+}
