@@ -127,9 +127,46 @@ pub fn reproduce_and_write(
             sc.outputs.waveforms = false;
             write_run(&sc, r, &reproduction::run_dir(out, d))
         })?;
+    write_paper_overlays(&rep, &opts.fidelities, &out.join(OVERLAYS))?;
     reproduction::write_reproduction_json(&rep, out)?;
     html::write_report(&rep, &opts.fidelities, out)?;
     Ok(rep)
+}
+
+/// The folder of `reproduce`'s overlay figures.
+pub const OVERLAYS: &str = "overlays";
+
+/// `overlays/<case>-<fidelity>-{rx,delta,phase}.{svg,png}`: the paper's comparisons
+/// (`gfmswing_report::overlay::PAPER_OVERLAYS`). What an earlier reproduction left there is
+/// replaced (the folder is ours: `reproduce` holds the output folder's lock).
+fn write_paper_overlays(rep: &Reproduction, fids: &[Fidelity], dir: &Path) -> Result<(), Error> {
+    use gfmswing_report::overlay::{paper_overlay, write_overlay, PAPER_OVERLAYS};
+    if dir.exists() {
+        std::fs::remove_dir_all(dir).map_err(|e| gfmswing_store::StoreError::Io {
+            path: dir.to_path_buf(),
+            source: e,
+        })?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| gfmswing_store::StoreError::Io {
+        path: dir.to_path_buf(),
+        source: e,
+    })?;
+    let jobs: Vec<(&str, &str, &[&str; 3], Fidelity)> = PAPER_OVERLAYS
+        .iter()
+        .flat_map(|(stem, title, cases)| fids.iter().map(move |f| (*stem, *title, cases, *f)))
+        .collect();
+    jobs.par_iter().try_for_each(|(stem, title, cases, f)| {
+        match paper_overlay(rep, &cases[..], *f) {
+            Some((relay, runs)) => Ok(write_overlay(
+                dir,
+                &format!("{stem}-{}", f.name()),
+                &format!("{title}, {}", f.label()),
+                &relay,
+                &runs,
+            )?),
+            None => Ok::<(), Error>(()),
+        }
+    })
 }
 
 /// `gfmswing theory`: the closed-form tables and figures.

@@ -597,9 +597,7 @@ fn announce_sweep(
     };
     eprintln!(
         "sweep {} (shard {}/{}): {points} points; {estimate}",
-        sw.name,
-        shard.k,
-        shard.n
+        sw.name, shard.k, shard.n
     );
     if points <= CONFIRM_POINTS || yes {
         return Ok(());

@@ -97,6 +97,9 @@ fn an_rk4_unstable_swing_step_is_refused() {
     for (set, field) in [
         ("controls.h_s=0.0001", "controls.h_s"),
         ("controls.d_p=1e-6", "controls.d_p"),
+        // h·λ ≈ −4 for the fast root near −1/(2 H D_p): it used to run to exit 0 with Δω
+        // sawing inside its clamp ("not stable, 0 pole slips").
+        ("controls.h_s=0.0025", "controls.h_s"),
     ] {
         let err = fails_with_2(
             bin()

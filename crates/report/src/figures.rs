@@ -17,6 +17,8 @@ pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
 pub const BROWN: RGBColor = RGBColor(140, 86, 75);
 pub const PINK: RGBColor = RGBColor(227, 119, 194);
 pub const ORANGE: RGBColor = RGBColor(255, 127, 14);
+/// Closed-form theory curves: a colour no characteristic or strategy uses.
+pub const TEAL: RGBColor = RGBColor(0, 150, 160);
 
 /// The colour a strategy is drawn in, everywhere.
 pub fn strategy_color(s: Strategy) -> RGBColor {
@@ -136,10 +138,12 @@ pub fn event_marks(events: &[RelayEvent]) -> Vec<(f64, String)> {
     marks
 }
 
-/// Mark the relay's activity on an R-X figure: every blinder crossing (at most 400) as an
-/// unlabelled dot in the blinder's colour, so the scheme's timing can be read off the figure,
-/// and every instant with PSB or trip events (at most 12, [`event_marks`]) as a labelled black
-/// dot. `at(t)` is the figure's impedance at time `t`, if it has one.
+/// Mark the relay's activity on an R-X figure: every blinder crossing (at most 400) as a
+/// dot in the blinder's colour (one legend entry per blinder level that was crossed), so
+/// the scheme's timing can be read off the figure, and every instant with PSB or trip
+/// events (at most 12, [`event_marks`]) as a black dot numbered 1, 2, … with the numbered
+/// list in the figure's notes box (labels at the trajectory would overlap). `at(t)` is the
+/// figure's impedance at time `t`, if it has one.
 pub fn mark_relay_events(
     rx: &mut Figure,
     events: &[RelayEvent],
@@ -149,29 +153,57 @@ pub fn mark_relay_events(
         Element::Region(l) => Some(l),
         Element::Psb | Element::Psd | Element::Ost | Element::Zone(_) => None,
     };
+    let mut crossed: Vec<Level> = Vec::new();
     for (e, l) in events.iter().filter_map(|e| Some((e, level(e)?))).take(400) {
         if let Some(p) = at(e.t_s) {
-            let color = match l {
-                Level::Outer => PURPLE,
-                Level::Middle => BROWN,
-                Level::Inner => PINK,
-            };
             rx.markers.push(Marker {
                 label: String::new(),
                 at: p,
-                color,
+                color: level_color(l),
                 dot: true,
             });
+            if !crossed.contains(&l) {
+                crossed.push(l);
+            }
         }
     }
+    crossed.sort_by_key(|l| match l {
+        Level::Outer => 0,
+        Level::Middle => 1,
+        Level::Inner => 2,
+    });
+    for l in crossed {
+        rx.marker_legend
+            .push((format!("{} blinder crossed", level_name(l)), level_color(l)));
+    }
+    let mut n = 0;
     for (t, label) in event_marks(events).into_iter().take(12) {
         if let Some(p) = at(t) {
+            n += 1;
             rx.markers.push(Marker {
-                label: format!("{t:.3} s: {label}"),
+                label: n.to_string(),
                 at: p,
                 color: BLACK,
                 dot: true,
             });
+            rx.notes.push(format!("{n}: {t:.3} s  {label}"));
         }
+    }
+}
+
+/// The colour of a blinder level's line and crossing dots.
+pub fn level_color(l: Level) -> RGBColor {
+    match l {
+        Level::Outer => PURPLE,
+        Level::Middle => BROWN,
+        Level::Inner => PINK,
+    }
+}
+
+fn level_name(l: Level) -> &'static str {
+    match l {
+        Level::Outer => "OUTER",
+        Level::Middle => "MIDDLE",
+        Level::Inner => "INNER",
     }
 }

@@ -11,15 +11,16 @@ use std::path::Path;
 use gfmswing_model::{LimiterKind, Strategy};
 use gfmswing_relay::SchemeKind;
 use gfmswing_store::atomic_write;
-use gfmswing_study::reproduce::{Done, Reproduction, STRATEGIES};
+use gfmswing_study::reproduce::{Reproduction, STRATEGIES};
 use gfmswing_study::run::{DEVIATION_SKIP_S, SWING_THRESHOLD_DEG};
 use gfmswing_study::theory::TheoryInputs;
 use gfmswing_study::{Fidelity, MarginKind};
 use maud::{html, Markup, PreEscaped, DOCTYPE};
 use rayon::prelude::*;
 
-use crate::figures::{rx_figure, strategy_color};
-use crate::plot::{render_svg, Figure, Line};
+use crate::figures::rx_figure;
+use crate::overlay::{overlay_figures, paper_overlay, PAPER_OVERLAYS};
+use crate::plot::{render_svg, Figure};
 use crate::run_figures::figures;
 use crate::theory::{compute, theory_rx};
 use crate::ReportError;
@@ -242,6 +243,7 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                     @for (id, title, cases, _) in &groups {
                         section id=(id) {
                             h2 { (title) }
+                            (overlay_rows(rep, id, fids))
                             @for c in cases { (case_figures(&rendered, c, fids)) }
                         }
                     }
@@ -301,40 +303,37 @@ fn claims_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
     }
 }
 
-fn case_e_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
-    let mut figs = Vec::new();
-    for (e, label) in [("case-e1", "E-I (+0.4 pu)"), ("case-e2", "E-II (+0.5 pu)")] {
-        for &f in fids {
-            let mut fg = Figure::new(
-                format!("Case {label}: phase portraits, {}", f.label()),
-                "δ (deg)",
-                "Δω (pu)",
-            );
-            for s in STRATEGIES {
-                if let Some(Done { result: Ok(r), .. }) = rep.find(&format!("{e}-{}", s.name()), f)
-                {
-                    let pts = r
-                        .trace
-                        .delta
-                        .iter()
-                        .zip(&r.trace.dw)
-                        .map(|(d, w)| (d.to_degrees(), *w))
-                        .collect();
-                    fg.lines
-                        .push(Line::new(s.name(), pts, strategy_color(Strategy::Gfm(s))));
+/// The overlays of the paper comparison `stem` ([`PAPER_OVERLAYS`]), one row per fidelity.
+fn overlay_rows(rep: &Reproduction, stem: &str, fids: &[Fidelity]) -> Markup {
+    let Some((_, title, cases)) = PAPER_OVERLAYS.iter().find(|(s, _, _)| *s == stem) else {
+        return html! {};
+    };
+    html! {
+        @for &f in fids {
+            @if let Some((relay, runs)) = paper_overlay(rep, cases, f) {
+                @let t = format!("{title}, {}", f.label());
+                h3 { (t) ": the strategies overlaid" }
+                div.row {
+                    @for (kind, fig) in overlay_figures(&t, &relay, &runs) {
+                        (figure(&fig, &match kind {
+                            "rx" => format!("{t}: apparent impedance of each strategy (solid, dots at round times, arrows every fifth dot) over its closed-form trajectory (dashed, same colour), with zones and blinders; numbered dots are PSB changes and trips (listed in the box)."),
+                            "delta" => format!("{t}: power angle δ(t) of each strategy."),
+                            _ => format!("{t}: phase portraits Δω–δ; a trajectory running off to the right slips poles."),
+                        }))
+                    }
                 }
             }
-            fg.fit_ranges(0.05);
-            if fg.x_range.1 > 720.0 {
-                fg.x_range.1 = 720.0;
-            }
-            figs.push(figure(&fg, &format!("Case {label}: Δω–δ for the three strategies, {} (paper Fig. 17). A trajectory running off to the right slips poles.", f.label())));
         }
     }
+}
+
+fn case_e_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
     html! {
         section #case-e {
             h2 { (SECTIONS[8].1) }
-            div.row { @for f in figs { (f) } }
+            p { "Case E-I (+0.4 pu) and E-II (+0.5 pu) P0 steps (paper Fig. 17)." }
+            (overlay_rows(rep, "case-e1", fids))
+            (overlay_rows(rep, "case-e2", fids))
         }
     }
 }

@@ -29,6 +29,10 @@ pub struct Line {
     pub color: RGBColor,
     pub width: u32,
     pub dashed: bool,
+    /// The time of each point of a trajectory: the line then carries a dot at every
+    /// multiple of a round interval ([`time_mark_interval`], named in its legend entry)
+    /// and an arrowhead at every fifth dot, in the direction of motion.
+    pub times: Option<Vec<f64>>,
 }
 
 impl Line {
@@ -39,7 +43,15 @@ impl Line {
             color,
             width: 2,
             dashed: false,
+            times: None,
         }
+    }
+    /// A trajectory with the time of each point (time marks and direction arrows).
+    pub fn with_times(mut self, t: Vec<f64>) -> Line {
+        if t.len() == self.points.len() {
+            self.times = Some(t);
+        }
+        self
     }
     /// An unlabelled line (no legend entry).
     pub fn plain(points: Vec<(f64, f64)>, color: RGBColor, width: u32, dashed: bool) -> Line {
@@ -49,6 +61,7 @@ impl Line {
             color,
             width,
             dashed,
+            times: None,
         }
     }
 }
@@ -84,6 +97,10 @@ pub struct Figure {
     pub lines: Vec<Line>,
     pub markers: Vec<Marker>,
     pub vlines: Vec<VLine>,
+    /// Lines of text under the plot (e.g. the numbered relay events that markers refer to).
+    pub notes: Vec<String>,
+    /// Legend entries for kinds of markers: (label, colour), drawn as a dot.
+    pub marker_legend: Vec<(String, RGBColor)>,
     pub size: (u32, u32),
 }
 
@@ -103,6 +120,8 @@ impl Figure {
             lines: vec![],
             markers: vec![],
             vlines: vec![],
+            notes: vec![],
+            marker_legend: vec![],
             size: (900, 700),
         }
     }
@@ -160,23 +179,112 @@ fn equalised(fig: &Figure) -> ((f64, f64), (f64, f64)) {
     }
 }
 
-/// Lines longer than this are thinned before drawing (figures stay light; the data files keep
-/// every point).
-const MAX_POINTS: usize = 4000;
+/// How far (in pixels of the figure) a drawn line may depart from the data: lines are
+/// simplified ([`simplify`]) to this tolerance before drawing, so a figure differs from the
+/// full trace by less than a pixel while the files keep every point.
+pub const SIMPLIFY_PX: f64 = 0.4;
 
-/// Every k-th point (and always the last), so that at most about `max` remain.
-pub fn thin(pts: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
-    if pts.len() <= max {
+/// Ramer–Douglas–Peucker simplification of a polyline in pixel space: keeps a subset of the
+/// points (always the first and last) such that every dropped point lies within `tol_px`
+/// of the kept polyline, where `scale` converts data units to pixels per axis.
+pub fn simplify(pts: &[(f64, f64)], scale: (f64, f64), tol_px: f64) -> Vec<(f64, f64)> {
+    if pts.len() <= 2 {
         return pts.to_vec();
     }
-    let k = pts.len().div_ceil(max);
-    let mut out: Vec<(f64, f64)> = pts.iter().step_by(k).copied().collect();
-    if let Some(last) = pts.last() {
-        if out.last() != Some(last) {
-            out.push(*last);
+    let px: Vec<(f64, f64)> = pts.iter().map(|p| (p.0 * scale.0, p.1 * scale.1)).collect();
+    let mut keep = vec![false; pts.len()];
+    keep[0] = true;
+    keep[pts.len() - 1] = true;
+    let mut stack = vec![(0usize, pts.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (pa, pb) = (px[a], px[b]);
+        let (dx, dy) = (pb.0 - pa.0, pb.1 - pa.1);
+        let len2 = dx * dx + dy * dy;
+        let mut far = (0.0_f64, a);
+        for (k, p) in px.iter().enumerate().take(b).skip(a + 1) {
+            // Distance from p to the segment pa–pb.
+            let t = if len2 > 0.0 {
+                (((p.0 - pa.0) * dx + (p.1 - pa.1) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (qx, qy) = (pa.0 + t * dx - p.0, pa.1 + t * dy - p.1);
+            let d = (qx * qx + qy * qy).sqrt();
+            if d > far.0 {
+                far = (d, k);
+            }
+        }
+        if far.0 > tol_px {
+            keep[far.1] = true;
+            stack.push((a, far.1));
+            stack.push((far.1, b));
         }
     }
+    pts.iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(p, _)| *p)
+        .collect()
+}
+
+/// Split a polyline at its sharp turns (more than 120°) for the bitmap backend, whose
+/// mitred joins of wide lines turn a near reversal into a spike running far off the
+/// trajectory (browsers cap miters in SVG; plotters' rasteriser does not).
+pub fn split_sharp_turns(pts: &[(f64, f64)], scale: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let dir = |a: (f64, f64), b: (f64, f64)| {
+        let (dx, dy) = ((b.0 - a.0) * scale.0, (b.1 - a.1) * scale.1);
+        let l = dx.hypot(dy);
+        (l > 0.0).then(|| (dx / l, dy / l))
+    };
+    let mut out = vec![];
+    let mut cur: Vec<(f64, f64)> = pts.first().copied().into_iter().collect();
+    for k in 1..pts.len() {
+        cur.push(pts[k]);
+        if k + 1 < pts.len() {
+            if let (Some(u), Some(v)) = (dir(pts[k - 1], pts[k]), dir(pts[k], pts[k + 1])) {
+                if u.0 * v.0 + u.1 * v.1 < -0.5 {
+                    out.push(std::mem::replace(&mut cur, vec![pts[k]]));
+                }
+            }
+        }
+    }
+    if cur.len() > 1 {
+        out.push(cur);
+    }
     out
+}
+
+/// The round interval between time marks on a trajectory spanning `span` seconds: the
+/// smallest of 10 ms … 10 s (1-2-5 steps) that gives at most 60 marks.
+pub fn time_mark_interval(span: f64) -> f64 {
+    const STEPS: [f64; 10] = [0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0];
+    STEPS
+        .iter()
+        .copied()
+        .find(|dt| span / dt <= 60.0)
+        .unwrap_or(10.0)
+}
+
+/// A tick label with as many decimals as the axis step needs, and never "-0".
+pub fn tick_label(v: f64, span: f64) -> String {
+    let step = span / 8.0;
+    let decimals = if step > 0.0 && step.is_finite() {
+        (1.0 - step.log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        2
+    };
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        s.trim_start_matches('-').to_string()
+    } else {
+        s
+    }
 }
 
 /// Split a polyline into the pieces inside the box, cutting each segment at the box edge
@@ -187,6 +295,19 @@ pub fn clip_polyline(pts: &[(f64, f64)], xr: (f64, f64), yr: (f64, f64)) -> Vec<
     for w in pts.windows(2) {
         let (a, b) = (w[0], w[1]);
         if !(a.0.is_finite() && a.1.is_finite() && b.0.is_finite() && b.1.is_finite()) {
+            if cur.len() > 1 {
+                out.push(std::mem::take(&mut cur));
+            }
+            cur.clear();
+            continue;
+        }
+        // A segment whose both ends lie far outside the box (more than two box diagonals
+        // apart) is a jump through infinity, like an apparent impedance passing |I| → 0 or
+        // δ through 180°: not drawn (a straight chord across the plot would be false).
+        let diag = (xr.1 - xr.0).hypot(yr.1 - yr.0);
+        let outside =
+            |p: (f64, f64)| !(xr.0..=xr.1).contains(&p.0) || !(yr.0..=yr.1).contains(&p.1);
+        if outside(a) && outside(b) && (b.0 - a.0).hypot(b.1 - a.1) > 2.0 * diag {
             if cur.len() > 1 {
                 out.push(std::mem::take(&mut cur));
             }
@@ -252,42 +373,106 @@ fn clip_segment(a: (f64, f64), b: (f64, f64), xr: (f64, f64), yr: (f64, f64)) ->
     Some((at(t0), at(t1), t0 == 0.0, t1 == 1.0))
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), DrawError>
+/// Dashed lines in SVG output: drawn as one polyline with a sentinel opacity that
+/// [`render_svg`] turns into `stroke-dasharray` (plotters draws dashes as one polyline per
+/// dash, thousands per figure). The bitmap backend draws real dashes.
+const DASH_SENTINEL: [(f64, &str, &str); 2] = [
+    (
+        0.996,
+        "opacity=\"0.996\"",
+        "opacity=\"1\" stroke-dasharray=\"8 5\"",
+    ),
+    (
+        0.997,
+        "opacity=\"0.997\"",
+        "opacity=\"1\" stroke-dasharray=\"4 4\"",
+    ),
+];
+
+/// Font sizes (px at the figure's own size; the report shows figures at ≥ 0.75 of it, so
+/// the smallest text, 15 px, is ≥ 11 px on screen).
+const TITLE_PX: u32 = 24;
+const TICK_PX: u32 = 16;
+const AXIS_PX: u32 = 18;
+const LEGEND_PX: u32 = 16;
+const NOTE_PX: u32 = 15;
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    svg: bool,
+) -> Result<(), DrawError>
 where
     DB::ErrorType: 'static,
 {
     let e = |x: &dyn std::fmt::Display| DrawError(x.to_string());
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (xr, yr) = equalised(fig);
-    let mut chart = ChartBuilder::on(root)
-        .caption(&fig.title, ("sans-serif", 22))
+    let (plot_area, notes_area) = root.split_vertically(fig.size.1);
+    let mut chart = ChartBuilder::on(&plot_area)
+        .caption(&fig.title, ("sans-serif", TITLE_PX))
         .margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
         .map_err(|x| e(&x))?;
+    let (xs, ys) = (xr.1 - xr.0, yr.1 - yr.0);
+    let x_fmt = move |v: &f64| tick_label(*v, xs);
+    let y_fmt = move |v: &f64| tick_label(*v, ys);
     chart
         .configure_mesh()
         .x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
-        .label_style(("sans-serif", 15))
-        .axis_desc_style(("sans-serif", 17))
-        .light_line_style(RGBColor(238, 238, 238))
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(("sans-serif", TICK_PX))
+        .axis_desc_style(("sans-serif", AXIS_PX))
+        .max_light_lines(1)
+        .light_line_style(RGBColor(242, 242, 242))
         .bold_line_style(RGBColor(215, 215, 215))
         .draw()
         .map_err(|x| e(&x))?;
+    // Data units to pixels of the plotting area (an upper bound: the area is smaller than
+    // the figure), for simplification and isotropic arrowheads.
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+    let scale = (pw.max(1) as f64 / xs, ph.max(1) as f64 / ys);
+    let dashed_style = |c: RGBColor, width: u32, k: usize| ShapeStyle {
+        color: if svg {
+            c.mix(DASH_SENTINEL[k].0)
+        } else {
+            c.to_rgba()
+        },
+        filled: false,
+        stroke_width: width,
+    };
     for l in &fig.lines {
         let style = ShapeStyle {
             color: l.color.to_rgba(),
             filled: false,
             stroke_width: l.width,
         };
-        let pieces = clip_polyline(&thin(&l.points, MAX_POINTS), xr, yr);
+        let pieces = clip_polyline(&l.points, xr, yr);
         let mut first = true;
+        let label = l.label.clone();
+        let pieces: Vec<Vec<(f64, f64)>> = pieces
+            .iter()
+            .map(|p| simplify(p, scale, SIMPLIFY_PX))
+            .flat_map(|p| {
+                if svg {
+                    vec![p]
+                } else {
+                    split_sharp_turns(&p, scale)
+                }
+            })
+            .collect();
         for piece in pieces {
-            let anno = if l.dashed {
+            let anno = if l.dashed && !svg {
                 chart
                     .draw_series(DashedLineSeries::new(piece, 8, 5, style))
+                    .map_err(|x| e(&x))?
+            } else if l.dashed {
+                chart
+                    .draw_series(LineSeries::new(piece, dashed_style(l.color, l.width, 0)))
                     .map_err(|x| e(&x))?
             } else {
                 chart
@@ -295,32 +480,73 @@ where
                     .map_err(|x| e(&x))?
             };
             if first {
-                if let Some(label) = &l.label {
-                    let c = l.color;
+                if let Some(label) = &label {
+                    let (c, dashed) = (l.color, l.dashed);
                     anno.label(label.clone()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 22, y)], c.stroke_width(3))
+                        let pts = if dashed {
+                            vec![(x, y), (x + 8, y), (x + 14, y), (x + 22, y)]
+                        } else {
+                            vec![(x, y), (x + 22, y)]
+                        };
+                        PathElement::new(pts, c.stroke_width(3))
                     });
                 }
                 first = false;
+            }
+        }
+        if let Some(t) = &l.times {
+            for (k, (p, dir)) in time_marks(&l.points, t, scale).into_iter().enumerate() {
+                if !(xr.0..=xr.1).contains(&p.0) || !(yr.0..=yr.1).contains(&p.1) {
+                    continue;
+                }
+                if k % 5 == 4 {
+                    // An arrowhead 11 px long, 8 px wide, pointing along `dir` (pixels).
+                    let (ux, uy) = dir;
+                    let at = |a: f64, b: f64| {
+                        (
+                            p.0 + (a * ux - b * uy) / scale.0,
+                            p.1 + (a * uy + b * ux) / scale.1,
+                        )
+                    };
+                    chart
+                        .draw_series(std::iter::once(Polygon::new(
+                            vec![at(6.0, 0.0), at(-5.0, 4.0), at(-5.0, -4.0)],
+                            l.color.filled(),
+                        )))
+                        .map_err(|x| e(&x))?;
+                } else {
+                    chart
+                        .draw_series(std::iter::once(Circle::new(p, 2, l.color.filled())))
+                        .map_err(|x| e(&x))?;
+                }
             }
         }
     }
     for (n, v) in fig.vlines.iter().enumerate() {
         let row = (n % 4) as f64;
         let style = v.color.stroke_width(1);
-        chart
-            .draw_series(DashedLineSeries::new(
-                vec![(v.x, yr.0), (v.x, yr.1)],
-                4,
-                4,
-                style,
-            ))
-            .map_err(|x| e(&x))?;
+        if svg {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(v.x, yr.0), (v.x, yr.1)],
+                    dashed_style(v.color, 1, 1),
+                ))
+                .map_err(|x| e(&x))?;
+        } else {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(v.x, yr.0), (v.x, yr.1)],
+                    4,
+                    4,
+                    style,
+                ))
+                .map_err(|x| e(&x))?;
+        }
         chart
             .draw_series(std::iter::once(Text::new(
                 v.label.clone(),
-                (v.x, yr.1 - (0.03 + 0.035 * row) * (yr.1 - yr.0)),
-                ("sans-serif", 13).into_font().color(&v.color),
+                (v.x, yr.1 - (0.03 + 0.04 * row) * (yr.1 - yr.0)),
+                ("sans-serif", NOTE_PX).into_font().color(&v.color),
             )))
             .map_err(|x| e(&x))?;
     }
@@ -338,24 +564,43 @@ where
                 .draw_series(std::iter::once(Cross::new(m.at, 6, c.stroke_width(2))))
                 .map_err(|x| e(&x))?;
         }
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at(m.at)
-                    + Text::new(
-                        m.label.clone(),
-                        (8, -18),
-                        ("sans-serif", 15).into_font().color(&c),
-                    ),
+        if !m.label.is_empty() {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(m.at)
+                        + Text::new(
+                            m.label.clone(),
+                            (7, -17),
+                            ("sans-serif", LEGEND_PX).into_font().color(&c),
+                        ),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    for (k, n) in notes_of(fig).iter().enumerate() {
+        notes_area
+            .draw(&Text::new(
+                n.clone(),
+                (MARGIN as i32 + 6, 4 + NOTE_LINE * k as i32),
+                ("sans-serif", NOTE_PX).into_font(),
             ))
             .map_err(|x| e(&x))?;
     }
-    if fig.lines.iter().any(|l| l.label.is_some()) {
+    for (label, c) in &fig.marker_legend {
+        let c = *c;
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())
+            .map_err(|x| e(&x))?
+            .label(label.clone())
+            .legend(move |(x, y)| Circle::new((x + 11, y), 5, c.filled()));
+    }
+    if fig.lines.iter().any(|l| l.label.is_some()) || !fig.marker_legend.is_empty() {
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .label_font(("sans-serif", 15))
+            .label_font(("sans-serif", LEGEND_PX))
             .draw()
             .map_err(|x| e(&x))?;
     }
@@ -363,13 +608,98 @@ where
     Ok(())
 }
 
+/// Height of one line of notes under a figure.
+const NOTE_LINE: i32 = NOTE_PX as i32 + 5;
+
+/// The lines under the plot: what the time marks mean (if a line has times), then the
+/// figure's own notes.
+fn notes_of(fig: &Figure) -> Vec<String> {
+    let mut notes = Vec::new();
+    if let Some(span) = fig
+        .lines
+        .iter()
+        .filter_map(|l| l.times.as_ref().filter(|t| t.len() > 1))
+        .map(|t| t[t.len() - 1] - t[0])
+        .reduce(f64::max)
+    {
+        let dt = time_mark_interval(span);
+        notes.push(format!(
+            "Trajectories: a dot every {dt} s, an arrowhead every {} s (direction of motion).",
+            tick_label(5.0 * dt, 10.0 * dt)
+        ));
+    }
+    notes.extend(fig.notes.iter().cloned());
+    notes
+}
+
+/// The size of the rendered figure: [`Figure::size`] plus the lines of notes under it.
+pub fn total_size(fig: &Figure) -> (u32, u32) {
+    let n = notes_of(fig).len() as u32;
+    let extra = if n == 0 { 0 } else { n * NOTE_LINE as u32 + 10 };
+    (fig.size.0, fig.size.1 + extra)
+}
+
+/// The positions of a trajectory at every multiple of [`time_mark_interval`] (linear
+/// interpolation between rows; at a repeated time stamp the later row), each with the unit
+/// direction of motion there in pixel space (y up).
+pub fn time_marks(
+    pts: &[(f64, f64)],
+    t: &[f64],
+    scale: (f64, f64),
+) -> Vec<((f64, f64), (f64, f64))> {
+    let n = pts.len().min(t.len());
+    if n < 2 {
+        return vec![];
+    }
+    let dt = time_mark_interval(t[n - 1] - t[0]);
+    let mut out = Vec::new();
+    let mut k = (t[0] / dt).ceil() as i64;
+    let mut i = 0;
+    loop {
+        let tm = k as f64 * dt;
+        if tm > t[n - 1] {
+            break;
+        }
+        while i + 1 < n && t[i + 1] < tm {
+            i += 1;
+        }
+        if i + 1 >= n {
+            break;
+        }
+        let (a, b) = (pts[i], pts[i + 1]);
+        let span = t[i + 1] - t[i];
+        let s = if span > 0.0 { (tm - t[i]) / span } else { 1.0 };
+        let p = (a.0 + s * (b.0 - a.0), a.1 + s * (b.1 - a.1));
+        // Direction from a few rows around the mark, in pixels.
+        let (j0, j1) = (i.saturating_sub(2), (i + 3).min(n - 1));
+        let (dx, dy) = (
+            (pts[j1].0 - pts[j0].0) * scale.0,
+            (pts[j1].1 - pts[j0].1) * scale.1,
+        );
+        let len = (dx * dx + dy * dy).sqrt();
+        let dir = if len > 0.0 && len.is_finite() {
+            (dx / len, dy / len)
+        } else {
+            (1.0, 0.0)
+        };
+        if p.0.is_finite() && p.1.is_finite() {
+            out.push((p, dir));
+        }
+        k += 1;
+    }
+    out
+}
+
 /// The figure as SVG text.
 pub fn render_svg(fig: &Figure) -> Result<String, DrawError> {
     register_font();
     let mut s = String::new();
     {
-        let root = SVGBackend::with_string(&mut s, fig.size).into_drawing_area();
-        draw(&root, fig)?;
+        let root = SVGBackend::with_string(&mut s, total_size(fig)).into_drawing_area();
+        draw(&root, fig, true)?;
+    }
+    for (_, sentinel, dash) in DASH_SENTINEL {
+        s = s.replace(sentinel, dash);
     }
     Ok(s)
 }
@@ -377,8 +707,8 @@ pub fn render_svg(fig: &Figure) -> Result<String, DrawError> {
 /// Render the figure as a PNG file at `path` (plotters' bitmap encoder).
 pub fn render_png_file(fig: &Figure, path: &Path) -> Result<(), DrawError> {
     register_font();
-    let root = BitMapBackend::new(path, fig.size).into_drawing_area();
-    draw(&root, fig)
+    let root = BitMapBackend::new(path, total_size(fig)).into_drawing_area();
+    draw(&root, fig, false)
 }
 
 /// Write `stem.svg` and `stem.png` into `dir`, each atomically.
@@ -412,5 +742,90 @@ mod tests {
         assert_eq!(pieces.len(), 2);
         assert_eq!(pieces[0], vec![(-1.0, 0.0), (0.0, 0.0), (1.0, 0.0)]);
         assert_eq!(pieces[1].last(), Some(&(0.0, 0.5)));
+        // A jump through infinity (far right to far left) is not drawn as a chord.
+        let jump = vec![
+            (0.0, 0.0),
+            (0.5, 0.0),
+            (40.0, 0.1),
+            (-40.0, 0.1),
+            (-0.5, 0.0),
+        ];
+        let pieces = clip_polyline(&jump, (-1.0, 1.0), (-1.0, 1.0));
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        assert!(pieces.iter().all(|p| p.iter().all(|q| q.0.abs() <= 1.0)));
+    }
+
+    /// Every dropped point lies within the tolerance of the simplified line (the figure
+    /// differs from the data by < 1 px), measured independently as the distance to the
+    /// nearest kept segment.
+    #[test]
+    fn simplification_stays_within_the_tolerance() {
+        let pts: Vec<(f64, f64)> = (0..5000)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                (t.cos() * (1.0 + 0.3 * (7.0 * t).sin()), (1.3 * t).sin())
+            })
+            .collect();
+        let scale = (300.0, 250.0);
+        let kept = simplify(&pts, scale, 0.4);
+        assert!(kept.len() < pts.len() / 10, "{} kept", kept.len());
+        assert_eq!((kept[0], *kept.last().unwrap()), (pts[0], pts[4999]));
+        let px = |p: (f64, f64)| (p.0 * scale.0, p.1 * scale.1);
+        for p in &pts {
+            let q = px(*p);
+            let d = kept
+                .windows(2)
+                .map(|w| {
+                    let (a, b) = (px(w[0]), px(w[1]));
+                    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                    let l2 = dx * dx + dy * dy;
+                    let t = if l2 > 0.0 {
+                        (((q.0 - a.0) * dx + (q.1 - a.1) * dy) / l2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    (a.0 + t * dx - q.0).hypot(a.1 + t * dy - q.1)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= 0.4 + 1e-9, "{p:?} is {d} px from the drawn line");
+        }
+    }
+
+    #[test]
+    fn sharp_turns_split_the_polyline() {
+        let p = vec![(0.0, 0.0), (1.0, 0.0), (0.2, 0.05), (0.2, 1.0)];
+        let parts = split_sharp_turns(&p, (1.0, 1.0));
+        assert_eq!(parts, vec![p[..2].to_vec(), p[1..].to_vec()]);
+        let smooth = vec![(0.0, 0.0), (1.0, 0.0), (2.0, 0.5)];
+        assert_eq!(split_sharp_turns(&smooth, (1.0, 1.0)), vec![smooth.clone()]);
+    }
+
+    #[test]
+    fn tick_labels_have_the_step_s_decimals_and_no_negative_zero() {
+        assert_eq!(tick_label(-0.0, 2.0), "0.00");
+        assert_eq!(tick_label(-1e-17, 2.0), "0.00");
+        assert_eq!(tick_label(0.5, 2.0), "0.50");
+        assert_eq!(tick_label(-120.0, 400.0), "-120");
+        assert_eq!(tick_label(0.015, 0.08), "0.015");
+    }
+
+    /// Time marks fall at multiples of the interval, on the trajectory, pointing along it.
+    #[test]
+    fn time_marks_are_interpolated_and_point_forward() {
+        let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
+        let pts: Vec<(f64, f64)> = t.iter().map(|t| (2.0 * t, -t)).collect();
+        assert_eq!(time_mark_interval(1.0), 0.02);
+        let m = time_marks(&pts, &t, (1.0, 1.0));
+        assert_eq!(m.len(), 51);
+        let (p, d) = m[10];
+        assert!(
+            (p.0 - 0.4).abs() < 1e-12 && (p.1 + 0.2).abs() < 1e-12,
+            "{p:?}"
+        );
+        let s5 = 5f64.sqrt();
+        assert!(
+            (d.0 - 2.0 / s5).abs() < 1e-12 && (d.1 + 1.0 / s5).abs() < 1e-12,
+            "{d:?}"
+        );
     }
 }

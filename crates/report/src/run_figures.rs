@@ -9,7 +9,7 @@ use gfmswing_study::run::{theory_of, RunResult};
 use gfmswing_study::scenario::Scenario;
 use num_complex::Complex64;
 
-use crate::figures::{include_points, rx_figure, strategy_color, BLACK, GREY, ORANGE, PURPLE, RED};
+use crate::figures::{include_points, rx_figure, strategy_color, BLACK, ORANGE, PURPLE, RED, TEAL};
 use crate::plot::{write_figure, Figure, Line, Marker, VLine};
 
 /// The stems of a run's figures (each written as `.svg` and `.png`).
@@ -70,15 +70,18 @@ pub fn figures(sc: &Scenario, r: &RunResult) -> Vec<(&'static str, Figure)> {
         });
     }
     let mut phase = Figure::new(format!("{}: phase portrait", sc.name), "δ (deg)", "Δω (pu)");
-    phase.lines.push(Line::new(
-        "trajectory",
-        tr.delta
-            .iter()
-            .zip(&tr.dw)
-            .map(|(d, w)| (d.to_degrees(), *w))
-            .collect(),
-        color,
-    ));
+    phase.lines.push(
+        Line::new(
+            "trajectory",
+            tr.delta
+                .iter()
+                .zip(&tr.dw)
+                .map(|(d, w)| (d.to_degrees(), *w))
+                .collect(),
+            color,
+        )
+        .with_times(tr.t.clone()),
+    );
     phase.fit_ranges(0.08);
     if let Some(m) = tr.delta.first() {
         phase.markers.push(Marker {
@@ -99,20 +102,20 @@ pub fn figures(sc: &Scenario, r: &RunResult) -> Vec<(&'static str, Figure)> {
             (z.re, z.im)
         })
         .collect();
-    let mut tl = Line::new("quasi-static theory", pts, GREY);
+    let mut tl = Line::new("quasi-static theory", pts, TEAL);
     tl.dashed = true;
     rx.lines.push(tl);
-    let sim: Vec<(f64, f64)> = (0..tr.len())
-        .filter(|&k| !tr.faulted[k])
-        .map(|k| tr.z_app(k))
+    let rows: Vec<usize> = (0..tr.len()).filter(|&k| !tr.faulted[k]).collect();
+    let sim: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|&k| tr.z_app(k))
         .map(|z: Complex64| (z.re, z.im))
         .collect();
     include_points(&mut rx, &sim, 1.4);
-    rx.lines.push(Line::new(
-        format!("simulated ({})", sc.fidelity.name()),
-        sim,
-        color,
-    ));
+    rx.lines.push(
+        Line::new(format!("simulated ({})", sc.fidelity.name()), sim, color)
+            .with_times(rows.iter().map(|&k| tr.t[k]).collect()),
+    );
     if !r.relay.estimated.is_empty() {
         let est: Vec<(f64, f64)> = r
             .relay
