@@ -21,7 +21,11 @@ fn full_reproduction_both_fidelities() -> usize {
         margins: true,
         maps_dir: None,
     };
-    let outputs = ReproduceOutputs { case_plots: false };
+    let outputs = ReproduceOutputs {
+        case_plots: false,
+        csv: false,
+        trace_interval_s: Some(gfmswing::commands::REPRODUCE_TRACE_INTERVAL_S),
+    };
     let rep = reproduce_and_write(&opts, outputs, &out, NO_PROGRESS).expect("reproduction runs");
     let _ = std::fs::remove_dir_all(&out);
     rep.runs.len()

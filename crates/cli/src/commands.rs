@@ -104,7 +104,17 @@ pub struct ReproduceOutputs {
     /// Each case's δ(t), phase-portrait and R-X figures as files (the page inlines them
     /// either way).
     pub case_plots: bool,
+    /// Each run's trace also as CSV (Parquet is always written).
+    pub csv: bool,
+    /// Keep the trace rows at multiples of this interval, both rows of every event
+    /// instant and the first and last rows (`gfmswing_sim::Trace::decimated_rows`); `None`:
+    /// every row. The summaries, figures and claims are computed from the full traces.
+    pub trace_interval_s: Option<f64>,
 }
+
+/// `reproduce`'s default trace interval: a quarter cycle at 50 Hz, far finer than a swing
+/// (≈ 1 Hz) and the figures' resolution; the folder stays under 30 MB.
+pub const REPRODUCE_TRACE_INTERVAL_S: f64 = 0.005;
 
 /// `gfmswing reproduce`: run everything, write every run's folder
 /// (`out/<case>/<fidelity>/`, without waveforms: `gfmswing run` writes those),
@@ -125,7 +135,15 @@ pub fn reproduce_and_write(
             let mut sc = d.scenario.clone();
             sc.outputs.plots = outputs.case_plots;
             sc.outputs.waveforms = false;
-            write_run(&sc, r, &reproduction::run_dir(out, d))
+            sc.outputs.csv = outputs.csv;
+            match outputs.trace_interval_s {
+                None => write_run(&sc, r, &reproduction::run_dir(out, d)),
+                Some(dt) => {
+                    let mut kept = r.clone();
+                    kept.trace = r.trace.select(&r.trace.decimated_rows(dt));
+                    write_run(&sc, &kept, &reproduction::run_dir(out, d))
+                }
+            }
         })?;
     write_paper_overlays(&rep, &opts.fidelities, &out.join(OVERLAYS))?;
     reproduction::write_reproduction_json(&rep, out)?;

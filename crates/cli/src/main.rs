@@ -137,6 +137,13 @@ enum Command {
         /// report inlines them either way).
         #[arg(long)]
         case_plots: bool,
+        /// Also write each run's trace as CSV (trace.parquet is always written).
+        #[arg(long)]
+        csv: bool,
+        /// Keep every row of each run's trace (default: the rows at multiples of 5 ms, both
+        /// rows of every event instant and the last row; `gfmswing run` always keeps all).
+        #[arg(long)]
+        full_traces: bool,
         /// Also run the report's verdict maps (the sweeps in this folder's case-a-h-dp-* and
         /// case-d-zl-zg-* files, one per current limiter; every point judged by every
         /// power-swing scheme; about 4 500 runs).
@@ -330,6 +337,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             cases,
             no_margins,
             case_plots,
+            csv,
+            full_traces,
             maps,
         } => {
             let fidelities = commands::fidelities(match fidelity {
@@ -346,7 +355,12 @@ fn run(cli: Cli) -> Result<(), Error> {
             let t0 = std::time::Instant::now();
             let rep = commands::reproduce_and_write(
                 &opts,
-                commands::ReproduceOutputs { case_plots },
+                commands::ReproduceOutputs {
+                    case_plots,
+                    csv,
+                    trace_interval_s: (!full_traces)
+                        .then_some(commands::REPRODUCE_TRACE_INTERVAL_S),
+                },
                 &out,
                 &Bar::new(progress_default()),
             )?;

@@ -21,7 +21,11 @@ fn opts(cases_dir: PathBuf) -> Options {
     }
 }
 
-const OUTPUTS: ReproduceOutputs = ReproduceOutputs { case_plots: false };
+const OUTPUTS: ReproduceOutputs = ReproduceOutputs {
+    case_plots: false,
+    csv: false,
+    trace_interval_s: Some(gfmswing::commands::REPRODUCE_TRACE_INTERVAL_S),
+};
 
 #[test]
 fn reduced_reproduction_has_every_section() {
@@ -65,6 +69,37 @@ fn reduced_reproduction_has_every_section() {
         .join("rep/case-a-none/phasor/summary.json")
         .exists());
     assert!(d.path().join("rep/reproduction.json").exists());
+    // Overlays of the paper's comparisons, as files.
+    for stem in ["case-a", "case-b", "case-c", "case-e1", "case-e2"] {
+        for kind in ["rx", "delta", "phase"] {
+            for ext in ["svg", "png"] {
+                let f = d
+                    .path()
+                    .join(format!("rep/overlays/{stem}-phasor-{kind}.{ext}"));
+                assert!(f.exists(), "{} missing", f.display());
+            }
+        }
+    }
+    // Compact by default: no CSV copies; traces keep the 5-ms rows and both rows of each
+    // event instant; the page stays under 2 MB.
+    let run = d.path().join("rep/case-b-none/phasor");
+    assert!(!run.join("trace.csv").exists());
+    let t = gfmswing_store::sweep_dir::read_table(&run.join("trace.parquet")).unwrap();
+    let ts = match t.column("t_s") {
+        Some(gfmswing_study::table::Column::F64(v)) => v.clone(),
+        _ => panic!("no t_s column"),
+    };
+    let fault = 4.0; // Case B's fault instant: both rows kept.
+    assert_eq!(ts.iter().filter(|t| **t == fault).count(), 2);
+    for (k, t) in ts.iter().enumerate() {
+        let grid = ((t / 0.005) - (t / 0.005).round()).abs() < 1e-6;
+        let pair = ts.get(k + 1) == Some(t) || (k > 0 && ts[k - 1] == *t);
+        assert!(grid || pair || k + 1 == ts.len(), "row {k} at {t} s");
+    }
+    let page = std::fs::metadata(d.path().join("rep/index.html"))
+        .unwrap()
+        .len();
+    assert!(page < 2_000_000, "index.html is {page} bytes");
     // Claims are judged from the runs: A-1 holds (all three stable) under the phasor model.
     let a1 = rep.claims.iter().find(|c| c.id == "A-1").unwrap();
     assert_eq!(a1.verdicts[0].1, Some(true), "{:?}", a1.verdicts);

@@ -66,4 +66,79 @@ impl Trace {
     pub fn z_app(&self, k: usize) -> Complex64 {
         self.v_b[k] / self.i_line[k]
     }
+
+    /// The rows `rows` (in order) of this trace.
+    pub fn select(&self, rows: &[usize]) -> Trace {
+        fn pick<T: Copy>(v: &[T], rows: &[usize]) -> Vec<T> {
+            rows.iter().map(|&k| v[k]).collect()
+        }
+        Trace {
+            t: pick(&self.t, rows),
+            delta: pick(&self.delta, rows),
+            dw: pick(&self.dw, rows),
+            p: pick(&self.p, rows),
+            i: pick(&self.i, rows),
+            i_line: pick(&self.i_line, rows),
+            v_b: pick(&self.v_b, rows),
+            z_vi: pick(&self.z_vi, rows),
+            dv: pick(&self.dv, rows),
+            theta_g: pick(&self.theta_g, rows),
+            faulted: pick(&self.faulted, rows),
+            omega0: self.omega0,
+        }
+    }
+
+    /// The rows a decimated copy keeps: the first and the last, every row at a multiple of
+    /// `interval_s` (within 1e-9 s), and both rows of every event instant (a time stamp that
+    /// repeats: the states before and after a switching).
+    pub fn decimated_rows(&self, interval_s: f64) -> Vec<usize> {
+        let n = self.len();
+        (0..n)
+            .filter(|&k| {
+                let t = self.t[k];
+                let on_grid = (t / interval_s - (t / interval_s).round()).abs() * interval_s < 1e-9;
+                let repeated = (k > 0 && self.t[k - 1] == t) || (k + 1 < n && self.t[k + 1] == t);
+                k == 0 || k + 1 == n || on_grid || repeated
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 1-ms trace with an event at 0.0123 s (two rows) keeps the 5-ms rows, both event
+    /// rows and the last row, each row whole.
+    #[test]
+    fn decimation_keeps_the_grid_the_events_and_the_ends() {
+        let mut t: Vec<f64> = (0..=20).map(|k| k as f64 * 1e-3).collect();
+        t.insert(13, 0.0123);
+        t.insert(14, 0.0123);
+        t.push(0.0207);
+        let n = t.len();
+        let tr = Trace {
+            delta: (0..n).map(|k| k as f64).collect(),
+            dw: vec![0.0; n],
+            p: vec![0.0; n],
+            i: vec![Complex64::new(1.0, 0.0); n],
+            i_line: vec![Complex64::new(1.0, 0.0); n],
+            v_b: vec![Complex64::new(1.0, 0.0); n],
+            z_vi: vec![Complex64::new(0.0, 0.0); n],
+            dv: vec![0.0; n],
+            theta_g: vec![0.0; n],
+            faulted: vec![false; n],
+            t,
+            omega0: 1.0,
+        };
+        let rows = tr.decimated_rows(0.005);
+        let kept: Vec<f64> = rows.iter().map(|&k| tr.t[k]).collect();
+        assert_eq!(
+            kept,
+            [0.0, 0.005, 0.01, 0.0123, 0.0123, 0.015, 0.02, 0.0207]
+        );
+        let d = tr.select(&rows);
+        assert_eq!(d.delta, rows.iter().map(|&k| k as f64).collect::<Vec<_>>());
+        assert_eq!(d.len(), 8);
+    }
 }
