@@ -51,9 +51,12 @@ fn reduced_reproduction_has_every_section() {
         assert!(html.contains(title), "title of {id} missing");
     }
     assert!(html.contains("id=\"assumptions\""));
-    // Self-contained: no scripts, no linked resources (SVG's xmlns URI is a name, not a fetch).
+    // Self-contained: one inline script (the interactive plots), no linked resources (SVG's
+    // xmlns URI is a name, not a fetch).
+    assert_eq!(html.matches("<script>").count(), 1, "one inline script");
+    assert!(html.matches("<canvas").count() >= 40, "interactive plots");
     for bad in [
-        "<script",
+        "<script src",
         "<link",
         "@import",
         "src=\"http",
@@ -62,7 +65,8 @@ fn reduced_reproduction_has_every_section() {
     ] {
         assert!(!html.contains(bad), "report contains {bad}");
     }
-    assert!(html.matches("<svg").count() >= 30, "figures are inline SVG");
+    // Static figures (the overlays, 5 comparisons × 3, and the theory figures) are inline SVG.
+    assert!(html.matches("<svg").count() >= 20, "figures are inline SVG");
     // Each case's outputs are written.
     assert!(d
         .path()

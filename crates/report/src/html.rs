@@ -1,11 +1,10 @@
 //! The self-contained HTML report of `gfmswing reproduce`: inline SVG figures, inline CSS,
-//! no scripts, no network.
+//! the interactive plots' own inline script ([`crate::interactive`]), no network.
 //!
 //! The page is built with [maud](https://maud.lambda.xyz): every text is escaped (`&`, `<`,
 //! `>`, `"`, `'`) by the template; only the SVG the figure renderer produced and the fixed
 //! style sheet are inserted raw ([`PreEscaped`]).
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use gfmswing_model::{LimiterKind, Strategy};
@@ -19,9 +18,9 @@ use maud::{html, Markup, PreEscaped, DOCTYPE};
 use rayon::prelude::*;
 
 use crate::figures::rx_figure;
+use crate::interactive::{run_panel, SCRIPT};
 use crate::overlay::{overlay_figures, paper_overlay, PAPER_OVERLAYS};
 use crate::plot::{render_svg, Figure};
-use crate::run_figures::figures;
 use crate::theory::{compute, theory_rx};
 use crate::ReportError;
 
@@ -69,54 +68,17 @@ fn verdict_class(good: bool) -> &'static str {
     }
 }
 
-/// Case figures rendered to SVG, keyed by (case, fidelity): `(svg, caption)` per figure.
-type Rendered = HashMap<(String, Fidelity), Result<Vec<(String, String)>, String>>;
-
-/// Render every case figure the report shows, in parallel.
-fn render_cases(rep: &Reproduction, cases: &[(&str, &str)], fids: &[Fidelity]) -> Rendered {
-    let keys: Vec<(String, Fidelity, String)> = cases
-        .iter()
-        .flat_map(|(c, fig)| {
-            fids.iter()
-                .map(move |f| (c.to_string(), *f, fig.to_string()))
-        })
-        .collect();
-    keys.into_par_iter()
-        .filter_map(|(case, f, paper_fig)| {
-            let d = rep.find(&case, f)?;
-            let v = match &d.result {
-                Ok(r) => Ok(figures(&d.scenario, r)
-                    .into_iter()
-                    .map(|(stem, fig)| {
-                        let what = match stem {
-                            "delta" => "power angle δ(t), relay PSB/OST/trip instants marked",
-                            "phase" => "phase portrait Δω–δ",
-                            _ => "apparent impedance at bus B over the quasi-static theory, with zones, blinders and relay events",
-                        };
-                        let svg = render_svg(&fig).unwrap_or_else(|e| format!("figure failed: {e}"));
-                        (svg, format!("{case}, {}: {what} (cf. paper {paper_fig}).", f.label()))
-                    })
-                    .collect()),
-                Err(e) => Err(e.clone()),
-            };
-            Some(((case, f), v))
-        })
-        .collect()
-}
-
-fn case_figures(rendered: &Rendered, case: &str, fids: &[Fidelity]) -> Markup {
+/// Each case's interactive panel (R-X, δ(t), Δω(t), |I|(t); [`crate::interactive`]), one
+/// per fidelity. Static per-case figures are files (`reproduce --case-plots`).
+fn case_panels(rep: &Reproduction, case: &str, fids: &[Fidelity], paper_fig: &str) -> Markup {
     html! {
         @for f in fids {
-            @match rendered.get(&(case.to_string(), *f)) {
-                Some(Ok(figs)) => {
-                    h3 { (case) " — " (f.label()) }
-                    div.row {
-                        @for (svg, caption) in figs {
-                            (figure_svg(PreEscaped(svg.clone()), caption))
-                        }
-                    }
+            @match rep.find(case, *f).map(|d| (d, &d.result)) {
+                Some((d, Ok(r))) => {
+                    h3 { (case) " — " (f.label()) " (cf. paper " (paper_fig) ")" }
+                    (run_panel(&format!("{case}-{}", f.name()), &d.scenario, r))
                 }
-                Some(Err(e)) => p.bad { (case) " (" (f.name()) ") failed: " (e) },
+                Some((_, Err(e))) => p.bad { (case) " (" (f.name()) ") failed: " (e) },
                 None => {}
             }
         }
@@ -174,11 +136,6 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
         ),
         ("case-d", SECTIONS[6].1, vec!["case-d"], "Fig. 15"),
     ];
-    let all: Vec<(&str, &str)> = groups
-        .iter()
-        .flat_map(|(_, _, cs, fig)| cs.iter().map(move |c| (*c, *fig)))
-        .collect();
-    let rendered = render_cases(rep, &all, fids);
     let maps = map_svgs(rep);
     let theory_figs = [
         (
@@ -240,11 +197,11 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                         (figure(&rx_figure("Directional mho zones Z1–Z3 and the OUT/MID/INN blinders (Table I)", &inp.relay),
                             "Distance protection zones Z1–Z3 (80/120/200 % of Z_l along 84.29°) and the three-step resistive blinders at 84.94° (paper Fig. 11)."))
                     }
-                    @for (id, title, cases, _) in &groups {
+                    @for (id, title, cases, paper_fig) in &groups {
                         section id=(id) {
                             h2 { (title) }
                             (overlay_rows(rep, id, fids))
-                            @for c in cases { (case_figures(&rendered, c, fids)) }
+                            @for c in cases { (case_panels(rep, c, fids, paper_fig)) }
                         }
                     }
                     section #pdelta {
@@ -266,6 +223,7 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                         }
                     }
                 }
+                script { (PreEscaped(SCRIPT)) }
             }
         }
     };
@@ -316,7 +274,7 @@ fn overlay_rows(rep: &Reproduction, stem: &str, fids: &[Fidelity]) -> Markup {
                 div.row {
                     @for (kind, fig) in overlay_figures(&t, &relay, &runs) {
                         (figure(&fig, &match kind {
-                            "rx" => format!("{t}: apparent impedance of each strategy (solid, dots at round times, arrows every fifth dot) over its closed-form trajectory (dashed, same colour), with zones and blinders; numbered dots are PSB changes and trips (listed in the box)."),
+                            "rx" => format!("{t}: apparent impedance of each strategy (solid, dots at round times, arrows every fifth dot) over its closed-form trajectory (dashed, same colour), with zones and blinders; numbered dots are PSB changes and trips (listed under the figure)."),
                             "delta" => format!("{t}: power angle δ(t) of each strategy."),
                             _ => format!("{t}: phase portraits Δω–δ; a trajectory running off to the right slips poles."),
                         }))
@@ -699,8 +657,12 @@ th{background:#eef2f6}
 td.ok{background:#e6f4ea}td.bad{background:#fde8e8}td.na{background:#f3f3f3}
 p.bad{color:#a00}
 .row{display:flex;flex-wrap:wrap;gap:12px}
-figure{margin:0;background:#fff;border:1px solid #d0d7de;padding:6px;flex:1 1 440px;max-width:620px}
+figure{margin:0;background:#fff;border:1px solid #d0d7de;padding:6px;flex:1 1 700px;max-width:900px}
 figure svg{width:100%;height:auto}
+.iplot{background:#fff;border:1px solid #d0d7de;padding:6px;margin-bottom:12px}
+.iplots{display:grid;grid-template-columns:repeat(2,minmax(0,1fr));gap:8px;max-width:1200px}
+.iplots canvas{width:100%;display:block;border:1px solid #eee;cursor:crosshair}
+.readout{font:13px ui-monospace,monospace;color:#222;margin-top:4px;min-height:1.4em}
 figcaption{font-size:13px;color:#444;margin-top:4px}
 small{color:#333}
 "#;

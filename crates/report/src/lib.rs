@@ -7,6 +7,7 @@
 pub mod figures;
 pub mod heatmap;
 pub mod html;
+pub mod interactive;
 pub mod overlay;
 pub mod plot;
 pub mod replay_fig;

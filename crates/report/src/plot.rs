@@ -389,13 +389,13 @@ const DASH_SENTINEL: [(f64, &str, &str); 2] = [
     ),
 ];
 
-/// Font sizes (px at the figure's own size; the report shows figures at ≥ 0.75 of it, so
-/// the smallest text, 15 px, is ≥ 11 px on screen).
+/// Font sizes (px at the figure's own size; the report shows figures at ≥ 0.78 of it (700 px of 900), so
+/// the smallest text, 16 px, is ≥ 12 px on screen).
 const TITLE_PX: u32 = 24;
 const TICK_PX: u32 = 16;
 const AXIS_PX: u32 = 18;
 const LEGEND_PX: u32 = 16;
-const NOTE_PX: u32 = 15;
+const NOTE_PX: u32 = 16;
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
