@@ -1,6 +1,6 @@
 //! Each command: compute, write, draw, in that order.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use gfmswing_relay::SchemeKind;
 use gfmswing_report::{html, replay_fig, run_figures, theory as theory_report};
@@ -185,6 +185,35 @@ fn write_paper_overlays(rep: &Reproduction, fids: &[Fidelity], dir: &Path) -> Re
             None => Ok::<(), Error>(()),
         }
     })
+}
+
+/// `gfmswing compare`: read the runs (bad or missing files are reported before the output
+/// folder is touched), then write the overlay figures `rx`, `delta`, `phase`.
+pub fn compare_and_write(runs: &[PathBuf], title: Option<&str>, out: &Path) -> Result<(), Error> {
+    use gfmswing_report::overlay::{distinct_colors, from_saved, overlay_figures};
+    let saved = runs
+        .iter()
+        .map(|d| gfmswing_store::saved_run::read_run(d))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut overlay: Vec<_> = saved.iter().map(from_saved).collect();
+    distinct_colors(&mut overlay);
+    let title = title.map(str::to_string).unwrap_or_else(|| {
+        saved
+            .iter()
+            .map(|s| s.scenario.name.clone())
+            .collect::<Vec<_>>()
+            .join(" vs ")
+    });
+    let folder = OutputFolder::claim(out)?;
+    let files: Vec<String> = ["rx", "delta", "phase"]
+        .iter()
+        .flat_map(|s| [format!("{s}.svg"), format!("{s}.png")])
+        .collect();
+    folder.clear(&files)?;
+    for (stem, fig) in overlay_figures(&title, &saved[0].scenario.relay, &overlay) {
+        gfmswing_report::plot::write_figure(out, stem, &fig)?;
+    }
+    Ok(())
 }
 
 /// `gfmswing theory`: the closed-form tables and figures.

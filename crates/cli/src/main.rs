@@ -162,6 +162,20 @@ enum Command {
         #[arg(long)]
         relay: Option<PathBuf>,
     },
+    /// Overlay finished runs (folders written by `run` or `reproduce`): one R-X figure with
+    /// every run over the first run's zones and blinders and each run's closed-form
+    /// trajectory, one δ(t) and one phase portrait (rx, delta, phase as SVG and PNG).
+    Compare {
+        /// Run folders (each with summary.json, trace.parquet and events.csv).
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Figure title (default: the runs' names joined with " vs ").
+        #[arg(long)]
+        title: Option<String>,
+    },
     /// Simulate one scenario and run the relay at bus B: trace, events, summary, figures.
     Run {
         /// Scenario file (TOML); see docs/scenario-reference.md.
@@ -388,6 +402,15 @@ fn run(cli: Cli) -> Result<(), Error> {
                 rep.runs.len(),
                 rep.margins.len(),
                 t0.elapsed().as_secs_f64()
+            );
+            Ok(())
+        }
+        Command::Compare { runs, out, title } => {
+            let n = runs.len();
+            commands::compare_and_write(&runs, title.as_deref(), &out)?;
+            say!(
+                "overlaid {n} runs; wrote {}/{{rx, delta, phase}}.{{svg, png}}",
+                out.display()
             );
             Ok(())
         }

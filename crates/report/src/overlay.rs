@@ -35,17 +35,22 @@ pub struct OverlayRun {
     pub theory: Option<Vec<(f64, f64)>>,
 }
 
+/// The closed-form R-X trajectory of a scenario's strategy, δ over (0°, 360°) in 0.25° steps.
+pub fn theory_curve(sc: &Scenario) -> Vec<(f64, f64)> {
+    let th = theory_of(sc);
+    (1..1440)
+        .map(|k| {
+            let z = th.point((k as f64 * 0.25).to_radians()).z_app;
+            (z.re, z.im)
+        })
+        .collect()
+}
+
 impl OverlayRun {
     /// A run in memory, labelled with its strategy, in the strategy's colour.
     pub fn of(sc: &Scenario, r: &RunResult) -> OverlayRun {
         let tr = &r.trace;
-        let th = theory_of(sc);
-        let theory = (1..1440)
-            .map(|k| {
-                let z = th.point((k as f64 * 0.25).to_radians()).z_app;
-                (z.re, z.im)
-            })
-            .collect();
+        let theory = theory_curve(sc);
         OverlayRun {
             label: sc.strategy().label().to_string(),
             color: strategy_color(sc.strategy()),
@@ -207,4 +212,43 @@ pub fn paper_overlay(
         runs.push(o);
     }
     Some((relay?, runs))
+}
+
+/// A run read back from its folder (`gfmswing compare`), labelled `name (strategy)`.
+pub fn from_saved(s: &gfmswing_store::saved_run::SavedRun) -> OverlayRun {
+    let sc = &s.scenario;
+    OverlayRun {
+        label: format!("{} ({})", sc.name, sc.strategy().label()),
+        color: strategy_color(sc.strategy()),
+        t: s.t.clone(),
+        delta_deg: s.delta_deg.clone(),
+        dw_pu: s.dw_pu.clone(),
+        z: s.r_pu.iter().copied().zip(s.x_pu.iter().copied()).collect(),
+        faulted: s.faulted.clone(),
+        events: s.events.clone(),
+        theory: Some(theory_curve(sc)),
+    }
+}
+
+/// Colours for runs that share a strategy: the second and later of a colour get these.
+const EXTRA: [RGBColor; 6] = [
+    RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
+    RGBColor(227, 119, 194),
+    RGBColor(140, 86, 75),
+    RGBColor(148, 103, 189),
+];
+
+/// Give runs that would share a colour distinct ones (in order), so every run can be told
+/// apart.
+pub fn distinct_colors(runs: &mut [OverlayRun]) {
+    let mut used: Vec<RGBColor> = Vec::new();
+    let mut extra = EXTRA.iter().cycle();
+    for r in runs.iter_mut() {
+        if used.contains(&r.color) {
+            r.color = *extra.find(|c| !used.contains(c)).unwrap_or(&EXTRA[0]);
+        }
+        used.push(r.color);
+    }
 }

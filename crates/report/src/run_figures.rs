@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::ReportError;
 use gfmswing_relay::{Element, EventKind};
-use gfmswing_study::run::{theory_of, RunResult};
+use gfmswing_study::run::RunResult;
 use gfmswing_study::scenario::Scenario;
 use num_complex::Complex64;
 
@@ -95,13 +95,7 @@ pub fn figures(sc: &Scenario, r: &RunResult) -> Vec<(&'static str, Figure)> {
         &format!("{}: apparent impedance at bus B", sc.name),
         &sc.relay,
     );
-    let th = theory_of(sc);
-    let pts: Vec<(f64, f64)> = (1..1440)
-        .map(|k| {
-            let z = th.point((k as f64 * 0.25).to_radians()).z_app;
-            (z.re, z.im)
-        })
-        .collect();
+    let pts = crate::overlay::theory_curve(sc);
     let mut tl = Line::new("quasi-static theory", pts, TEAL);
     tl.dashed = true;
     rx.lines.push(tl);

@@ -16,6 +16,7 @@ pub mod events;
 pub mod folder;
 pub mod reproduction;
 pub mod run_files;
+pub mod saved_run;
 pub mod sweep_dir;
 pub mod table;
 
