@@ -193,7 +193,7 @@ pub fn compare_and_write(runs: &[PathBuf], title: Option<&str>, out: &Path) -> R
     use gfmswing_report::overlay::{distinct_colors, from_saved, overlay_figures};
     let saved = runs
         .iter()
-        .map(|d| gfmswing_store::saved_run::read_run(d))
+        .map(|d| gfmswing_store::saved_run::read_run(d).map_err(Error::from))
         .collect::<Result<Vec<_>, _>>()?;
     let mut overlay: Vec<_> = saved.iter().map(from_saved).collect();
     distinct_colors(&mut overlay);
