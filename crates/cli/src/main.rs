@@ -382,16 +382,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 let v: Vec<String> = c
                     .verdicts
                     .iter()
-                    .map(|(f, ok, _)| {
-                        format!(
-                            "{}: {}",
-                            f.name(),
-                            match ok {
-                                Some(true) => "reproduced",
-                                Some(false) => "NOT reproduced",
-                                None => "not judged",
-                            }
-                        )
+                    .map(|v| match &v.reason {
+                        Some(why) => {
+                            format!("{}: {} ({why})", v.fidelity.name(), v.outcome.label())
+                        }
+                        None => format!("{}: {}", v.fidelity.name(), v.outcome.label()),
                     })
                     .collect();
                 say!("{:4} {}", c.id, v.join(", "));

@@ -106,7 +106,12 @@ fn reduced_reproduction_has_every_section() {
     assert!(page < 2_000_000, "index.html is {page} bytes");
     // Claims are judged from the runs: A-1 holds (all three stable) under the phasor model.
     let a1 = rep.claims.iter().find(|c| c.id == "A-1").unwrap();
-    assert_eq!(a1.verdicts[0].1, Some(true), "{:?}", a1.verdicts);
+    assert_eq!(
+        a1.verdicts[0].outcome,
+        gfmswing_study::reproduce::Outcome::Reproduced,
+        "{:?}",
+        a1.verdicts
+    );
 }
 
 /// Names from files reach the page as text: a case file whose name holds markup and quotes

@@ -10,7 +10,7 @@ use std::path::Path;
 use gfmswing_model::{LimiterKind, Strategy};
 use gfmswing_relay::SchemeKind;
 use gfmswing_store::atomic_write;
-use gfmswing_study::reproduce::{Reproduction, STRATEGIES};
+use gfmswing_study::reproduce::{Outcome, Reproduction, STRATEGIES};
 use gfmswing_study::run::{DEVIATION_SKIP_S, SWING_THRESHOLD_DEG};
 use gfmswing_study::theory::TheoryInputs;
 use gfmswing_study::{Fidelity, MarginKind};
@@ -245,13 +245,17 @@ fn claims_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
                     tr {
                         td { (c.id) }
                         td { (c.statement) }
-                        @for (_, ok, numbers) in &c.verdicts {
-                            @let (class, word) = match ok {
-                                Some(true) => ("ok", "reproduced"),
-                                Some(false) => ("bad", "not reproduced"),
-                                None => ("na", "not judged"),
+                        @for v in &c.verdicts {
+                            @let class = match v.outcome {
+                                Outcome::Reproduced => "ok",
+                                Outcome::NotReproduced => "bad",
+                                Outcome::NotApplicable | Outcome::NotJudged => "na",
                             };
-                            td class=(class) { b { (word) } br; small { (numbers) } }
+                            td class=(class) {
+                                b { (v.outcome.label()) }
+                                @if let Some(why) = &v.reason { br; span.why { (why) } }
+                                br; small { (v.numbers) }
+                            }
                         }
                     }
                 }
@@ -665,4 +669,5 @@ figure svg{width:100%;height:auto}
 .readout{font:13px ui-monospace,monospace;color:#222;margin-top:4px;min-height:1.4em}
 figcaption{font-size:13px;color:#444;margin-top:4px}
 small{color:#333}
+span.why{font-size:13px;color:#222}
 "#;

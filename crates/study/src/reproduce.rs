@@ -167,9 +167,78 @@ pub struct Reproduction {
 pub struct Claim {
     pub id: &'static str,
     pub statement: &'static str,
-    /// `(fidelity, reproduced, numbers)`; `reproduced` is `None` when the runs it needs
-    /// failed or are missing.
-    pub verdicts: Vec<(Fidelity, Option<bool>, String)>,
+    /// One per fidelity.
+    pub verdicts: Vec<ClaimVerdict>,
+}
+
+/// How a claim fares in one model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    Reproduced,
+    NotReproduced,
+    /// The model cannot show what the claim is about (the reason says why).
+    NotApplicable,
+    /// The runs it needs failed or are missing.
+    NotJudged,
+}
+
+impl Outcome {
+    /// In `reproduction.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Reproduced => "reproduced",
+            Outcome::NotReproduced => "not_reproduced",
+            Outcome::NotApplicable => "not_applicable",
+            Outcome::NotJudged => "not_judged",
+        }
+    }
+    /// As a person reads it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Outcome::Reproduced => "reproduced",
+            Outcome::NotReproduced => "not reproduced",
+            Outcome::NotApplicable => "not applicable in this model",
+            Outcome::NotJudged => "not judged",
+        }
+    }
+}
+
+/// A claim's verdict in one model: the outcome, the numbers it rests on, and — unless
+/// reproduced — a one-line reason computed from those numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimVerdict {
+    pub fidelity: Fidelity,
+    pub outcome: Outcome,
+    pub numbers: String,
+    pub reason: Option<String>,
+}
+
+/// What a claim's test finds.
+enum Judgement {
+    Holds(String),
+    Fails { numbers: String, reason: String },
+    NotApplicable { numbers: String, reason: String },
+}
+
+/// `Holds(numbers)` if `ok`, else `Fails` with the reason `why()`.
+fn judge(ok: bool, numbers: String, why: impl FnOnce() -> String) -> Judgement {
+    if ok {
+        Judgement::Holds(numbers)
+    } else {
+        Judgement::Fails {
+            numbers,
+            reason: why(),
+        }
+    }
+}
+
+/// "a", "a and b", "a, b and c".
+fn and_list(v: &[String]) -> String {
+    match v {
+        [] => String::new(),
+        [a] => a.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
 }
 
 /// The strategies of the limiter (the report's columns).
@@ -449,7 +518,17 @@ impl Reproduction {
             })).collect::<Vec<_>>(),
             "claims": self.claims.iter().map(|c| json!({
                 "id": c.id, "statement": c.statement,
-                "verdicts": c.verdicts.iter().map(|(f, ok, n)| json!({"fidelity": f, "reproduced": ok, "numbers": n})).collect::<Vec<_>>(),
+                "verdicts": c.verdicts.iter().map(|v| json!({
+                    "fidelity": v.fidelity,
+                    "outcome": v.outcome.name(),
+                    "reproduced": match v.outcome {
+                        Outcome::Reproduced => Some(true),
+                        Outcome::NotReproduced => Some(false),
+                        Outcome::NotApplicable | Outcome::NotJudged => None,
+                    },
+                    "numbers": v.numbers,
+                    "reason": v.reason,
+                })).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "scheme_comparison": self.comparison.iter().map(|c| json!({
                 "case": c.case, "file": c.file, "limiter": c.limiter.name(), "fidelity": c.fidelity,
@@ -489,6 +568,34 @@ pub fn swing_pp_deg(d: &Done, r: &RunResult) -> f64 {
         }
     }
     (hi - lo).to_degrees()
+}
+
+/// Length (pu) of the apparent-impedance path inside the relay's OUTER blinder after the
+/// first event (fault rows excluded): how much of the swing the relay sees, and how far the
+/// trajectory travels there (claim A-4; the paper: the adaptive trajectory "spans a longer
+/// path"). Sums |Z_k − Z_{k−1}| over consecutive rows both inside.
+pub fn rx_path_in_outer_pu(d: &Done, r: &RunResult) -> f64 {
+    let t0 = after_first_event(d);
+    let outer = d.scenario.relay.outer_char();
+    let tr = &r.trace;
+    let inside = |k: usize| !tr.faulted[k] && tr.t[k] > t0 && outer.contains(tr.z_app(k));
+    (1..tr.len())
+        .filter(|&k| inside(k - 1) && inside(k))
+        .map(|k| (tr.z_app(k) - tr.z_app(k - 1)).norm())
+        .sum()
+}
+
+/// What differs between the stabilities found and the ones a claim expects, per strategy.
+fn stability_mismatch(found: &[bool], want: &[bool]) -> String {
+    let word = |s: bool| if s { "stable" } else { "not stable" };
+    let v: Vec<String> = found
+        .iter()
+        .zip(want)
+        .zip(STRATEGIES)
+        .filter(|((f, w), _)| f != w)
+        .map(|((f, w), s)| format!("{} is {} (the claim: {})", s.label(), word(*f), word(*w)))
+        .collect();
+    and_list(&v)
 }
 
 /// Mean period (s) between upward zero crossings of Δω after the first event.
@@ -558,22 +665,39 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
             .and_then(|d| d.result.as_ref().ok().map(|r| (d, r)))
     };
     let mut out = Vec::new();
-    let mut claim = |id: &'static str,
-                     statement: &'static str,
-                     f: &dyn Fn(Fidelity) -> Option<(bool, String)>| {
-        let verdicts = fidelities
-            .iter()
-            .map(|&fid| match f(fid) {
-                Some((ok, n)) => (fid, Some(ok), n),
-                None => (fid, None, "runs missing or failed".into()),
-            })
-            .collect();
-        out.push(Claim {
-            id,
-            statement,
-            verdicts,
-        });
-    };
+    let mut claim =
+        |id: &'static str, statement: &'static str, f: &dyn Fn(Fidelity) -> Option<Judgement>| {
+            let verdicts = fidelities
+                .iter()
+                .map(|&fidelity| {
+                    let (outcome, numbers, reason) = match f(fidelity) {
+                        Some(Judgement::Holds(n)) => (Outcome::Reproduced, n, None),
+                        Some(Judgement::Fails { numbers, reason }) => {
+                            (Outcome::NotReproduced, numbers, Some(reason))
+                        }
+                        Some(Judgement::NotApplicable { numbers, reason }) => {
+                            (Outcome::NotApplicable, numbers, Some(reason))
+                        }
+                        None => (
+                            Outcome::NotJudged,
+                            "runs missing or failed".into(),
+                            Some("a run this claim needs is missing or failed".into()),
+                        ),
+                    };
+                    ClaimVerdict {
+                        fidelity,
+                        outcome,
+                        numbers,
+                        reason,
+                    }
+                })
+                .collect();
+            out.push(Claim {
+                id,
+                statement,
+                verdicts,
+            });
+        };
     let strat3 = |prefix: &str, fid: Fidelity| -> Option<Vec<(&Done, &RunResult)>> {
         STRATEGIES
             .iter()
@@ -587,7 +711,20 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
         &|fid| {
             let v = strat3("case-a", fid)?;
             let ok = v.iter().all(|(_, r)| r.analysis.stable);
-            Some((
+            let unstable: Vec<String> = v
+                .iter()
+                .zip(STRATEGIES)
+                .filter(|((_, r), _)| !r.analysis.stable)
+                .map(|((_, r), s)| {
+                    format!(
+                        "{} ({} slip(s), settled: {})",
+                        s.label(),
+                        r.analysis.pole_slips,
+                        r.analysis.settled
+                    )
+                })
+                .collect();
+            Some(judge(
                 ok,
                 v.iter()
                     .zip(STRATEGIES)
@@ -604,35 +741,50 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
                     })
                     .collect::<Vec<_>>()
                     .join("; "),
+                || format!("not stable: {}", and_list(&unstable)),
             ))
         },
     );
     claim("A-2", "Case A without limitation: the simulated trajectory matches the theoretical one (largest distance < 0.05 pu).", &|fid| {
         let (d, r) = get("case-a-none", fid)?;
         let dev = trajectory_deviation(&r.trace, &theory_of(&d.scenario), &d.scenario.events, false);
-        Some((dev < 0.05, format!("largest |Z_sim − Z_theory| = {} pu", fmt(dev))))
+        Some(judge(dev < 0.05, format!("largest |Z_sim − Z_theory| = {} pu", fmt(dev)), || {
+            format!("the simulated trajectory departs {} pu from eq. 13, beyond 0.05 pu{}", fmt(dev),
+                if fid == Fidelity::Emt { " (the inner loops and LC filter the closed form leaves out)" } else { "" })
+        }))
     });
     claim("A-3", "Case A: once the VI acts the simulated trajectory departs from theory, more for the adaptive VI than for the variable VI.", &|fid| {
         let (_, rv) = get("case-a-variable", fid)?;
         let (_, ra) = get("case-a-adaptive", fid)?;
         let (v, a) = (rv.summary["theory_deviation_pu"].as_f64()?, ra.summary["theory_deviation_pu"].as_f64()?);
-        Some((v > 0.0 && a > v, format!("theory_deviation_pu: variable {}, adaptive {}", fmt(v), fmt(a))))
+        let numbers = format!("theory_deviation_pu: variable {}, adaptive {}", fmt(v), fmt(a));
+        if fid == Fidelity::Phasor {
+            return Some(Judgement::NotApplicable { numbers, reason: format!(
+                "the phasor model solves the variable VI algebraically, so its VI-active trajectory is the theory's by construction (deviation {} pu): a lag needs the EMT model's loop dynamics", fmt(v)) });
+        }
+        Some(judge(v > 0.0 && a > v, numbers, || {
+            if v <= 0.0 { "the variable VI does not depart from theory at all".to_string() }
+            else { format!("the adaptive VI departs less ({} pu) than the variable VI ({} pu)", fmt(a), fmt(v)) }
+        }))
     });
     claim(
         "A-4",
-        "Case A: the adaptive VI swings widest (largest peak-to-peak δ).",
+        "Case A: the adaptive VI swings widest: its R-X trajectory spans the longest path (measured as the path length inside the OUTER blinder after the phase jump, where the relay looks; peak-to-peak δ as a second measure).",
         &|fid| {
             let v = strat3("case-a", fid)?;
+            let len: Vec<f64> = v.iter().map(|(d, r)| rx_path_in_outer_pu(d, r)).collect();
             let pp: Vec<f64> = v.iter().map(|(d, r)| swing_pp_deg(d, r)).collect();
-            Some((
-                pp[2] > pp[0] && pp[2] > pp[1],
-                format!(
-                    "peak-to-peak δ: none {}°, variable {}°, adaptive {}°",
-                    fmt(pp[0]),
-                    fmt(pp[1]),
-                    fmt(pp[2])
-                ),
-            ))
+            let numbers = format!(
+                "R-X path inside OUTER: none {} pu, variable {} pu, adaptive {} pu; peak-to-peak δ: none {}°, variable {}°, adaptive {}°",
+                fmt(len[0]), fmt(len[1]), fmt(len[2]), fmt(pp[0]), fmt(pp[1]), fmt(pp[2])
+            );
+            Some(judge(len[2] > len[0] && len[2] > len[1], numbers, || {
+                let longer: Vec<String> = (0..2)
+                    .filter(|&k| len[k] >= len[2])
+                    .map(|k| format!("{} ({} pu)", STRATEGIES[k].label(), fmt(len[k])))
+                    .collect();
+                format!("the adaptive VI's path ({} pu) is not the longest: {} at least as long", fmt(len[2]), and_list(&longer))
+            }))
         },
     );
     claim(
@@ -644,66 +796,82 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
                 .iter()
                 .map(|(_, r)| r.trace.dw.iter().fold(0.0_f64, |a, w| a.max(w.abs())))
                 .collect();
-            Some((
+            let below: Vec<String> = m
+                .iter()
+                .zip(STRATEGIES)
+                .filter(|(x, _)| (**x - 0.01).abs() >= 1e-9)
+                .map(|(x, s)| format!("{} peaks at {} pu", s.label(), fmt(*x)))
+                .collect();
+            Some(judge(
                 m.iter().all(|x| (x - 0.01).abs() < 1e-9),
                 format!(
                     "max |Δω|: {}",
                     m.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(", ")
                 ),
+                || format!("not at the limit: {}", and_list(&below)),
             ))
         },
     );
     claim("B-1", "Case B (fault on BC, cleared after 0.25 s, P0 = 0.7): all three strategies slip a pole (full-cycle trajectories).", &|fid| {
         let v = strat3("case-b", fid)?;
         let ok = v.iter().all(|(_, r)| r.analysis.pole_slips > 0);
-        Some((ok, v.iter().zip(STRATEGIES).map(|((_, r), s)| format!("{}: {} slip(s), max δ {}°", s.name(), r.analysis.pole_slips, fmt(r.analysis.max_delta_deg))).collect::<Vec<_>>().join("; ")))
+        let held: Vec<String> = v.iter().zip(STRATEGIES).filter(|((_, r), _)| r.analysis.pole_slips == 0)
+            .map(|((_, r), s)| format!("{} (max δ {}° < 180°)", s.label(), fmt(r.analysis.max_delta_deg))).collect();
+        Some(judge(ok, v.iter().zip(STRATEGIES).map(|((_, r), s)| format!("{}: {} slip(s), max δ {}°", s.name(), r.analysis.pole_slips, fmt(r.analysis.max_delta_deg))).collect::<Vec<_>>().join("; "),
+            || format!("no pole slip for {}", and_list(&held))))
     });
     claim("B-2", "Case B: the simulated trajectories match the theoretical ones (largest distance < 0.05 pu away from switching).", &|fid| {
         let v = strat3("case-b", fid)?;
         let devs: Vec<f64> = v.iter().map(|(d, r)| trajectory_deviation(&r.trace, &theory_of(&d.scenario), &d.scenario.events, false)).collect();
-        Some((devs.iter().all(|x| *x < 0.05), format!("largest distance: none {}, variable {}, adaptive {} pu", fmt(devs[0]), fmt(devs[1]), fmt(devs[2]))))
+        let off: Vec<String> = devs.iter().zip(STRATEGIES).filter(|(x, _)| **x >= 0.05).map(|(x, s)| format!("{} ({} pu)", s.label(), fmt(*x))).collect();
+        Some(judge(devs.iter().all(|x| *x < 0.05), format!("largest distance: none {}, variable {}, adaptive {} pu", fmt(devs[0]), fmt(devs[1]), fmt(devs[2])),
+            || format!("beyond 0.05 pu from theory: {}{}", and_list(&off), if fid == Fidelity::Emt { " (the EMT model's loop dynamics)" } else { "" })))
     });
     claim("C-1", "Case C: a larger H (C-II, H = 9, vs C-I, H = 3) slows the swing (longer period). Judged as printed and with one strategy for all three.", &|fid| {
         let per = |c: &str| get(c, fid).and_then(|(d, r)| swing_period_s(d, r));
-        let mut ok = true;
+        let mut bad = vec![];
         let mut txt = vec![];
         for (a, b, label) in [("case-c1", "case-c2", "as printed"), ("case-c1@none", "case-c2@none", "none"), ("case-c1@variable", "case-c2@variable", "variable"), ("case-c1@adaptive", "case-c2@adaptive", "adaptive")] {
             let (p1, p2) = (per(a)?, per(b)?);
-            ok &= p2 > p1;
+            if p2 <= p1 { bad.push(format!("{label} ({} s → {} s)", fmt(p1), fmt(p2))); }
             txt.push(format!("{label}: {} s → {} s", fmt(p1), fmt(p2)));
         }
-        Some((ok, txt.join("; ")))
+        Some(judge(bad.is_empty(), txt.join("; "), || format!("the period does not lengthen: {}", and_list(&bad))))
     });
     claim("C-2", "Case C: a larger D_p (C-III, D_p = 0.15, vs C-I) decays more slowly (longer settling to within 0.5°).", &|fid| {
         let st = |c: &str| get(c, fid).and_then(|(d, r)| settling_s(d, r));
-        let mut ok = true;
+        let mut bad = vec![];
         let mut txt = vec![];
         for (a, b, label) in [("case-c1", "case-c3", "as printed"), ("case-c1@none", "case-c3@none", "none"), ("case-c1@variable", "case-c3@variable", "variable"), ("case-c1@adaptive", "case-c3@adaptive", "adaptive")] {
             let (s1, s3) = (st(a)?, st(b)?);
-            ok &= s3 > s1;
+            if s3 <= s1 { bad.push(format!("{label} ({} s → {} s)", fmt(s1), fmt(s3))); }
             txt.push(format!("{label}: {} s → {} s", fmt(s1), fmt(s3)));
         }
-        Some((ok, txt.join("; ")))
+        Some(judge(bad.is_empty(), txt.join("; "), || format!("settling does not lengthen: {}", and_list(&bad))))
     });
     claim("D-1", "Case D (Z_l = 0.2, settings scaled): after clearing, the trajectory stays outside the detection area, so PSB and OST cannot act.", &|fid| {
         let (d, r) = get("case-d", fid)?;
         let entered = entered_outer_after_clearing(d, r);
-        Some((!entered && !r.relay.psb && !r.relay.ost, format!("entered OUT after clearing: {entered}; PSB: {}; OST: {}; pole slips: {}", r.relay.psb, r.relay.ost, r.analysis.pole_slips)))
+        let acted: Vec<String> = [(entered, "the trajectory entered OUT after clearing"), (r.relay.psb, "PSB asserted"), (r.relay.ost, "OST tripped")]
+            .iter().filter(|(x, _)| *x).map(|(_, w)| w.to_string()).collect();
+        Some(judge(!entered && !r.relay.psb && !r.relay.ost, format!("entered OUT after clearing: {entered}; PSB: {}; OST: {}; pole slips: {}", r.relay.psb, r.relay.ost, r.analysis.pole_slips),
+            || and_list(&acted)))
     });
     claim("E-1", "Case E-I (+0.4 pu step of P0): unlimited and adaptive VI return to a stable equilibrium, the variable VI loses stability.", &|fid| {
         let v = strat3("case-e1", fid)?;
         let st: Vec<bool> = v.iter().map(|(_, r)| r.analysis.stable).collect();
-        Some((st == [true, false, true], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2])))
+        Some(judge(st == [true, false, true], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, true])))
     });
     claim("E-2", "Case E-II (+0.5 pu step): both VI strategies lose stability, only the unlimited GFM returns to a stable state.", &|fid| {
         let v = strat3("case-e2", fid)?;
         let st: Vec<bool> = v.iter().map(|(_, r)| r.analysis.stable).collect();
-        Some((st == [true, false, false], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2])))
+        Some(judge(st == [true, false, false], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, false])))
     });
     claim("E-3", "VI deteriorates stability, the variable VI most: largest stable permanent P0 step none > adaptive > variable.", &|fid| {
         let m = |s: LimiterKind| margins.iter().find(|m| m.strategy == s && m.fidelity == fid && m.kind == MarginKind::P0Step).and_then(|m| m.result.as_ref().ok()).and_then(|r| r.margin);
         let (n, v, a) = (m(LimiterKind::None)?, m(LimiterKind::Variable)?, m(LimiterKind::Adaptive)?);
-        Some((n > a && a > v, format!("largest stable ΔP0: none {} pu, adaptive {} pu, variable {} pu", fmt(n), fmt(a), fmt(v))))
+        Some(judge(n > a && a > v, format!("largest stable ΔP0: none {} pu, adaptive {} pu, variable {} pu", fmt(n), fmt(a), fmt(v)),
+            || format!("the order is not none > adaptive > variable: {} pu, {} pu, {} pu", fmt(n), fmt(a), fmt(v))))
     });
     out
 }

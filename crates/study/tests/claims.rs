@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gfmswing_study::reproduce::{reproduce, Options, Reproduction};
+use gfmswing_study::reproduce::{reproduce, Options, Outcome, Reproduction};
 use gfmswing_study::{Fidelity, NO_PROGRESS};
 
 fn cases() -> PathBuf {
@@ -40,11 +40,18 @@ fn claims_follow_an_altered_case() {
     let changed = reproduce(&opts(altered), NO_PROGRESS).unwrap();
     let a1 =
         |r: &Reproduction| r.claims.iter().find(|c| c.id == "A-1").unwrap().verdicts[0].clone();
-    assert_eq!(a1(&normal).1, Some(true));
-    let (_, ok, numbers) = a1(&changed);
-    assert_eq!(ok, Some(false), "{numbers}");
-    assert!(numbers.contains("variable: not stable"), "{numbers}");
+    assert_eq!(a1(&normal).outcome, Outcome::Reproduced);
+    assert_eq!(a1(&normal).reason, None);
+    let v = a1(&changed);
+    assert_eq!(v.outcome, Outcome::NotReproduced, "{}", v.numbers);
+    assert!(v.numbers.contains("variable: not stable"), "{}", v.numbers);
+    // The reason is computed from the run: the strategy that failed, with its slips.
+    let why = v.reason.unwrap();
+    assert!(
+        why.starts_with("not stable: variable VI (") && why.contains("slip(s)"),
+        "{why}"
+    );
     // Claims whose cases are absent are not judged (not silently passed).
     let b1 = changed.claims.iter().find(|c| c.id == "B-1").unwrap();
-    assert_eq!(b1.verdicts[0].1, None);
+    assert_eq!(b1.verdicts[0].outcome, Outcome::NotJudged);
 }
