@@ -65,9 +65,12 @@ pub fn theory_rx(
             Strategy::Sg => "synchronous generator".to_string(),
         };
         let mut l = Line::new(label, line, strategy_color(s));
-        if s == Strategy::Sg {
-            l.dashed = true;
-            l.width = 1;
+        match s {
+            // The SG's curve coincides with the unlimited GFM's (eq. 13): the latter is drawn
+            // wide underneath, the SG dashed on top, so both stay visible.
+            Strategy::Sg => l.dashed = true,
+            Strategy::Gfm(LimiterKind::None) if strategies.contains(&Strategy::Sg) => l.width = 6,
+            _ => {}
         }
         rx.lines.push(l);
     }
@@ -93,8 +96,10 @@ pub fn theory_rx(
                 let z: Complex64 = t.point(d).z_app;
                 points.insert(format!("{tag}_{}", s.name()), json!([z.re, z.im]));
                 if strategies.contains(&s) {
+                    // The colour tells the strategy (the note under the figure says so):
+                    // labels naming it collided where M and N of both lie close.
                     rx.markers.push(Marker {
-                        label: format!("{tag} ({})", s.name()),
+                        label: tag.to_string(),
                         at: (z.re, z.im),
                         color: strategy_color(s),
                         dot: true,
@@ -102,6 +107,17 @@ pub fn theory_rx(
                 }
             }
         }
+    }
+    let mn: Vec<&str> = [(VARIABLE, "red: variable VI at δ_th"), (ADAPTIVE, "green: adaptive VI at δ_lim")]
+        .iter()
+        .filter(|(s, _)| strategies.contains(s))
+        .map(|(_, w)| *w)
+        .collect();
+    if !mn.is_empty() {
+        rx.notes.push(format!(
+            "M, N: the VI takes over and lets go ({}); D = Z_l + Z_g; B: the relay's bus.",
+            mn.join(", ")
+        ));
     }
     (rx, points)
 }
