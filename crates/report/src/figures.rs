@@ -17,6 +17,18 @@ pub const PURPLE: RGBColor = RGBColor(148, 103, 189);
 pub const BROWN: RGBColor = RGBColor(140, 86, 75);
 pub const PINK: RGBColor = RGBColor(227, 119, 194);
 pub const ORANGE: RGBColor = RGBColor(255, 127, 14);
+/// Colours for categories (heat-map classes, overlaid runs that share a strategy).
+pub const CATEGORY: [RGBColor; 9] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
 /// Closed-form theory curves: a colour no characteristic or strategy uses.
 pub const TEAL: RGBColor = RGBColor(0, 150, 160);
 

@@ -205,17 +205,7 @@ const VERDICT_ORDER: [Verdict; 7] = [
     Verdict::ZoneTripBeforeOst,
     Verdict::NotDetected,
 ];
-const PALETTE: &[RGBColor] = &[
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-];
+use crate::figures::CATEGORY as PALETTE;
 const FAILED: RGBColor = RGBColor(70, 70, 70);
 const NO_VALUE: RGBColor = RGBColor(200, 200, 200);
 const NO_RUN: RGBColor = RGBColor(255, 255, 255);

@@ -10,7 +10,7 @@ use gfmswing_study::run::{theory_of, RunResult};
 use gfmswing_study::scenario::Scenario;
 use plotters::style::RGBColor;
 
-use crate::figures::{event_marks, include_points, rx_figure, strategy_color};
+use crate::figures::{event_marks, include_points, rx_figure, strategy_color, CATEGORY};
 use crate::plot::{write_figure, Figure, Line, Marker};
 use crate::ReportError;
 
@@ -230,24 +230,15 @@ pub fn from_saved(s: &gfmswing_store::saved_run::SavedRun) -> OverlayRun {
     }
 }
 
-/// Colours for runs that share a strategy: the second and later of a colour get these.
-const EXTRA: [RGBColor; 6] = [
-    RGBColor(23, 190, 207),
-    RGBColor(188, 189, 34),
-    RGBColor(127, 127, 127),
-    RGBColor(227, 119, 194),
-    RGBColor(140, 86, 75),
-    RGBColor(148, 103, 189),
-];
-
 /// Give runs that would share a colour distinct ones (in order), so every run can be told
 /// apart.
 pub fn distinct_colors(runs: &mut [OverlayRun]) {
     let mut used: Vec<RGBColor> = Vec::new();
-    let mut extra = EXTRA.iter().cycle();
     for r in runs.iter_mut() {
         if used.contains(&r.color) {
-            r.color = *extra.find(|c| !used.contains(c)).unwrap_or(&EXTRA[0]);
+            if let Some(c) = CATEGORY.iter().find(|c| !used.contains(c)) {
+                r.color = *c;
+            }
         }
         used.push(r.color);
     }

@@ -108,11 +108,14 @@ pub fn theory_rx(
             }
         }
     }
-    let mn: Vec<&str> = [(VARIABLE, "red: variable VI at δ_th"), (ADAPTIVE, "green: adaptive VI at δ_lim")]
-        .iter()
-        .filter(|(s, _)| strategies.contains(s))
-        .map(|(_, w)| *w)
-        .collect();
+    let mn: Vec<&str> = [
+        (VARIABLE, "red: variable VI at δ_th"),
+        (ADAPTIVE, "green: adaptive VI at δ_lim"),
+    ]
+    .iter()
+    .filter(|(s, _)| strategies.contains(s))
+    .map(|(_, w)| *w)
+    .collect();
     if !mn.is_empty() {
         rx.notes.push(format!(
             "M, N: the VI takes over and lets go ({}); D = Z_l + Z_g; B: the relay's bus.",

@@ -356,10 +356,11 @@ pub struct Sweep {
 }
 
 /// SplitMix64: a small, portable, seedable generator (the same numbers on every machine).
-struct SplitMix(u64);
+/// SplitMix64: a small portable generator (the same numbers on every machine).
+pub struct SplitMix(pub u64);
 
 impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -367,7 +368,7 @@ impl SplitMix {
         z ^ (z >> 31)
     }
     /// Uniform in [0, 1), 53 bits.
-    fn unit(&mut self) -> f64 {
+    pub fn unit(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 }

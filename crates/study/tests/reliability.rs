@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use gfmswing_params::{Kind, Param};
 use gfmswing_study::scenario::{schema, Scenario};
+use gfmswing_study::sweep::SplitMix;
 use gfmswing_study::StudyError;
 
 fn case(name: &str) -> PathBuf {
@@ -127,20 +128,9 @@ fn out_of_range_values_from_the_declarations_are_refused_by_name() {
     assert!(refused > 300, "only {refused} cases generated");
 }
 
-/// A small deterministic generator (SplitMix64), so the sampled inputs are the same on every
-/// machine and run.
-struct SplitMix(u64);
-impl SplitMix {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn log_uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        (lo.ln() + self.unit() * (hi.ln() - lo.ln())).exp()
-    }
+/// Log-uniform in [lo, hi] from the sweep's portable generator.
+fn log_uniform(rng: &mut SplitMix, lo: f64, hi: f64) -> f64 {
+    (lo.ln() + rng.unit() * (hi.ln() - lo.ln())).exp()
 }
 
 /// What one run at step `h` says: `Err(exit code)` if refused (2) or stopped as
@@ -210,12 +200,12 @@ fn in_range_inputs_give_converged_answers_or_errors() {
     let (mut answers, mut refused, mut stopped, mut borderline) = (0, 0, 0, 0);
     let mut impossible = Vec::new();
     for _ in 0..N {
-        let h_s = rng.log_uniform(1e-3, 20.0);
-        let d_p = rng.log_uniform(1e-4, 1.0);
+        let h_s = log_uniform(&mut rng, 1e-3, 20.0);
+        let d_p = log_uniform(&mut rng, 1e-4, 1.0);
         let p_filter = if rng.unit() < 0.5 {
             0.0
         } else {
-            rng.log_uniform(1e-4, 0.5)
+            log_uniform(&mut rng, 1e-4, 0.5)
         };
         let sets = vec![
             ("controls.h_s".to_string(), format!("{h_s:e}")),
