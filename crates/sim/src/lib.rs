@@ -5,6 +5,7 @@
 //! grid `t_k = k·h`, with every event time inserted as an extra grid point so switching
 //! happens exactly between steps (docs/equations.md §8).
 
+pub mod adaptive;
 pub mod analysis;
 pub mod emt;
 pub mod integrate;

@@ -1,0 +1,471 @@
+//! An adaptive embedded Runge–Kutta integrator for state vectors of any size: Dormand–Prince
+//! 5(4) (DOPRI5, Hairer–Nørsett–Wanner's coefficients) with error control, FSAL, Hairer's
+//! continuous extension for dense output, and limited states whose saturation is located on
+//! the dense output (issue 17; foundation — the engines still use fixed-step RK4).
+//!
+//! Why DOPRI5: the swing dynamics are smooth between switching instants and tolerances of
+//! 1e-6…1e-9 are wanted for relay timing; a fifth-order pair takes far fewer steps there
+//! than Bogacki–Shampine 3(2), and its dense output is the standard, well-tested one (order
+//! 4, local error O(h⁵), the order of the method's own error estimate). Tsitouras 5(4)
+//! would do as well; DOPRI5's coefficients are the ones every reference implementation
+//! (Hairer's `dopri5`, SciPy's `RK45`) uses, which makes cross-checks direct.
+
+/// Error tolerances: a step is accepted when the scaled RMS error
+/// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerances {
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+/// 5th-order minus embedded 4th-order weights.
+const E: [f64; 7] = [
+    71.0 / 57600.0,
+    0.0,
+    -71.0 / 16695.0,
+    71.0 / 1920.0,
+    -17253.0 / 339200.0,
+    22.0 / 525.0,
+    -1.0 / 40.0,
+];
+/// Hairer's dense-output coefficients (`contd5` of dopri5).
+const D: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+/// One DOPRI5 step from `y0` (with `k1 = f(y0)`) over `h`: the fifth-order solution, the
+/// error estimate, and the stages (k7 = f(y1), FSAL).
+pub fn dopri5_step<const N: usize>(
+    y0: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+) -> ([f64; N], [f64; N], [[f64; N]; 7]) {
+    let mut k = [[0.0; N]; 7];
+    k[0] = *k1;
+    for s in 1..7 {
+        let mut y = *y0;
+        for (j, kj) in k.iter().enumerate().take(s) {
+            let a = A[s][j];
+            if a != 0.0 {
+                for i in 0..N {
+                    y[i] += h * a * kj[i];
+                }
+            }
+        }
+        k[s] = f(&y);
+    }
+    // Row 7 of A is the fifth-order solution (FSAL): y1 is the argument of the last stage.
+    let mut y1 = *y0;
+    for (j, kj) in k.iter().enumerate().take(6) {
+        for i in 0..N {
+            y1[i] += h * A[6][j] * kj[i];
+        }
+    }
+    let mut err = [0.0; N];
+    for (j, kj) in k.iter().enumerate() {
+        for i in 0..N {
+            err[i] += h * E[j] * kj[i];
+        }
+    }
+    (y1, err, k)
+}
+
+/// The dense output of one accepted step: `y(t0 + θh)`, θ ∈ [0, 1], order 4.
+#[derive(Debug, Clone, Copy)]
+pub struct DenseStep<const N: usize> {
+    pub t0: f64,
+    pub h: f64,
+    r: [[f64; N]; 5],
+}
+
+impl<const N: usize> DenseStep<N> {
+    pub fn new(t0: f64, h: f64, y0: &[f64; N], y1: &[f64; N], k: &[[f64; N]; 7]) -> Self {
+        let mut r = [[0.0; N]; 5];
+        for i in 0..N {
+            let ydiff = y1[i] - y0[i];
+            let bspl = h * k[0][i] - ydiff;
+            r[0][i] = y0[i];
+            r[1][i] = ydiff;
+            r[2][i] = bspl;
+            r[3][i] = ydiff - h * k[6][i] - bspl;
+            r[4][i] = h * (0..7).map(|j| D[j] * k[j][i]).sum::<f64>();
+        }
+        DenseStep { t0, h, r }
+    }
+
+    /// The state at `t` (clamped into the step).
+    pub fn at(&self, t: f64) -> [f64; N] {
+        let th = ((t - self.t0) / self.h).clamp(0.0, 1.0);
+        let th1 = 1.0 - th;
+        let mut y = [0.0; N];
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = self.r[0][i]
+                + th * (self.r[1][i]
+                    + th1 * (self.r[2][i] + th * (self.r[3][i] + th1 * self.r[4][i])));
+        }
+        y
+    }
+}
+
+/// The scaled RMS norm of an error estimate.
+fn error_norm<const N: usize>(
+    err: &[f64; N],
+    y0: &[f64; N],
+    y1: &[f64; N],
+    tol: &Tolerances,
+) -> f64 {
+    let s: f64 = (0..N)
+        .map(|i| {
+            let sc = tol.atol + tol.rtol * y0[i].abs().max(y1[i].abs());
+            (err[i] / sc).powi(2)
+        })
+        .sum();
+    (s / N as f64).sqrt()
+}
+
+/// What [`integrate`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+    /// Bound reached or left (located on the dense output).
+    pub events: usize,
+}
+
+/// `f(y)` with the held states' rates set to zero.
+fn held_rates<const N: usize>(
+    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+    held: &[bool; N],
+    y: &[f64; N],
+) -> [f64; N] {
+    let mut d = f(y);
+    for (v, h) in d.iter_mut().zip(held) {
+        if *h {
+            *v = 0.0;
+        }
+    }
+    d
+}
+
+/// Which states are held: on a bound with the rate pushing outward.
+fn holding<const N: usize>(x: &[f64; N], fx: &[f64; N], b: &[(f64, f64); N]) -> [bool; N] {
+    let mut h = [false; N];
+    for i in 0..N {
+        h[i] = (x[i] >= b[i].1 && fx[i] > 0.0) || (x[i] <= b[i].0 && fx[i] < 0.0);
+    }
+    h
+}
+
+/// The earliest θ ∈ (0, 1] at which `event(θ)` holds, if it holds at some of 16 probes:
+/// the first probe where it does, refined by bisection to 1e-13.
+fn first_event(mut event: impl FnMut(f64) -> bool) -> Option<f64> {
+    let n = 16;
+    let mut lo = 0.0;
+    let mut hi = None;
+    for j in 1..=n {
+        let th = j as f64 / n as f64;
+        if event(th) {
+            hi = Some(th);
+            break;
+        }
+        lo = th;
+    }
+    let mut hi = hi?;
+    while hi - lo > 1e-13 {
+        let m = 0.5 * (lo + hi);
+        if event(m) {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    Some(hi)
+}
+
+/// Integrate `dx/dt = f(x)` from `t0` to `t1` with error control, calling `on_step` with
+/// the dense output of every accepted step.
+///
+/// States with bounds `b` (±∞ for free ones) are limited integrators, handled as a hybrid
+/// system whose mode changes only at located instants: a state on its bound with `f`
+/// pushing outward is *held* (its rate is zero for the whole step, so no stage sees a
+/// switch); a free state that leaves its bound on the step's dense output, or a held one
+/// whose `f` turns inward, is an event, located by bisection on the dense output (to 1e-13
+/// of the step); the step is then recomputed to end exactly there, the state is set on its
+/// bound (or released), and integration continues. `f` itself needs no clamp logic.
+/// Returns the state at `t1` and the counts.
+pub fn integrate<const N: usize>(
+    x0: &[f64; N],
+    (t0, t1): (f64, f64),
+    b: &[(f64, f64); N],
+    tol: &Tolerances,
+    h_init: f64,
+    f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+    on_step: &mut impl FnMut(&DenseStep<N>),
+) -> ([f64; N], Stats) {
+    let mut st = Stats::default();
+    let mut x = *x0;
+    let mut t = t0;
+    let mut h = h_init.min(t1 - t0).max(1e-14);
+    let fx = f(&x);
+    let mut held = holding(&x, &fx, b);
+    let mut k1 = fx;
+    for (v, hd) in k1.iter_mut().zip(&held) {
+        if *hd {
+            *v = 0.0;
+        }
+    }
+    st.evaluations += 1;
+    let exits = |y: &[f64; N], held: &[bool; N]| {
+        (0..N).any(|i| !held[i] && (y[i] < b[i].0 || y[i] > b[i].1))
+    };
+    while t < t1 {
+        let last = t + h >= t1;
+        let hh = if last { t1 - t } else { h };
+        let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
+        st.evaluations += 6;
+        let e = error_norm(&err, &x, &y1, tol);
+        if !(e <= 1.0) {
+            st.rejected += 1;
+            h = hh
+                * if e.is_finite() {
+                    (0.9 * e.powf(-0.2)).clamp(0.2, 1.0)
+                } else {
+                    0.2
+                };
+            continue;
+        }
+        let dense = DenseStep::new(t, hh, &x, &y1, &k);
+        // Events: a free state leaving its bounds, a held one whose rate turns inward.
+        let exit = first_event(|th| exits(&dense.at(t + hh * th), &held));
+        let release = if held.iter().any(|h| *h) {
+            first_event(|th| {
+                let y = dense.at(t + hh * th);
+                let d = f(&y);
+                (0..N).any(|i| {
+                    held[i] && ((y[i] >= b[i].1 && d[i] < 0.0) || (y[i] <= b[i].0 && d[i] > 0.0))
+                })
+            })
+        } else {
+            None
+        };
+        let event = match (exit, release) {
+            (Some(a), Some(r)) => Some(a.min(r)),
+            (a, r) => a.or(r),
+        };
+        match event {
+            Some(th) if th < 1.0 => {
+                let hc = (hh * th).max(1e-15);
+                let (mut yc, _, kc) = dopri5_step(&x, &k1, hc, &mut |y| held_rates(f, &held, y));
+                st.evaluations += 6;
+                on_step(&DenseStep::new(t, hc, &x, &yc, &kc));
+                for (v, (lo, hi)) in yc.iter_mut().zip(b) {
+                    *v = v.clamp(*lo, *hi);
+                }
+                st.accepted += 1;
+                st.events += 1;
+                t += hc;
+                x = yc;
+                let fx = f(&x);
+                // Held from here: on a bound and pushed outward.
+                held = holding(&x, &fx, b);
+                k1 = fx;
+                for (v, hd) in k1.iter_mut().zip(&held) {
+                    if *hd {
+                        *v = 0.0;
+                    }
+                }
+                st.evaluations += 1;
+                h = hh;
+            }
+            _ => {
+                on_step(&dense);
+                st.accepted += 1;
+                t = if last { t1 } else { t + hh };
+                x = y1;
+                k1 = k[6];
+                h = hh
+                    * if e > 0.0 {
+                        (0.9 * e.powf(-0.2)).clamp(0.2, 5.0)
+                    } else {
+                        5.0
+                    };
+            }
+        }
+    }
+    (x, st)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn osc(x: &[f64; 2]) -> [f64; 2] {
+        [x[1], -x[0]]
+    }
+
+    /// Fifth order: halving a fixed step divides the global error by ~32.
+    #[test]
+    fn dopri5_is_fifth_order() {
+        let err = |h: f64| {
+            let n = (2.0 / h).round() as usize;
+            let mut x = [1.0, 0.0];
+            for _ in 0..n {
+                let k1 = osc(&x);
+                x = dopri5_step(&x, &k1, h, &mut osc).0;
+            }
+            ((x[0] - 2f64.cos()).powi(2) + (x[1] + 2f64.sin()).powi(2)).sqrt()
+        };
+        let (e1, e2) = (err(0.1), err(0.05));
+        assert!((e1 / e2 - 32.0).abs() < 3.0, "{}", e1 / e2);
+    }
+
+    /// The dense output inside one step: local error O(h⁵) (halving h divides it by ~32),
+    /// and it interpolates the step's end points exactly.
+    #[test]
+    fn dense_output_is_accurate_inside_the_step() {
+        let mid_err = |h: f64| {
+            let x0 = [1.0, 0.0];
+            let k1 = osc(&x0);
+            let (y1, _, k) = dopri5_step(&x0, &k1, h, &mut osc);
+            let d = DenseStep::new(0.0, h, &x0, &y1, &k);
+            assert_eq!(d.at(0.0), x0);
+            assert!((d.at(h)[0] - y1[0]).abs() < 1e-15);
+            let y = d.at(0.37 * h);
+            let t = 0.37 * h;
+            ((y[0] - t.cos()).powi(2) + (y[1] + t.sin()).powi(2)).sqrt()
+        };
+        let r = mid_err(0.2) / mid_err(0.1);
+        assert!(r > 25.0 && r < 40.0, "ratio {r}");
+    }
+
+    /// Error control: over ten periods of the oscillator the global error follows the
+    /// tolerance (about ten times smaller error for ten times tighter tolerances) and the
+    /// step count grows like tol^(-1/5).
+    #[test]
+    fn error_follows_the_tolerance() {
+        let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
+        let run = |rtol: f64| {
+            let tol = Tolerances {
+                rtol,
+                atol: rtol * 1e-3,
+            };
+            let (x, st) = integrate(
+                &[1.0, 0.0],
+                (0.0, 20.0 * std::f64::consts::PI),
+                &free,
+                &tol,
+                1e-3,
+                &mut osc,
+                &mut |_| {},
+            );
+            ((x[0] - 1.0).hypot(x[1]), st)
+        };
+        let (e6, s6) = run(1e-6);
+        let (e8, s8) = run(1e-8);
+        assert!(e6 < 1e-4 && e8 < 1e-6, "{e6} {e8}");
+        assert!(e6 / e8 > 20.0, "{}", e6 / e8);
+        let growth = s8.accepted as f64 / s6.accepted as f64;
+        assert!(
+            (2.0..3.5).contains(&growth),
+            "{growth} = {} / {}",
+            s8.accepted,
+            s6.accepted
+        );
+    }
+
+    /// A limited state driven into its bound: the crossing is located on the dense output
+    /// (x = t − 0.37 reaches 0.5 at t = 0.87) and y' = x integrates the piecewise-linear x
+    /// exactly: y(1) = 0.87²/2 − 0.37·0.87 + 0.5·0.13 (the case `rk4_located` gets wrong).
+    #[test]
+    fn a_bound_crossing_is_located_exactly() {
+        let b = [(f64::NEG_INFINITY, 0.5), (f64::NEG_INFINITY, f64::INFINITY)];
+        // No clamp logic in f: the integrator holds x on its bound.
+        let mut f = |s: &[f64; 2]| [1.0, s[0]];
+        let tol = Tolerances {
+            rtol: 1e-10,
+            atol: 1e-12,
+        };
+        let mut ends = vec![];
+        let (x, _) = integrate(&[-0.37, 0.0], (0.0, 1.0), &b, &tol, 0.1, &mut f, &mut |d| {
+            ends.push(d.t0 + d.h)
+        });
+        let exact = 0.87_f64.powi(2) / 2.0 - 0.37 * 0.87 + 0.5 * 0.13;
+        assert_eq!(x[0], 0.5);
+        assert!((x[1] - exact).abs() < 1e-10, "y(1) = {} vs {exact}", x[1]);
+        assert!(
+            ends.iter().any(|t| (t - 0.87).abs() < 1e-11),
+            "a step ends at the crossing: {ends:?}"
+        );
+    }
+
+    /// Held and released: x' = 1 − τ (τ' = 1) under x ≤ 0.5 from x = 0.4 reaches the bound
+    /// at τc = 1 − √0.8, is held while its rate pushes outward, and is released exactly at
+    /// τ = 1, then x = 0.5 − (τ − 1)²/2: x(2) = 0; y' = x integrates the three pieces,
+    /// y(2) = 0.4τc + τc²/2 − τc³/6 + 0.5(1 − τc) + 1/3.
+    #[test]
+    fn a_held_state_is_released_when_its_rate_turns_inward() {
+        let b = [
+            (f64::NEG_INFINITY, 0.5),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ];
+        let mut f = |s: &[f64; 3]| [1.0 - s[1], 1.0, s[0]];
+        let tol = Tolerances {
+            rtol: 1e-11,
+            atol: 1e-13,
+        };
+        let (x, st) = integrate(
+            &[0.4, 0.0, 0.0],
+            (0.0, 2.0),
+            &b,
+            &tol,
+            0.05,
+            &mut f,
+            &mut |_| {},
+        );
+        let tc = 1.0 - 0.8_f64.sqrt();
+        let y = 0.4 * tc + tc * tc / 2.0 - tc.powi(3) / 6.0 + 0.5 * (1.0 - tc) + 1.0 / 3.0;
+        assert!(x[0].abs() < 1e-10, "x(2) = {}", x[0]);
+        assert!((x[2] - y).abs() < 1e-9, "y(2) = {} vs {y}", x[2]);
+        assert_eq!(st.events, 2, "{st:?}");
+    }
+}
