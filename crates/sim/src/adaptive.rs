@@ -18,7 +18,7 @@ pub struct Tolerances {
     pub atol: f64,
 }
 
-const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
+// Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1): unused, the systems are autonomous within a step.
 const A: [[f64; 6]; 7] = [
     [0.0; 6],
     [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -263,7 +263,7 @@ pub fn integrate<const N: usize>(
         let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
         st.evaluations += 6;
         let e = error_norm(&err, &x, &y1, tol);
-        if !(e <= 1.0) {
+        if e.is_nan() || e > 1.0 {
             st.rejected += 1;
             h = hh
                 * if e.is_finite() {
