@@ -11,11 +11,14 @@
 //! (Hairer's `dopri5`, SciPy's `RK45`) uses, which makes cross-checks direct.
 
 /// Error tolerances: a step is accepted when the scaled RMS error
-/// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`.
+/// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`. `h_max` caps the step:
+/// events (a bound reached or left) are found by probing each step's dense output at 16
+/// points, so a limit visit or departure shorter than `h_max/16` could be missed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
     pub rtol: f64,
     pub atol: f64,
+    pub h_max: f64,
 }
 
 // Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1): unused, the systems are autonomous within a step.
@@ -186,11 +189,12 @@ fn held_rates<const N: usize>(
     d
 }
 
-/// Which states are held: on a bound with the rate pushing outward.
+/// Which states are held: on a bound with the rate not pointing inward (a right-hand side
+/// that clamps the state itself reports 0 there).
 fn holding<const N: usize>(x: &[f64; N], fx: &[f64; N], b: &[(f64, f64); N]) -> [bool; N] {
     let mut h = [false; N];
     for i in 0..N {
-        h[i] = (x[i] >= b[i].1 && fx[i] > 0.0) || (x[i] <= b[i].0 && fx[i] < 0.0);
+        h[i] = (x[i] >= b[i].1 && fx[i] >= 0.0) || (x[i] <= b[i].0 && fx[i] <= 0.0);
     }
     h
 }
@@ -254,10 +258,16 @@ pub fn integrate<const N: usize>(
         }
     }
     st.evaluations += 1;
+    // A free state counts as leaving its bound once it is beyond it by more than the
+    // tolerance: a state released at a root of its rate may graze the bound again by
+    // rounding, which would otherwise hold and release it at ever shorter intervals (Zeno);
+    // such grazes are clamped at the step's end instead.
+    let slack = |v: f64| tol.atol + tol.rtol * v.abs();
     let exits = |y: &[f64; N], held: &[bool; N]| {
-        (0..N).any(|i| !held[i] && (y[i] < b[i].0 || y[i] > b[i].1))
+        (0..N).any(|i| !held[i] && (y[i] < b[i].0 - slack(b[i].0) || y[i] > b[i].1 + slack(b[i].1)))
     };
     while t < t1 {
+        h = h.min(tol.h_max);
         let last = t + h >= t1;
         let hh = if last { t1 - t } else { h };
         let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
@@ -275,38 +285,93 @@ pub fn integrate<const N: usize>(
         }
         let dense = DenseStep::new(t, hh, &x, &y1, &k);
         // Events: a free state leaving its bounds, a held one whose rate turns inward.
-        let exit = first_event(|th| exits(&dense.at(t + hh * th), &held));
-        let release = if held.iter().any(|h| *h) {
-            first_event(|th| {
+        let exit = first_event(|th| exits(&dense.at(t + hh * th), &held)).map(|th_slack| {
+            // Detected beyond the slack; located at the bound itself.
+            let exact = |th: f64| {
                 let y = dense.at(t + hh * th);
-                let d = f(&y);
-                (0..N).any(|i| {
-                    held[i] && ((y[i] >= b[i].1 && d[i] < 0.0) || (y[i] <= b[i].0 && d[i] > 0.0))
-                })
-            })
+                (0..N).any(|i| !held[i] && (y[i] < b[i].0 || y[i] > b[i].1))
+            };
+            let (mut lo, mut hi) = (0.0, th_slack);
+            while hi - lo > 1e-13 {
+                let m = 0.5 * (lo + hi);
+                if exact(m) {
+                    hi = m;
+                } else {
+                    lo = m;
+                }
+            }
+            hi
+        });
+        // Which held states have their rate pointing inward at θ.
+        let releasing = |th: f64, f: &mut dyn FnMut(&[f64; N]) -> [f64; N]| -> [bool; N] {
+            let y = dense.at(t + hh * th);
+            let d = f(&y);
+            let mut r = [false; N];
+            for i in 0..N {
+                r[i] =
+                    held[i] && ((y[i] >= b[i].1 && d[i] < 0.0) || (y[i] <= b[i].0 && d[i] > 0.0));
+            }
+            r
+        };
+        let release = if held.iter().any(|h| *h) {
+            first_event(|th| releasing(th, f).iter().any(|r| *r))
         } else {
             None
         };
+        let tiny = 1e-9 * (t1 - t0).max(hh);
+        match (exit, release) {
+            // A held state released at the very start of the step: free it and redo the
+            // step (the mode was wrong for the whole step).
+            (_, Some(r)) if r * hh <= tiny && exit.is_none_or(|a| r <= a) => {
+                let freed = releasing(r, f);
+                st.evaluations += 1;
+                for (hd, fr) in held.iter_mut().zip(freed) {
+                    if fr {
+                        *hd = false;
+                    }
+                }
+                k1 = held_rates(f, &held, &x);
+                st.evaluations += 1;
+                st.events += 1;
+                h = hh;
+                continue;
+            }
+            _ => {}
+        }
         let event = match (exit, release) {
             (Some(a), Some(r)) => Some(a.min(r)),
             (a, r) => a.or(r),
         };
         match event {
-            Some(th) if th < 1.0 => {
-                let hc = (hh * th).max(1e-15);
+            // An exit at the very start of the step (a state just released grazing its
+            // bound again) is taken at the step's end, clamped: no zero-length steps.
+            Some(th) if th < 1.0 && th * hh > tiny => {
+                let freed = if release == Some(th) {
+                    releasing(th, f)
+                } else {
+                    [false; N]
+                };
+                let hc = hh * th;
                 let (mut yc, _, kc) = dopri5_step(&x, &k1, hc, &mut |y| held_rates(f, &held, y));
                 st.evaluations += 6;
                 on_step(&DenseStep::new(t, hc, &x, &yc, &kc));
-                for (v, (lo, hi)) in yc.iter_mut().zip(b) {
+                let mut reached = [false; N];
+                for (i, (v, (lo, hi))) in yc.iter_mut().zip(b).enumerate() {
+                    reached[i] = !held[i] && (*v >= *hi || *v <= *lo);
                     *v = v.clamp(*lo, *hi);
                 }
                 st.accepted += 1;
                 st.events += 1;
                 t += hc;
                 x = yc;
+                // Held from here: the states that reached their bound (pushed outward) and
+                // those still held; the released ones are free.
                 let fx = f(&x);
-                // Held from here: on a bound and pushed outward.
-                held = holding(&x, &fx, b);
+                let push = holding(&x, &fx, b);
+                for i in 0..N {
+                    held[i] = !freed[i]
+                        && (held[i] || (reached[i] && push[i]) || (exit == Some(th) && push[i]));
+                }
                 k1 = fx;
                 for (v, hd) in k1.iter_mut().zip(&held) {
                     if *hd {
@@ -322,6 +387,20 @@ pub fn integrate<const N: usize>(
                 t = if last { t1 } else { t + hh };
                 x = y1;
                 k1 = k[6];
+                if event.is_some() || x.iter().zip(b).any(|(v, (lo, hi))| v < lo || v > hi) {
+                    for (v, (lo, hi)) in x.iter_mut().zip(b) {
+                        *v = v.clamp(*lo, *hi);
+                    }
+                    let fx = f(&x);
+                    st.evaluations += 1;
+                    held = holding(&x, &fx, b);
+                    k1 = fx;
+                    for (v, hd) in k1.iter_mut().zip(&held) {
+                        if *hd {
+                            *v = 0.0;
+                        }
+                    }
+                }
                 h = hh
                     * if e > 0.0 {
                         (0.9 * e.powf(-0.2)).clamp(0.2, 5.0)
@@ -387,6 +466,7 @@ mod tests {
             let tol = Tolerances {
                 rtol,
                 atol: rtol * 1e-3,
+                h_max: f64::INFINITY,
             };
             let (x, st) = integrate(
                 &[1.0, 0.0],
@@ -423,6 +503,7 @@ mod tests {
         let tol = Tolerances {
             rtol: 1e-10,
             atol: 1e-12,
+            h_max: f64::INFINITY,
         };
         let mut ends = vec![];
         let (x, _) = integrate(&[-0.37, 0.0], (0.0, 1.0), &b, &tol, 0.1, &mut f, &mut |d| {
@@ -452,6 +533,7 @@ mod tests {
         let tol = Tolerances {
             rtol: 1e-11,
             atol: 1e-13,
+            h_max: f64::INFINITY,
         };
         let (x, st) = integrate(
             &[0.4, 0.0, 0.0],

@@ -36,6 +36,57 @@ gfmswing_params::declare! {
     }
 }
 
+/// How the phasor engine integrates (`solver.method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Classical RK4 on the fixed grid `k·step_s` (event times inserted), limits located.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with error control ([`crate::adaptive`]); the trace rows
+    /// are the same grid, read off the dense output.
+    Dopri5,
+}
+
+impl gfmswing_params::Choice for Method {
+    const NAMES: &'static [&'static str] = &["rk4", "dopri5"];
+    fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Dopri5 => "dopri5",
+        }
+    }
+    fn parse(s: &str) -> Option<Method> {
+        [Method::Rk4, Method::Dopri5]
+            .into_iter()
+            .find(|m| gfmswing_params::Choice::name(*m) == s)
+    }
+}
+
+/// The phasor engine's integration method and, for the adaptive one, its tolerances.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integration {
+    pub method: Method,
+    pub rtol: f64,
+    pub atol: f64,
+}
+
+impl Default for Integration {
+    fn default() -> Self {
+        Integration {
+            method: Method::Rk4,
+            rtol: 1e-8,
+            atol: 1e-10,
+        }
+    }
+}
+
+gfmswing_params::declare! {
+    Integration in "solver" {
+        method: gfmswing_params::Kind::Choice(<Method as gfmswing_params::Choice>::NAMES), "-", "phasor engine: rk4 (fixed step_s) or dopri5 (adaptive, error-controlled; the trace keeps the step_s grid, read off the dense output; limits located on it)";
+        rtol: gfmswing_params::Kind::Float { min: 1e-13, max: 1e-2, min_exclusive: false, max_exclusive: false }, "-", "dopri5: relative tolerance of the scaled RMS error per step";
+        atol: gfmswing_params::Kind::Float { min: 1e-15, max: 1e-2, min_exclusive: false, max_exclusive: false }, "-", "dopri5: absolute tolerance (state units: rad, pu)";
+    }
+}
+
 /// The time grid: `k·h` for k = 0…, plus every event breakpoint inside (0, t_end), sorted.
 pub fn time_grid(step: f64, t_end: f64, events: &[Event]) -> Vec<f64> {
     let n = (t_end / step).floor() as usize;
@@ -280,6 +331,107 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
             cond = conditions_at(events, t1, p0, vg);
             net = sys.prepare(&cond);
             record(&mut tr, sys, &net, &cond, t1, &x, theta_g);
+        }
+    }
+    Ok(tr)
+}
+
+/// The phasor engine with the adaptive DOPRI5 integrator ([`crate::adaptive::integrate`]):
+/// each interval between event breakpoints is integrated with error control (the limited
+/// states held on their bounds, reaching and leaving them located on the dense output), and
+/// the trace has the rows [`run_phasor`] records — the `solver.step_s` grid with two rows at
+/// every event instant — read off the dense output. The per-step δ invariant holds between
+/// consecutive rows.
+pub fn run_phasor_adaptive(
+    sys: &System,
+    events: &[Event],
+    solver: &Solver,
+    tol: &crate::adaptive::Tolerances,
+) -> Result<Trace, SimError> {
+    check_step(solver.step_s, solver.t_end_s)?;
+    let c0 = sys.initial_conditions();
+    let (d0, x0) = sys
+        .equilibrium(&c0)
+        .ok_or(SimError::NoEquilibrium { p0_pu: c0.p0_pu })?;
+    let (q0, _) = sys.solve(d0, &c0, x0);
+    let mut x = [d0, 0.0, q0.p(), x0];
+    let grid = time_grid(solver.step_s, solver.t_end_s, events);
+    let mut tr = Trace {
+        omega0: sys.apcl.omega0_pu,
+        ..Trace::default()
+    };
+    let mut breaks: Vec<f64> = events
+        .iter()
+        .flat_map(|e| e.breakpoints())
+        .filter(|t| *t > 0.0 && *t < solver.t_end_s)
+        .collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    let b = bounds(sys);
+    let mut theta_g = 0.0;
+    let (p0, vg) = (c0.p0_pu, c0.v_grid_pu);
+    let mut cond = conditions_at(events, 0.0, p0, vg);
+    let mut net = sys.prepare(&cond);
+    for e in events.iter().filter(|e| e.t_s() == 0.0) {
+        x[0] += e.delta_jump();
+        theta_g -= e.delta_jump();
+    }
+    record(&mut tr, sys, &net, &cond, 0.0, &x, theta_g);
+    let mut t = 0.0;
+    let mut gi = 1;
+    let mut h = solver.step_s;
+    let ends: Vec<f64> = breaks.iter().copied().chain([solver.t_end_s]).collect();
+    for te in ends {
+        let (c, n) = (cond, net);
+        let mut rows: Vec<(f64, [f64; 4])> = Vec::new();
+        let (xe, stats) = crate::adaptive::integrate(
+            &x,
+            (t, te),
+            &b,
+            tol,
+            h,
+            &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
+            &mut |d| {
+                while gi < grid.len() && grid[gi] < te - 1e-12 && grid[gi] <= d.t0 + d.h + 1e-12 {
+                    rows.push((grid[gi], d.at(grid[gi])));
+                    gi += 1;
+                }
+            },
+        );
+        if xe.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::Diverged {
+                t_s: te,
+                state: xe.to_vec(),
+            });
+        }
+        // The next segment starts from a step like the last ones.
+        h = ((te - t) / stats.accepted.max(1) as f64).max(solver.step_s * 1e-3);
+        rows.push((te, xe));
+        while gi < grid.len() && grid[gi] <= te + 1e-12 {
+            gi += 1;
+        }
+        for (tk, xk) in rows {
+            let (t_prev, d_prev) = (
+                tr.t.last().copied().unwrap_or(0.0),
+                tr.delta.last().copied().unwrap_or(xk[0]),
+            );
+            if tk > t_prev {
+                check_delta_step(sys, (t_prev, tk), (d_prev, xk[0]), &mut tr)?;
+            }
+            record(&mut tr, sys, &net, &cond, tk, &xk, theta_g);
+        }
+        x = xe;
+        t = te;
+        if te < solver.t_end_s {
+            for e in events.iter().filter(|e| e.breakpoints().contains(&te)) {
+                if e.t_s() == te {
+                    x[0] += e.delta_jump();
+                    theta_g -= e.delta_jump();
+                }
+            }
+            cond = conditions_at(events, te, p0, vg);
+            net = sys.prepare(&cond);
+            record(&mut tr, sys, &net, &cond, te, &x, theta_g);
         }
     }
     Ok(tr)

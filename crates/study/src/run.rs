@@ -7,9 +7,10 @@ use gfmswing_relay::{
     run_phasors, run_samples, verdict, GroundTruth, RelayOutcome, SampledRecord, SchemeKind,
     Verdict,
 };
+use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
-    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, Analysis, EmtSolver, SimError,
-    Trace,
+    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, run_phasor_adaptive, Analysis,
+    EmtSolver, Method, SimError, Trace,
 };
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
@@ -148,6 +149,9 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
     let (h, found) = if emt {
         let h = sc.emt_step_s();
         (h, emt_step_check(&sc.system, &sc.emt, h))
+    } else if sc.integration.method == Method::Dopri5 {
+        // Error control picks stable steps itself.
+        return Ok(());
     } else {
         let h = sc.solver.step_s;
         (h, phasor_step_check(&sc.system, &sc.events, h))
@@ -215,6 +219,14 @@ pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
             record_every: sc.emt_substeps,
         };
         run_emt(&sc.system, &sc.emt, &sc.events, &solver)
+    } else if sc.integration.method == Method::Dopri5 {
+        let tol = Tolerances {
+            rtol: sc.integration.rtol,
+            atol: sc.integration.atol,
+            // Limit visits are probed at 16 points a step: at most every step_s.
+            h_max: 16.0 * sc.solver.step_s,
+        };
+        run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &tol)
     } else {
         run_phasor(&sc.system, &sc.events, &sc.solver)
     }

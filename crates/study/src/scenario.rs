@@ -49,6 +49,7 @@ pub fn schema() -> Schema {
             .map(|p| p.prefixed("relay")),
     );
     s.extend(Solver::params());
+    s.extend(gfmswing_sim::Integration::params());
     s.extend(SettleCriteria::params());
     s.extend(Outputs::params());
     s.extend(crate::export::params());
@@ -178,6 +179,8 @@ pub struct Scenario {
     pub schemes: Vec<SchemeKind>,
     pub events: Vec<Event>,
     pub solver: Solver,
+    /// The phasor engine's integration method and tolerances (`solver.method`, …).
+    pub integration: gfmswing_sim::Integration,
     pub settle: SettleCriteria,
     pub outputs: Outputs,
     pub fidelity: Fidelity,
@@ -249,6 +252,7 @@ impl Scenario {
             events.push(Event::from_resolved(e).map_err(|e| e.under(&format!("events.{k}.")))?);
         }
         let solver = Solver::from_resolved(&r);
+        let integration = gfmswing_sim::Integration::from_resolved(&r);
         if solver.step_s > solver.t_end_s {
             return Err(r
                 .invalid(
@@ -373,6 +377,7 @@ impl Scenario {
             events,
             solver,
             settle,
+            integration,
             outputs,
             fidelity,
             emt,
