@@ -21,6 +21,8 @@
 use super::cfg::{parse_cfg_at, write_cfg};
 use super::dat::{parse_dat_at, write_dat};
 use super::error::{quote, ComtradeError, Location, Result};
+use super::text::{decode, TextEncoding};
+use super::warning::{Lenience, ParseOptions, Parsed};
 use super::{Config, Data, DataFormat, ReadOptions, Revision};
 
 /// A combined file's contents.
@@ -88,9 +90,41 @@ struct Section {
     end: usize,
 }
 
-/// Parse a combined file. `file` names it in errors (lines and byte offsets are those of
-/// the `.cff` itself).
+/// Parse a combined file strictly (see [`read_cff`]). `file` names it in errors (lines and
+/// byte offsets are those of the `.cff` itself).
 pub fn parse_cff(file: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Cff> {
+    cff_at(
+        file,
+        bytes,
+        opts,
+        TextEncoding::Utf8,
+        &mut Lenience::new(true),
+    )
+}
+
+/// Read a combined file, leniently unless `parse.strict` (the deviations of
+/// [`crate::read_cfg`] and [`crate::read_dat`]).
+pub fn read_cff(
+    file: &str,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    parse: &ParseOptions,
+) -> Result<Parsed<Cff>> {
+    let mut len = Lenience::new(parse.strict);
+    let value = cff_at(file, bytes, opts, parse.encoding, &mut len)?;
+    Ok(Parsed {
+        value,
+        warnings: len.warnings,
+    })
+}
+
+fn cff_at(
+    file: &str,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    enc: TextEncoding,
+    len: &mut Lenience,
+) -> Result<Cff> {
     let mut pos = if bytes.starts_with(b"\xEF\xBB\xBF") {
         3
     } else {
@@ -129,7 +163,9 @@ pub fn parse_cff(file: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Cff> {
     let find = |kind: &str| sections.iter().find(|s| s.header.kind == kind);
     let text = |s: Option<&Section>| {
         s.map(|s| {
-            String::from_utf8_lossy(bytes.get(s.start..s.end).unwrap_or(&[])).replace('\r', "")
+            decode(bytes.get(s.start..s.end).unwrap_or(&[]), enc)
+                .0
+                .replace('\r', "")
         })
         .unwrap_or_default()
     };
@@ -145,6 +181,8 @@ pub fn parse_cff(file: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Cff> {
         file,
         bytes.get(cfg_sec.start..cfg_sec.end).unwrap_or(&[]),
         cfg_sec.header_line + 1,
+        enc,
+        len,
     )?;
     let dat = find("DAT").ok_or_else(|| {
         ComtradeError::new(
@@ -201,6 +239,7 @@ pub fn parse_cff(file: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Cff> {
         opts,
         dat.header_line + 1,
         dat.start as u64,
+        len,
     )?;
     Ok(Cff {
         inf: text(find("INF")),

@@ -25,6 +25,8 @@ use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use super::error::{quote, ComtradeError, Location, Result};
+use super::text::{decode, TextEncoding};
+use super::warning::{Deviation, Lenience, ParseOptions, Parsed, Warning};
 use super::{
     AnalogChannel, Config, DataFormat, Revision, SampleRate, Scaling, StatusChannel, TimeInfo,
     Timestamp,
@@ -162,14 +164,65 @@ pub(crate) fn parse_real(s: &str) -> Option<f64> {
     s.parse::<f64>().ok().filter(|x| x.is_finite())
 }
 
-/// Parse a configuration file. `file` names it in errors.
+/// Parse a configuration file strictly (every deviation from the standard that
+/// [`read_cfg`] would tolerate is an error; names are decoded as UTF-8). `file` names it in
+/// errors.
 pub fn parse_cfg(file: &str, bytes: &[u8]) -> Result<Config> {
-    parse_cfg_at(file, bytes, 1)
+    let mut len = Lenience::new(true);
+    parse_cfg_at(file, bytes, 1, TextEncoding::Utf8, &mut len)
+}
+
+/// Read a configuration file, leniently unless `opts.strict`: the deviations other readers
+/// accept (docs/comtrade.md, "Lenient reading") are read with a [`Warning`] each.
+pub fn read_cfg(file: &str, bytes: &[u8], opts: &ParseOptions) -> Result<Parsed<Config>> {
+    let mut len = Lenience::new(opts.strict);
+    let value = parse_cfg_at(file, bytes, 1, opts.encoding, &mut len)?;
+    Ok(Parsed {
+        value,
+        warnings: len.warnings,
+    })
+}
+
+/// Decode the text of a configuration (or a `.cff` section) as `enc`, with a warning if it
+/// is not UTF-8.
+pub(crate) fn decode_text(
+    file: &str,
+    bytes: &[u8],
+    enc: TextEncoding,
+    len: &mut Lenience,
+) -> String {
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    let (text, used) = decode(bytes, enc);
+    if used != TextEncoding::Utf8 && std::str::from_utf8(bytes).is_err() {
+        len.warnings.push(Warning::new(
+            file,
+            Location::File,
+            "text encoding",
+            Deviation::TextEncoding {
+                encoding: used,
+                detected: enc == TextEncoding::Auto,
+            },
+        ));
+    }
+    text
 }
 
 /// Parse configuration text whose first line is line `first_line` of `file` (a `.cff`
 /// passes the line after its section header).
-pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Result<Config> {
+pub(crate) fn parse_cfg_at(
+    file: &str,
+    bytes: &[u8],
+    first_line: usize,
+    enc: TextEncoding,
+    len: &mut Lenience,
+) -> Result<Config> {
+    let decoded;
+    let bytes = if enc == TextEncoding::Utf8 {
+        bytes
+    } else {
+        decoded = decode_text(file, bytes, enc, len);
+        decoded.as_bytes()
+    };
     let mut rd = Reader {
         file,
         lines: TextLines::new(bytes, first_line),
@@ -193,13 +246,21 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
         "1999" => Revision::R1999,
         "2013" => Revision::R2013,
         other => {
-            return Err(cx.err(
-                "rev_year",
-                format!(
-                    "{} is not a revision this reader knows (1991, 1999, 2013)",
-                    quote(other)
+            let assumed = assumed_revision(other);
+            len.tolerate(
+                cx.err(
+                    "rev_year",
+                    format!(
+                        "{} is not a revision this reader knows (1991, 1999, 2013)",
+                        quote(other)
+                    ),
                 ),
-            ))
+                Deviation::UnknownRevision {
+                    found: other.to_string(),
+                    assumed,
+                },
+            )?;
+            assumed
         }
     };
 
@@ -227,21 +288,28 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
     let n_analog = count(cx.get(&f, 1, "##A", layout)?, 'A', "##A")?;
     let n_status = count(cx.get(&f, 2, "##D", layout)?, 'D', "##D")?;
     if n_analog.checked_add(n_status) != Some(tt) {
-        return Err(cx.err(
-            "TT",
-            format!("{tt} is not the sum of {n_analog} analog and {n_status} status channels"),
-        ));
+        len.tolerate(
+            cx.err(
+                "TT",
+                format!("{tt} is not the sum of {n_analog} analog and {n_status} status channels"),
+            ),
+            Deviation::ChannelTotal {
+                tt,
+                analog: n_analog,
+                status: n_status,
+            },
+        )?;
     }
 
     let mut analog = Vec::new();
     for k in 1..=n_analog {
         let (line, text) = rd.required(&format!("An (analog channel {k})"))?;
-        analog.push(parse_analog(&Ctx { file, line }, &text, k)?);
+        analog.push(parse_analog(&Ctx { file, line }, &text, k, len)?);
     }
     let mut status = Vec::new();
     for k in 1..=n_status {
         let (line, text) = rd.required(&format!("Dn (status channel {k})"))?;
-        status.push(parse_status(&Ctx { file, line }, &text, k)?);
+        status.push(parse_status(&Ctx { file, line }, &text, k, len)?);
     }
 
     let (line, text) = rd.required("lf")?;
@@ -285,15 +353,31 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
         });
     }
 
-    let mut stamp = |field: &str| -> Result<Timestamp> {
+    let mut stamp = |field: &str, fallback: Timestamp, len: &mut Lenience| -> Result<Timestamp> {
         let (line, text) = rd.required(field)?;
         if text.trim().is_empty() {
             return Ok(Timestamp::default());
         }
-        Timestamp::parse(text.trim(), revision, file, line, field)
+        match Timestamp::parse(text.trim(), revision, file, line, field) {
+            Ok(t) => Ok(t),
+            Err(e) => {
+                len.tolerate(
+                    e,
+                    Deviation::Timestamp {
+                        found: text.trim().to_string(),
+                        assumed: if field == "trigger time" {
+                            "the time of the first sample".to_string()
+                        } else {
+                            fallback.to_cfg(revision)
+                        },
+                    },
+                )?;
+                Ok(fallback)
+            }
+        }
     };
-    let start = stamp("start time")?;
-    let trigger = stamp("trigger time")?;
+    let start = stamp("start time", Timestamp::default(), len)?;
+    let trigger = stamp("trigger time", start, len)?;
 
     let (line, text) = rd.required("ft")?;
     let format = DataFormat::from_name(&text).ok_or_else(|| {
@@ -311,9 +395,15 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
     if revision >= Revision::R1999 {
         if let Some((line, text)) = rd.optional() {
             let cx = Ctx { file, line };
-            time_multiplier = cx.real(text.trim(), "timemult")?;
-            if time_multiplier <= 0.0 {
-                return Err(cx.err("timemult", format!("{time_multiplier} must be positive")));
+            let found = || Deviation::TimeMultiplier {
+                found: text.trim().to_string(),
+            };
+            match cx.real(text.trim(), "timemult") {
+                Ok(m) if m > 0.0 => time_multiplier = m,
+                Ok(m) => {
+                    len.tolerate(cx.err("timemult", format!("{m} must be positive")), found())?
+                }
+                Err(e) => len.tolerate(e, found())?,
             }
         }
     }
@@ -323,47 +413,93 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
             let f = fields(&text);
             let layout = "time_code,local_code";
             let time_code = cx.get(&f, 0, "time_code", layout)?;
-            let local_code = cx.get(&f, 1, "local_code", layout)?;
-            if !valid_time_code(time_code) {
-                return Err(cx.err(
-                    "time_code",
-                    format!(
-                        "{} is not a UTC offset like 0, -4 or +5h30",
-                        quote(time_code)
+            let mut info = TimeInfo::default();
+            if valid_time_code(time_code) {
+                info.time_code = time_code.to_string();
+            } else {
+                len.tolerate(
+                    cx.err(
+                        "time_code",
+                        format!(
+                            "{} is not a UTC offset like 0, -4 or +5h30",
+                            quote(time_code)
+                        ),
                     ),
-                ));
+                    Deviation::TimeCode {
+                        found: time_code.to_string(),
+                        assumed: "0 (UTC)".into(),
+                    },
+                )?;
             }
-            if !(valid_time_code(local_code) || local_code.eq_ignore_ascii_case("x")) {
-                return Err(cx.err(
-                    "local_code",
-                    format!(
-                        "{} is not a UTC offset like 0, -4, +5h30, or x",
-                        quote(local_code)
-                    ),
-                ));
+            match cx.get(&f, 1, "local_code", layout) {
+                Ok(lc) if valid_time_code(lc) || lc.eq_ignore_ascii_case("x") => {
+                    info.local_code = lc.to_string();
+                }
+                other => {
+                    let found = other.as_ref().map_or("", |s| *s).to_string();
+                    let refusal = other.err().unwrap_or_else(|| {
+                        cx.err(
+                            "local_code",
+                            format!(
+                                "{} is not a UTC offset like 0, -4, +5h30, or x",
+                                quote(&found)
+                            ),
+                        )
+                    });
+                    len.tolerate(
+                        refusal,
+                        Deviation::TimeCode {
+                            found,
+                            assumed: "x (not applicable)".into(),
+                        },
+                    )?;
+                    info.local_code = "x".into();
+                }
             }
-            let mut info = TimeInfo {
-                time_code: time_code.to_string(),
-                local_code: local_code.to_string(),
-                ..TimeInfo::default()
-            };
             if let Some((line, text)) = rd.optional() {
                 let cx = Ctx { file, line };
                 let f = fields(&text);
                 let layout = "tmq_code,leapsec";
                 let tmq = cx.get(&f, 0, "tmq_code", layout)?;
-                if tmq.len() != 1 || !tmq.bytes().all(|b| b.is_ascii_hexdigit()) {
-                    return Err(cx.err(
-                        "tmq_code",
-                        format!("{} is not one hexadecimal digit", quote(tmq)),
-                    ));
+                if tmq.len() == 1 && tmq.bytes().all(|b| b.is_ascii_hexdigit()) {
+                    info.tmq_code = tmq.to_ascii_uppercase();
+                } else {
+                    // "0000": the same number written wider; anything else: F (fault).
+                    let assumed = u8::from_str_radix(tmq, 16)
+                        .ok()
+                        .filter(|&v| v <= 15)
+                        .map_or("F".to_string(), |v| format!("{v:X}"));
+                    len.tolerate(
+                        cx.err(
+                            "tmq_code",
+                            format!("{} is not one hexadecimal digit", quote(tmq)),
+                        ),
+                        Deviation::TimeQuality {
+                            found: tmq.to_string(),
+                            assumed: assumed.clone(),
+                        },
+                    )?;
+                    info.tmq_code = assumed;
                 }
-                let leap = cx.uint(cx.get(&f, 1, "leapsec", layout)?, "leapsec")?;
-                if leap > 3 {
-                    return Err(cx.err("leapsec", format!("{leap} is not 0, 1, 2 or 3")));
+                let leap = cx
+                    .get(&f, 1, "leapsec", layout)
+                    .and_then(|s| cx.uint(s, "leapsec"))
+                    .and_then(|v| {
+                        if v > 3 {
+                            Err(cx.err("leapsec", format!("{v} is not 0, 1, 2 or 3")))
+                        } else {
+                            Ok(v)
+                        }
+                    });
+                match leap {
+                    Ok(v) => info.leap_second = v as u8,
+                    Err(e) => len.tolerate(
+                        e,
+                        Deviation::LeapSecond {
+                            found: f.get(1).copied().unwrap_or("").to_string(),
+                        },
+                    )?,
                 }
-                info.tmq_code = tmq.to_ascii_uppercase();
-                info.leap_second = leap as u8;
             }
             time_info = Some(info);
         }
@@ -385,6 +521,16 @@ pub(crate) fn parse_cfg_at(file: &str, bytes: &[u8], first_line: usize) -> Resul
     })
 }
 
+/// The revision an unknown `rev_year` is read as: years before 1999 (1997: the draft that
+/// became 1999) and up to 2012 as 1999, later ones as 2013, and text that is no year as 1999.
+fn assumed_revision(found: &str) -> Revision {
+    match found.trim().parse::<u32>() {
+        Ok(y) if y < 1991 => Revision::R1991,
+        Ok(y) if y >= 2013 => Revision::R2013,
+        _ => Revision::R1999,
+    }
+}
+
 /// `0`, `-4`, `+10h30`: a sign (optional for 0), up to two digits of hours, optionally `h`
 /// and two digits of minutes.
 fn valid_time_code(s: &str) -> bool {
@@ -399,7 +545,7 @@ fn valid_time_code(s: &str) -> bool {
     digits(h, 1, 2) && m.is_none_or(|m| digits(m, 2, 2))
 }
 
-fn parse_analog(cx: &Ctx, text: &str, k: u64) -> Result<AnalogChannel> {
+fn parse_analog(cx: &Ctx, text: &str, k: u64, len: &mut Lenience) -> Result<AnalogChannel> {
     const NAMES: [&str; 13] = [
         "An",
         "ch_id",
@@ -415,45 +561,99 @@ fn parse_analog(cx: &Ctx, text: &str, k: u64) -> Result<AnalogChannel> {
         "secondary",
         "PS",
     ];
-    let f = fields(text);
+    let mut f = fields(text);
     let layout = "An,ch_id,ph,ccbm,uu,a,b,skew,min,max[,primary,secondary,PS]";
     let name = |field: &str| format!("{field} (analog channel {k})");
     if f.len() < 10 || (f.len() > 10 && f.len() < 13) {
         let missing = NAMES.get(f.len()).copied().unwrap_or("An");
-        return Err(cx.err(
+        let refusal = cx.err(
             name(missing),
             format!("missing: the line has {} fields ({layout})", f.len()),
-        ));
+        );
+        if f.len() < 10 {
+            return Err(refusal);
+        }
+        len.tolerate(refusal, Deviation::AnalogFields { found: f.len() })?;
+        if f.len() == 11 {
+            f.truncate(10);
+        } else {
+            f.push("P");
+        }
     }
     let g = |i: usize, field: &str| cx.get(&f, i, &name(field), layout);
     let index = cx.u32(g(0, "An")?, &name("An"))?;
     let a = cx.real(g(5, "a")?, &name("a"))?;
     let b = cx.real_or(g(6, "b")?, &name("b"), 0.0)?;
-    let skew_us = cx.real_or(g(7, "skew")?, &name("skew"), 0.0)?;
-    let min = cx.real(g(8, "min")?, &name("min"))?;
-    let max = cx.real(g(9, "max")?, &name("max"))?;
+    let mut informational = |i: usize, field: &str, assumed: f64| -> Result<f64> {
+        let s = g(i, field)?;
+        match cx.real_or(s, &name(field), 0.0) {
+            Ok(v) => Ok(v),
+            Err(e) => {
+                len.tolerate(
+                    e,
+                    Deviation::InformationalNumber {
+                        found: s.to_string(),
+                        assumed,
+                    },
+                )?;
+                Ok(assumed)
+            }
+        }
+    };
+    let skew_us = informational(7, "skew", 0.0)?;
+    let min = informational(8, "min", 0.0)?;
+    let max = informational(9, "max", 0.0)?;
+    if g(8, "min")?.is_empty() || g(9, "max")?.is_empty() {
+        // Blank min/max were refused before; keep that for strict reading.
+        let which = if g(8, "min")?.is_empty() {
+            "min"
+        } else {
+            "max"
+        };
+        len.tolerate(
+            cx.err(
+                name(which),
+                format!("expected a real number, found {}", quote("")),
+            ),
+            Deviation::InformationalNumber {
+                found: String::new(),
+                assumed: 0.0,
+            },
+        )?;
+    }
     let (primary, secondary, scaling) = if f.len() == 10 {
         (1.0, 1.0, Scaling::Primary)
     } else {
-        let primary = cx.real(g(10, "primary")?, &name("primary"))?;
-        let secondary = cx.real(g(11, "secondary")?, &name("secondary"))?;
+        let primary = cx.real_or(g(10, "primary")?, &name("primary"), 1.0)?;
+        let secondary = cx.real_or(g(11, "secondary")?, &name("secondary"), 1.0)?;
         let ps = g(12, "PS")?;
         let scaling = if ps.eq_ignore_ascii_case("p") {
             Scaling::Primary
         } else if ps.eq_ignore_ascii_case("s") {
             Scaling::Secondary
         } else {
-            return Err(cx.err(name("PS"), format!("expected P or S, found {}", quote(ps))));
+            len.tolerate(
+                cx.err(name("PS"), format!("expected P or S, found {}", quote(ps))),
+                Deviation::ScalingLetter {
+                    found: ps.to_string(),
+                },
+            )?;
+            Scaling::Primary
         };
         if scaling == Scaling::Secondary && (primary <= 0.0 || secondary <= 0.0) {
-            return Err(cx.err(
-                name("primary"),
-                format!(
-                    "values are secondary (PS = S) but the ratio {primary}:{secondary} is not positive"
+            len.tolerate(
+                cx.err(
+                    name("primary"),
+                    format!(
+                        "values are secondary (PS = S) but the ratio {primary}:{secondary} is not positive"
+                    ),
                 ),
-            ));
+                Deviation::Ratio { primary, secondary },
+            )?;
+            (primary, secondary, Scaling::Primary)
+        } else {
+            (primary, secondary, scaling)
         }
-        (primary, secondary, scaling)
     };
     Ok(AnalogChannel {
         index,
@@ -472,31 +672,51 @@ fn parse_analog(cx: &Ctx, text: &str, k: u64) -> Result<AnalogChannel> {
     })
 }
 
-fn parse_status(cx: &Ctx, text: &str, k: u64) -> Result<StatusChannel> {
+fn parse_status(cx: &Ctx, text: &str, k: u64, len: &mut Lenience) -> Result<StatusChannel> {
     let f = fields(text);
     let name = |field: &str| format!("{field} (status channel {k})");
+    let refusal = || {
+        cx.err(
+            name("y"),
+            format!(
+                "expected Dn,ch_id,ph,ccbm,y (or Dn,ch_id,y in 1991), found {} fields",
+                f.len()
+            ),
+        )
+    };
     let (id, phase, ccbm, y) = match f.as_slice() {
         [_, id, y] => (*id, "", "", *y),
         [_, id, ph, ccbm, y, ..] => (*id, *ph, *ccbm, *y),
-        _ => {
-            return Err(cx.err(
-                name("y"),
-                format!(
-                    "expected Dn,ch_id,ph,ccbm,y (or Dn,ch_id,y in 1991), found {} fields",
-                    f.len()
-                ),
-            ))
+        [_, id, ph, y] => {
+            len.tolerate(refusal(), Deviation::StatusFields { found: 4 })?;
+            (*id, *ph, "", *y)
         }
+        [_, id] => {
+            len.tolerate(
+                refusal(),
+                Deviation::NormalState {
+                    found: String::new(),
+                },
+            )?;
+            (*id, "", "", "0")
+        }
+        _ => return Err(refusal()),
     };
     let index = cx.u32(f.first().copied().unwrap_or(""), &name("Dn"))?;
     let normal = match y {
         "" | "0" => false,
         "1" => true,
         other => {
-            return Err(cx.err(
-                name("y"),
-                format!("expected 0 or 1, found {}", quote(other)),
-            ))
+            len.tolerate(
+                cx.err(
+                    name("y"),
+                    format!("expected 0 or 1, found {}", quote(other)),
+                ),
+                Deviation::NormalState {
+                    found: other.to_string(),
+                },
+            )?;
+            false
         }
     };
     Ok(StatusChannel {

@@ -14,6 +14,7 @@ use std::fmt::Write as _;
 
 use super::cfg::parse_real;
 use super::error::{quote, ComtradeError, Location, Result};
+use super::warning::{Deviation, Lenience, ParseOptions, Parsed, Warning};
 use super::{Config, Data, DataFormat, ReadOptions, Revision};
 
 /// Largest time stamp the writer uses (`0xFFFFFFFF` marks a missing one).
@@ -82,9 +83,30 @@ pub fn uniform_timestamps(n: usize, rate_hz: f64, time_base_s: f64) -> (Vec<f64>
     ((0..n).map(|k| (k as f64 * per).round()).collect(), mult)
 }
 
-/// Parse a data file against its configuration. `file` names it in errors.
+/// Parse a data file against its configuration, strictly (see [`read_dat`]). `file` names
+/// it in errors.
 pub fn parse_dat(cfg: &Config, file: &str, bytes: &[u8], opts: &ReadOptions) -> Result<Data> {
-    parse_dat_at(cfg, file, bytes, opts, 1, 0)
+    parse_dat_at(cfg, file, bytes, opts, 1, 0, &mut Lenience::new(true))
+}
+
+/// Read a data file against its configuration, leniently unless `parse.strict`: another
+/// record count than `endsamp`, DOS end-of-file padding, an incomplete last binary record,
+/// unusable time stamps when sampling rates time the samples, ASCII values that are not
+/// numbers (missing) or status values that are not 0/1 (0), and extra fields are read with
+/// a [`Warning`] each.
+pub fn read_dat(
+    cfg: &Config,
+    file: &str,
+    bytes: &[u8],
+    opts: &ReadOptions,
+    parse: &ParseOptions,
+) -> Result<Parsed<Data>> {
+    let mut len = Lenience::new(parse.strict);
+    let value = parse_dat_at(cfg, file, bytes, opts, 1, 0, &mut len)?;
+    Ok(Parsed {
+        value,
+        warnings: len.warnings,
+    })
 }
 
 /// As [`parse_dat`] for data starting at line `first_line` / byte `byte0` of `file`.
@@ -95,6 +117,7 @@ pub(crate) fn parse_dat_at(
     opts: &ReadOptions,
     first_line: usize,
     byte0: u64,
+    len: &mut Lenience,
 ) -> Result<Data> {
     let mut selected = vec![opts.analog.is_none(); cfg.analog.len()];
     if let Some(list) = &opts.analog {
@@ -105,8 +128,8 @@ pub(crate) fn parse_dat_at(
         }
     }
     match cfg.format {
-        DataFormat::Ascii => parse_ascii(cfg, file, bytes, &selected, opts.status, first_line),
-        _ => parse_binary(cfg, file, bytes, &selected, opts.status, byte0),
+        DataFormat::Ascii => parse_ascii(cfg, file, bytes, &selected, opts.status, first_line, len),
+        _ => parse_binary(cfg, file, bytes, &selected, opts.status, byte0, len),
     }
 }
 
@@ -129,11 +152,34 @@ fn parse_binary(
     selected: &[bool],
     want_status: bool,
     byte0: u64,
+    len: &mut Lenience,
 ) -> Result<Data> {
     let rec = cfg.record_bytes();
+    let total = usize::try_from(cfg.total_samples()).unwrap_or(usize::MAX);
+    let mut bytes = bytes;
+    // DOS end-of-file bytes (0x1A) after the records: a remainder of them, or whole
+    // "records" of them beyond the declared count.
+    let subs = bytes.iter().rev().take_while(|&&b| b == 0x1A).count();
+    let rem = bytes.len() % rec;
+    let cut = if rem > 0 && subs >= rem {
+        rem + (subs - rem) / rec * rec
+    } else if rem == 0 && subs >= rec && bytes.len() / rec > total {
+        (subs / rec).min(bytes.len() / rec - total) * rec
+    } else {
+        0
+    };
+    if cut > 0 && !len.strict {
+        len.warnings.push(Warning::new(
+            file,
+            Location::File,
+            "record",
+            Deviation::DosEof { bytes: cut },
+        ));
+        bytes = &bytes[..bytes.len() - cut];
+    }
     let whole = bytes.len() / rec;
     if !bytes.len().is_multiple_of(rec) {
-        return Err(ComtradeError::new(
+        let refusal = ComtradeError::new(
             file,
             Location::Record {
                 record: whole as u64 + 1,
@@ -146,18 +192,33 @@ fn parse_binary(
                 bytes.len(),
                 cfg.format.name()
             ),
-        ));
+        );
+        let rem = bytes.len() % rec;
+        len.tolerate(
+            refusal,
+            Deviation::PartialRecord {
+                bytes: rem,
+                record_bytes: rec,
+            },
+        )?;
+        bytes = &bytes[..bytes.len() - rem];
     }
     if whole as u64 != cfg.total_samples() {
-        return Err(ComtradeError::new(
-            file,
-            Location::File,
-            "endsamp",
-            format!(
-                "the data holds {whole} records of {rec} bytes, the configuration declares {} samples",
-                cfg.total_samples()
+        len.tolerate(
+            ComtradeError::new(
+                file,
+                Location::File,
+                "endsamp",
+                format!(
+                    "the data holds {whole} records of {rec} bytes, the configuration declares {} samples",
+                    cfg.total_samples()
+                ),
             ),
-        ));
+            Deviation::SampleCount {
+                declared: cfg.total_samples(),
+                found: whole as u64,
+            },
+        )?;
     }
     let n = whole;
     let na = cfg.analog.len();
@@ -206,7 +267,15 @@ fn parse_binary(
                         f64::from(v)
                     }
                 }
-                _ => f64::from(f32::from_le_bytes(slice4(r, at))),
+                _ => {
+                    let v = f32::from_le_bytes(slice4(r, at));
+                    // The most negative single (0xFF7FFFFF) marks a missing value too.
+                    if v == -f32::MAX {
+                        f64::NAN
+                    } else {
+                        f64::from(v)
+                    }
+                }
             };
             col.push(a * x + b);
         }
@@ -267,7 +336,37 @@ fn parse_ascii(
     selected: &[bool],
     want_status: bool,
     first_line: usize,
+    len: &mut Lenience,
 ) -> Result<Data> {
+    let strict = len.strict;
+    let mut bytes = bytes;
+    if !strict {
+        // DOS end-of-file bytes, on a line of their own or after the last value.
+        let tail = bytes
+            .iter()
+            .rev()
+            .take_while(|&&b| b == 0x1A || b.is_ascii_whitespace())
+            .count();
+        let subs = bytes[bytes.len() - tail..]
+            .iter()
+            .filter(|&&b| b == 0x1A)
+            .count();
+        if subs > 0 {
+            len.warnings.push(Warning::new(
+                file,
+                Location::File,
+                "record",
+                Deviation::DosEof { bytes: subs },
+            ));
+            bytes = &bytes[..bytes.len() - tail];
+        }
+    }
+    let critical = cfg.timestamps_critical();
+    // Deviations counted over the whole file, each reported once: (count, first text, line).
+    let mut bad_ts: (u64, String, usize) = (0, String::new(), 0);
+    let mut bad_status: (u64, String, usize) = (0, String::new(), 0);
+    let mut bad_analog: (u64, String, usize, usize) = (0, String::new(), 0, 0);
+    let mut extra: (u64, usize) = (0, 0);
     let na = cfg.analog.len();
     let nd = cfg.status.len();
     let nfields = 2 + na + nd;
@@ -298,7 +397,7 @@ fn parse_ascii(
         records += 1;
         let err =
             |field: String, m: String| ComtradeError::new(file, Location::Line(line_no), field, m);
-        if records > total {
+        if records > total && strict {
             return Err(err(
                 "endsamp".into(),
                 format!(
@@ -331,6 +430,13 @@ fn parse_ascii(
         } else {
             match parse_num(ts_field) {
                 Some(t) if t >= 0.0 => t,
+                _ if !strict && !critical => {
+                    if bad_ts.0 == 0 {
+                        bad_ts = (0, String::from_utf8_lossy(ts_field).into_owned(), line_no);
+                    }
+                    bad_ts.0 += 1;
+                    f64::NAN
+                }
                 _ => {
                     return Err(err(
                         "timestamp".into(),
@@ -351,15 +457,26 @@ fn parse_ascii(
             let x = if f.is_empty() || (missing_99999 && f == b"99999") {
                 f64::NAN
             } else {
-                parse_num(f).ok_or_else(|| {
-                    err(
-                        format!("analog channel {}", c + 1),
-                        format!(
-                            "expected a number, found {}",
-                            quote(&String::from_utf8_lossy(f))
-                        ),
-                    )
-                })?
+                match parse_num(f) {
+                    Some(x) => x,
+                    None if !strict => {
+                        if bad_analog.0 == 0 {
+                            bad_analog =
+                                (0, String::from_utf8_lossy(f).into_owned(), line_no, c + 1);
+                        }
+                        bad_analog.0 += 1;
+                        f64::NAN
+                    }
+                    None => {
+                        return Err(err(
+                            format!("analog channel {}", c + 1),
+                            format!(
+                                "expected a number, found {}",
+                                quote(&String::from_utf8_lossy(f))
+                            ),
+                        ))
+                    }
+                }
             };
             let (a, b) = scale.get(c).copied().unwrap_or((1.0, 0.0));
             if let Some(col) = data.analog.get_mut(c) {
@@ -371,6 +488,13 @@ fn parse_ascii(
             let v = match f {
                 b"0" => false,
                 b"1" => true,
+                other if !strict => {
+                    if bad_status.0 == 0 {
+                        bad_status = (0, String::from_utf8_lossy(other).into_owned(), line_no);
+                    }
+                    bad_status.0 += 1;
+                    false
+                }
                 other => {
                     return Err(err(
                         format!("status channel {}", d + 1),
@@ -388,19 +512,75 @@ fn parse_ascii(
             }
         }
         if it.next().is_some() {
-            return Err(err(
-                "record".into(),
-                format!("more than {nfields} fields (n, timestamp, {na} analog, {nd} status)"),
-            ));
+            if strict {
+                return Err(err(
+                    "record".into(),
+                    format!("more than {nfields} fields (n, timestamp, {na} analog, {nd} status)"),
+                ));
+            }
+            if extra.0 == 0 {
+                extra.1 = line_no;
+            }
+            extra.0 += 1;
         }
     }
-    if records != total {
-        return Err(ComtradeError::new(
+    let at = |line: usize| Location::Line(line);
+    if bad_ts.0 > 0 {
+        len.warnings.push(Warning::new(
             file,
-            Location::File,
-            "endsamp",
-            format!("the data holds {records} records, the configuration declares {total} samples"),
+            at(bad_ts.2),
+            "timestamp",
+            Deviation::UnusedTimestamps {
+                count: bad_ts.0,
+                first: bad_ts.1,
+            },
         ));
+    }
+    if bad_analog.0 > 0 {
+        len.warnings.push(Warning::new(
+            file,
+            at(bad_analog.2),
+            format!("analog channel {}", bad_analog.3),
+            Deviation::AnalogValue {
+                count: bad_analog.0,
+                first: bad_analog.1,
+            },
+        ));
+    }
+    if bad_status.0 > 0 {
+        len.warnings.push(Warning::new(
+            file,
+            at(bad_status.2),
+            "status channel",
+            Deviation::StatusValue {
+                count: bad_status.0,
+                first: bad_status.1,
+            },
+        ));
+    }
+    if extra.0 > 0 {
+        len.warnings.push(Warning::new(
+            file,
+            at(extra.1),
+            "record",
+            Deviation::ExtraFields { count: extra.0 },
+        ));
+    }
+    if records != total {
+        len.tolerate(
+            ComtradeError::new(
+                file,
+                Location::File,
+                "endsamp",
+                format!(
+                    "the data holds {records} records, the configuration declares {total} samples"
+                ),
+            ),
+            Deviation::SampleCount {
+                declared: total,
+                found: records,
+            },
+        )?;
     }
     Ok(data)
 }

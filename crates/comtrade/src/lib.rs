@@ -7,7 +7,8 @@
 //! The parsers never panic and allocate no more than the input's size implies (a header that
 //! claims 10¹⁸ samples over a short data file is an error, not an allocation); every error
 //! names the file, the line (or the record and byte offset of binary data) and the field.
-//! The crate has no dependencies beyond `std`.
+//! The crate depends on `std` only, but for `encoding_rs` (feature `encodings`, default) for
+//! the cp1251 and GBK tables of names.
 //!
 //! * [`parse_cfg`] / [`write_cfg`] — the configuration: channels, scaling `a·x + b`, ratios,
 //!   sampling rates, the start and trigger times, the data format, the time multiplier and
@@ -16,6 +17,13 @@
 //!   reading, inverted and rounded on writing). Status channels are bits, packed 16 to a word
 //!   in the binary formats, the lowest-numbered channel in the least significant bit.
 //! * [`parse_cff`] / [`write_cff`] — one file holding `CFG`, `INF`, `HDR` and `DAT` sections.
+//! * [`read_cfg`], [`read_dat`], [`read_cff`] — the same, lenient unless
+//!   [`ParseOptions::strict`]: the deviations from the standard that other readers accept
+//!   (an unknown `rev_year`, a record count off by one, DOS end-of-file padding, unusable
+//!   time stamps beside sampling rates, 4-field status lines, …) are read with a typed
+//!   [`Warning`] each (file, line, field, [`Deviation`]: what was found and assumed); names
+//!   are decoded as UTF-8, latin-1, cp1251 or GBK ([`TextEncoding`], detected by default).
+//!   The `parse_*` functions are strict.
 //! * [`Scale::fit`] picks `a`, `b`, `min`, `max` for a channel; [`uniform_timestamps`] the
 //!   data-file time stamps and `timemult` for a uniformly sampled record.
 //! * [`Data::sample_times`] — the time of every sample from the sampling rates, or from the
@@ -50,13 +58,17 @@ mod cff;
 mod cfg;
 mod dat;
 mod error;
+mod text;
 mod time;
+mod warning;
 
-pub use cff::{parse_cff, write_cff, Cff};
-pub use cfg::{parse_cfg, write_cfg};
-pub use dat::{parse_dat, uniform_timestamps, write_dat, Scale};
+pub use cff::{parse_cff, read_cff, write_cff, Cff};
+pub use cfg::{parse_cfg, read_cfg, write_cfg};
+pub use dat::{parse_dat, read_dat, uniform_timestamps, write_dat, Scale};
 pub use error::{ComtradeError, Location};
+pub use text::{decode, detect, TextEncoding};
 pub use time::Timestamp;
+pub use warning::{Deviation, ParseOptions, Parsed, Warning};
 
 // The README's example is compiled and run as a doctest too.
 #[doc = include_str!("../README.md")]

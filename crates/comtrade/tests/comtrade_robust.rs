@@ -120,6 +120,40 @@ fn parse_all(cfg: &[u8], dat: &[u8]) {
     if let Err(e) = parse_cff("f.cff", &cff, &ReadOptions::default()) {
         check_error(&e, "f.cff", &cff);
     }
+    read_all_leniently(cfg, dat, &cff);
+}
+
+/// The lenient readers: no panic, errors name a line that exists, and every warning names
+/// the file it is about (a line of it, when it has one, that exists).
+fn read_all_leniently(cfg: &[u8], dat: &[u8], cff: &[u8]) {
+    let lenient = ParseOptions::default();
+    let check_warnings = |ws: &[Warning], text: &[u8]| {
+        let lines = text.split(|&b| b == b'\n').count();
+        for w in ws {
+            assert!(w.file.starts_with("f."), "{w}");
+            if let Location::Line(l) = w.location {
+                assert!(l >= 1 && l <= lines + 1, "{w}: line {l} of {lines}");
+            }
+            let _ = w.to_string();
+        }
+    };
+    match read_cfg("f.cfg", cfg, &lenient) {
+        Ok(c) => {
+            check_warnings(&c.warnings, cfg);
+            match read_dat(&c.value, "f.dat", dat, &ReadOptions::default(), &lenient) {
+                Ok(d) => {
+                    check_warnings(&d.warnings, dat);
+                    let _ = d.value.sample_times(&c.value, "f.dat");
+                }
+                Err(e) => check_error(&e, "f.dat", dat),
+            }
+        }
+        Err(e) => check_error(&e, "f.cfg", cfg),
+    }
+    match read_cff("f.cff", cff, &ReadOptions::default(), &lenient) {
+        Ok(c) => check_warnings(&c.warnings, cff),
+        Err(e) => check_error(&e, "f.cff", cff),
+    }
 }
 
 #[derive(Debug, Clone)]

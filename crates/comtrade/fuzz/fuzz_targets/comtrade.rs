@@ -9,7 +9,10 @@
 //! * otherwise: the rest is a `.cff`.
 #![no_main]
 
-use gfmswing_comtrade::{parse_cff, parse_cfg, parse_dat, write_cfg, write_dat, ReadOptions};
+use gfmswing_comtrade::{
+    parse_cff, parse_cfg, parse_dat, read_cff, read_cfg, read_dat, write_cfg, write_dat,
+    ParseOptions, ReadOptions,
+};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
@@ -20,6 +23,9 @@ fuzz_target!(|data: &[u8]| {
         0 => {
             if let Ok(cfg) = parse_cfg("fuzz.cfg", rest) {
                 let _ = write_cfg(&cfg);
+            }
+            if let Ok(p) = read_cfg("fuzz.cfg", rest, &ParseOptions::default()) {
+                let _ = write_cfg(&p.value);
             }
         }
         1 => {
@@ -44,8 +50,22 @@ fuzz_target!(|data: &[u8]| {
                     }
                 }
             }
+            // The lenient readers, on the same bytes.
+            if let Ok(p) = read_cfg("fuzz.cfg", cfg, &ParseOptions::default()) {
+                let opts = ReadOptions::default();
+                if let Ok(d) = read_dat(&p.value, "fuzz.dat", dat, &opts, &ParseOptions::default())
+                {
+                    let _ = d.value.sample_times(&p.value, "fuzz.dat");
+                }
+            }
         }
         _ => {
+            let _ = read_cff(
+                "fuzz.cff",
+                rest,
+                &ReadOptions::default(),
+                &ParseOptions::default(),
+            );
             if let Ok(c) = parse_cff("fuzz.cff", rest, &ReadOptions::default()) {
                 let _ = c.data.sample_times(&c.cfg, "fuzz.cff");
             }
