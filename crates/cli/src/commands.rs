@@ -5,7 +5,7 @@ use std::path::Path;
 use gfmswing_relay::SchemeKind;
 use gfmswing_report::{html, replay_fig, run_figures, theory as theory_report};
 use gfmswing_sim::SimError;
-use gfmswing_store::comtrade_io::{self, ReplayResult};
+use gfmswing_store::comtrade_io::{self, ReplayOptions, ReplayResult};
 use gfmswing_store::folder::OutputFolder;
 use gfmswing_store::{reproduction, run_files};
 use gfmswing_study::reproduce::{self, Reproduction};
@@ -148,7 +148,27 @@ pub fn replay_and_write(
     out: &Path,
     schemes: &[SchemeKind],
 ) -> Result<ReplayResult, Error> {
-    let r = comtrade_io::replay_inputs(record, relay, channels, schemes)?;
+    replay_and_write_with(
+        record,
+        relay,
+        channels,
+        out,
+        schemes,
+        &ReplayOptions::default(),
+    )
+}
+
+/// [`replay_and_write`] with `--strict`, `--encoding`, `--base-kv` and
+/// `--channels-template` (the template is written even when the mapping is refused).
+pub fn replay_and_write_with(
+    record: &Path,
+    relay: Option<&Path>,
+    channels: Option<&Path>,
+    out: &Path,
+    schemes: &[SchemeKind],
+    opts: &ReplayOptions,
+) -> Result<ReplayResult, Error> {
+    let r = comtrade_io::replay_inputs_with(record, relay, channels, schemes, opts)?;
     let folder = OutputFolder::claim(out)?;
     let mut known = comtrade_io::replay_files();
     known.extend(["rx.svg".to_string(), "rx.png".to_string()]);

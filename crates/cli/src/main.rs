@@ -9,6 +9,7 @@ use gfmswing::progress::{progress_default, Bar};
 use gfmswing::Error;
 use gfmswing_relay::{SchemeKind, ZoneId};
 use gfmswing_report::heatmap as map;
+use gfmswing_store::comtrade_io::{BaseKv, ReplayOptions};
 use gfmswing_store::sweep_dir;
 use gfmswing_study::margin::{self as study_margin, Criterion};
 use gfmswing_study::scenario::{parse_sets, Scenario};
@@ -69,6 +70,39 @@ impl SchemeArg {
             SchemeArg::All => SchemeKind::ALL.to_vec(),
         }
     }
+}
+
+/// `--encoding` of `replay`: the text encoding of the record's names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum EncodingArg {
+    /// UTF-8 if valid, else detected among latin-1, cp1251 and GBK.
+    Auto,
+    #[value(name = "utf-8", alias = "utf8")]
+    Utf8,
+    /// ISO 8859-1 / windows-1252.
+    #[value(name = "latin-1", alias = "latin1")]
+    Latin1,
+    /// windows-1251 (Cyrillic).
+    Cp1251,
+    /// GBK (Chinese).
+    Gbk,
+}
+
+impl EncodingArg {
+    fn encoding(self) -> gfmswing_store::comtrade_io::TextEncoding {
+        use gfmswing_store::comtrade_io::TextEncoding as T;
+        match self {
+            EncodingArg::Auto => T::Auto,
+            EncodingArg::Utf8 => T::Utf8,
+            EncodingArg::Latin1 => T::Latin1,
+            EncodingArg::Cp1251 => T::Cp1251,
+            EncodingArg::Gbk => T::Gbk,
+        }
+    }
+}
+
+fn parse_base_kv(s: &str) -> Result<BaseKv, String> {
+    BaseKv::parse(s)
 }
 
 /// `--criterion` of `margin`.
@@ -188,6 +222,21 @@ enum Command {
         /// Output folder: events.csv, summary.json, rx.svg, rx.png.
         #[arg(long)]
         out: PathBuf,
+        /// Refuse every deviation from the standard that is otherwise read with a warning
+        /// (docs/comtrade.md, "Lenient reading").
+        #[arg(long)]
+        strict: bool,
+        /// Text encoding of the record's names.
+        #[arg(long, value_enum, default_value = "auto")]
+        encoding: EncodingArg,
+        /// Per-unit voltage base, kV line to line (overrides the map's base_kv), or `auto`:
+        /// from the pre-fault RMS voltage, rounded to a standard nominal voltage.
+        #[arg(long, value_name = "auto|KV", value_parser = parse_base_kv)]
+        base_kv: Option<BaseKv>,
+        /// Write a channel map to edit to FILE (the channels found, the candidates where
+        /// the mapping is ambiguous or incomplete, every channel of the record).
+        #[arg(long, value_name = "FILE")]
+        channels_template: Option<PathBuf>,
         /// Power-swing schemes to judge, the first being the relay's own (repeatable or
         /// comma-separated: three_step, concentric, continuous, scv, or all). With several,
         /// each scheme's log goes to events_<scheme>.csv and summary.json lists them all.
@@ -447,14 +496,33 @@ fn run(cli: Cli) -> Result<(), Error> {
             channels,
             out,
             schemes,
+            strict,
+            encoding,
+            base_kv,
+            channels_template,
         } => {
-            let r = commands::replay_and_write(
+            let opts = ReplayOptions {
+                parse: gfmswing_store::comtrade_io::ParseOptions {
+                    strict,
+                    encoding: encoding.encoding(),
+                },
+                base_kv,
+                channels_template,
+            };
+            let r = commands::replay_and_write_with(
                 &record,
                 relay.as_deref(),
                 channels.as_deref(),
                 &out,
                 &scheme_kinds(&schemes),
+                &opts,
             )?;
+            for w in &r.warnings {
+                eprintln!("warning: {w}");
+            }
+            if let Some(t) = &opts.channels_template {
+                println!("channel map to edit: {}", t.display());
+            }
             println!("{}", gfmswing_store::comtrade_io::describe(&r));
             if r.by_scheme.len() > 1 {
                 for (k, o) in &r.by_scheme {

@@ -254,9 +254,11 @@ fn dependencies_run_one_way() {
             assert!(!deps.contains(*b), "crates/{krate} must not depend on {b}");
         }
     }
+    // std only, but for encoding_rs (the cp1251 and GBK tables of names; feature
+    // `encodings`).
+    let deps = dependencies("comtrade");
     assert!(
-        dependencies("comtrade").is_empty(),
-        "the COMTRADE crate is std-only: {:?}",
-        dependencies("comtrade")
+        deps.iter().all(|d| d == "encoding_rs"),
+        "the COMTRADE crate is std-only but for encoding_rs: {deps:?}"
     );
 }

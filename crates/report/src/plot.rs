@@ -85,6 +85,8 @@ pub struct Figure {
     pub markers: Vec<Marker>,
     pub vlines: Vec<VLine>,
     pub size: (u32, u32),
+    /// Lines of text under the caption, in red (a replay's warnings).
+    pub notes: Vec<String>,
 }
 
 impl Figure {
@@ -104,6 +106,7 @@ impl Figure {
             markers: vec![],
             vlines: vec![],
             size: (900, 700),
+            notes: vec![],
         }
     }
 
@@ -360,6 +363,23 @@ where
             .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))?;
+    let red = RGBColor(190, 20, 20);
+    for (k, note) in fig.notes.iter().enumerate() {
+        let text: String = if note.chars().count() > 130 {
+            note.chars().take(129).chain(['…']).collect()
+        } else {
+            note.clone()
+        };
+        root.draw(&Text::new(
+            text,
+            (
+                (MARGIN + Y_LABEL_AREA + 8) as i32,
+                (MARGIN + CAPTION + 6 + 15 * k as u32) as i32,
+            ),
+            ("sans-serif", 12).into_font().color(&red),
+        ))
+        .map_err(|x| e(&x))?;
+    }
     Ok(())
 }
 

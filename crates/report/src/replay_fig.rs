@@ -56,7 +56,44 @@ pub fn replay_rx_figure(record: &Path, r: &ReplayResult) -> Figure {
             .map(|(_, z)| (z.re, z.im))
     };
     crate::figures::mark_relay_events(&mut rx, &r.relay.events, at);
+    rx.notes = replay_notes(r);
     rx
+}
+
+/// At most this many warnings are written into the figure (all are in summary.json).
+pub const MAX_NOTES: usize = 6;
+
+/// The figure's notes: the verdict's reliability, then the warnings.
+pub fn replay_notes(r: &ReplayResult) -> Vec<String> {
+    let mut notes = Vec::new();
+    if r.warnings.is_empty() {
+        return notes;
+    }
+    notes.push(format!(
+        "{}{} warning{} (summary.json lists them):",
+        if r.reliable {
+            ""
+        } else {
+            "VERDICT UNRELIABLE. "
+        },
+        r.warnings.len(),
+        if r.warnings.len() == 1 { "" } else { "s" }
+    ));
+    // The file is the figure's own: leave its path out.
+    let short = |w: String| -> String {
+        let file = r.summary["record"].as_str().unwrap_or("");
+        w.strip_prefix(file)
+            .map_or(w.clone(), |x| x.trim_start_matches(':').trim().to_string())
+    };
+    let mut ws: Vec<_> = r.warnings.iter().collect();
+    ws.sort_by_key(|w| !w.makes_unreliable());
+    for w in ws.iter().take(MAX_NOTES) {
+        notes.push(short(w.to_string()));
+    }
+    if r.warnings.len() > MAX_NOTES {
+        notes.push(format!("… and {} more", r.warnings.len() - MAX_NOTES));
+    }
+    notes
 }
 
 #[cfg(test)]

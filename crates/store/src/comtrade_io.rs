@@ -7,10 +7,10 @@
 
 use std::path::{Path, PathBuf};
 
+pub use gfmswing_comtrade::ParseOptions;
 use gfmswing_comtrade::{
-    parse_cff, parse_cfg, parse_dat, uniform_timestamps, write_cfg, write_dat, AnalogChannel,
-    Config, Data, DataFormat, ReadOptions, Revision, SampleRate, Scale, StatusChannel, TimeInfo,
-    Timestamp,
+    read_cff, read_cfg, read_dat, uniform_timestamps, write_cfg, write_dat, AnalogChannel, Config,
+    Data, DataFormat, ReadOptions, Revision, SampleRate, Scale, StatusChannel, TimeInfo, Timestamp,
 };
 use gfmswing_params::{ConfigError, Default as D, Kind, Param, Resolved, Schema};
 use gfmswing_relay::relay::MAX_UPSAMPLING;
@@ -26,7 +26,11 @@ use gfmswing_study::read_text;
 use gfmswing_study::run::{nominal_frame, scheme_json, RunResult};
 use gfmswing_study::scenario::Scenario;
 
+use crate::channels::{self, Proposal, Quantity, RecordRoles};
+
 use crate::{atomic_write, ensure_dir, StoreError};
+/// The reading options of a replay (`--strict`, `--encoding`), from the format crate.
+pub use gfmswing_comtrade::TextEncoding;
 
 /// The file's field names, each written once: its declarations and its reading use these.
 mod map_keys {
@@ -48,20 +52,24 @@ pub enum ReplayError {
         file: String,
         channels: String,
     },
-    #[error("{file}: no analog channel is recognisably {target} ({quantity} phase {phase}); name it in a channel map (--channels MAP.toml, `{target} = \"CH_ID\"` or `\"#n\"`). Channels: {channels}")]
-    NoCandidate {
+    #[error("{file}: the six signals cannot all be found by name: {roles}. Name them in a channel map (--channels MAP.toml, `va = \"CH_ID\"` or `\"#n\"`){template}. Channels: {channels}")]
+    Mapping {
         file: String,
-        target: &'static str,
-        quantity: &'static str,
-        phase: char,
+        /// Per signal that failed: `va: no analog channel is recognisably va (voltage
+        /// phase A)` or `ia: 2 candidates #4 "LINE1 IA", #7 "LINE2 IA"`.
+        roles: String,
+        /// `; a map to edit was written to FILE` when `--channels-template` was given.
+        template: String,
         channels: String,
     },
-    #[error("{file}: {count} analog channels could be {target}: {candidates}; choose one in a channel map (--channels MAP.toml, `{target} = \"CH_ID\"`)")]
-    Ambiguous {
+    #[error("{map}: {first} and {second} are both mapped to analog channel #{index} {id:?} of {file}; each signal needs its own channel")]
+    DuplicateRole {
+        map: String,
         file: String,
-        count: usize,
-        target: &'static str,
-        candidates: String,
+        first: &'static str,
+        second: &'static str,
+        index: u32,
+        id: String,
     },
     #[error("{file}: channel {position} missing")]
     MissingChannel { file: String, position: usize },
@@ -409,88 +417,127 @@ impl ChannelMap {
     }
 }
 
-/// Volts or amperes per unit of `unit` (`V`, `kV`, `MV`, `mV`; `A`, `kA`, `mA`; `KV`,
-/// `KA`, lower case accepted), `None` if unknown.
+/// Volts or amperes per unit of `unit` (`V`, `kV`, `MV`, `mV`, `volt(s)`; `A`, `kA`, `mA`,
+/// `amp(s)`, `ampere(s)`; case ignored but for milli and mega), `None` if unknown or of the
+/// other quantity (see [`channels::unit_factor`]).
 pub fn unit_factor(unit: &str, voltage: bool) -> Option<f64> {
-    let u = unit.trim();
-    if voltage {
-        match u {
-            "V" | "v" => Some(1.0),
-            "kV" | "KV" | "kv" => Some(1e3),
-            "MV" => Some(1e6),
-            "mV" => Some(1e-3),
-            _ => None,
-        }
+    let want = if voltage {
+        Quantity::Voltage
     } else {
-        match u {
-            "A" | "a" => Some(1.0),
-            "kA" | "KA" | "ka" => Some(1e3),
-            "mA" => Some(1e-3),
-            _ => None,
+        Quantity::Current
+    };
+    channels::unit_factor(unit)
+        .filter(|(q, _)| *q == want)
+        .map(|(_, f)| f)
+}
+
+/// What a replay read with an assumption (besides the record's own [`gfmswing_comtrade::Warning`]s):
+/// printed, written to `summary.json` (`warnings`) and shown in the figure.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReplayWarning {
+    /// A deviation of the record from the standard.
+    Record(gfmswing_comtrade::Warning),
+    /// A unit spelled otherwise than the standard's (`volt`, `ampere`), or blank.
+    Unit {
+        file: String,
+        index: u32,
+        id: String,
+        unit: String,
+        assumed: &'static str,
+    },
+    /// The record's line frequency is not usable for the default relay settings.
+    LineFrequency {
+        file: String,
+        found: f64,
+        assumed: f64,
+    },
+    /// A trigger time stamp far from the record (a placeholder date).
+    Trigger {
+        file: String,
+        trigger: String,
+        trigger_s: f64,
+    },
+    /// The time stamps show a gap between two sampling-rate segments.
+    SegmentGap {
+        file: String,
+        after_sample: u64,
+        gap_s: f64,
+        step_s: f64,
+    },
+    /// Missing samples of a mapped channel.
+    Missing {
+        file: String,
+        target: &'static str,
+        count: usize,
+        longest: usize,
+        per_cycle: usize,
+    },
+    /// Pre-fault per-unit values outside the plausible band.
+    Implausible { file: String, message: String },
+    /// `--base-kv auto`: the base derived from the pre-fault voltage.
+    BaseAuto {
+        file: String,
+        base_kv: f64,
+        measured_kv: f64,
+    },
+}
+
+impl ReplayWarning {
+    /// Whether the relay's verdict cannot be trusted with this warning.
+    pub fn makes_unreliable(&self) -> bool {
+        match self {
+            ReplayWarning::Implausible { .. } => true,
+            ReplayWarning::Missing {
+                longest, per_cycle, ..
+            } => longest >= per_cycle,
+            ReplayWarning::Record(_)
+            | ReplayWarning::Unit { .. }
+            | ReplayWarning::LineFrequency { .. }
+            | ReplayWarning::Trigger { .. }
+            | ReplayWarning::SegmentGap { .. }
+            | ReplayWarning::BaseAuto { .. } => false,
         }
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Quantity {
-    Voltage,
-    Current,
-}
-
-fn phase_letter(s: &str) -> Option<char> {
-    match s.trim().to_ascii_uppercase().as_str() {
-        "A" | "R" | "1" | "L1" | "AN" | "AG" => Some('A'),
-        "B" | "S" | "2" | "L2" | "BN" | "BG" => Some('B'),
-        "C" | "T" | "3" | "L3" | "CN" | "CG" => Some('C'),
-        _ => None,
-    }
-}
-
-/// What a channel measures, from its unit, else from its name (`V…`/`U…` voltage, `I…`
-/// current), and its phase, from `ph`, else from its name (`VA`, `IL1`, `V_B`, `UC`…).
-fn classify(c: &AnalogChannel) -> (Option<Quantity>, Option<char>) {
-    let token: String =
-        c.id.split(|ch: char| !ch.is_ascii_alphanumeric())
-            .filter(|t| !t.is_empty())
-            .take(2)
-            .collect::<Vec<_>>()
-            .join("")
-            .to_ascii_uppercase();
-    let from_unit = if unit_factor(&c.unit, true).is_some() {
-        Some(Quantity::Voltage)
-    } else if unit_factor(&c.unit, false).is_some() {
-        Some(Quantity::Current)
-    } else {
-        None
-    };
-    let first = c.id.trim().chars().next().map(|ch| ch.to_ascii_uppercase());
-    let from_name = match first {
-        Some('V') | Some('U') => Some(Quantity::Voltage),
-        Some('I') => Some(Quantity::Current),
-        _ => None,
-    };
-    let q = from_unit.or(from_name);
-    let phase = phase_letter(&c.phase).or_else(|| {
-        // The name's first token without its quantity letter: VA → A, IL1 → L1.
-        let first_token: String =
-            c.id.split(|ch: char| !ch.is_ascii_alphanumeric())
-                .find(|t| !t.is_empty())
-                .unwrap_or("")
-                .to_ascii_uppercase();
-        let rest = first_token.get(1..).unwrap_or("");
-        let rest = if rest.is_empty() {
-            // "V A", "I_B": the next token.
-            token.get(1..).unwrap_or("")
-        } else {
-            rest
-        };
-        if from_name.is_some() {
-            phase_letter(rest)
-        } else {
-            None
+impl std::fmt::Display for ReplayWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReplayWarning::Record(w) => write!(f, "{w}"),
+            ReplayWarning::Unit { file, index, id, unit, assumed } => {
+                if unit.trim().is_empty() {
+                    write!(f, "{file}: analog channel #{index} {id:?} has no unit; assumed {assumed} (from its name)")
+                } else {
+                    write!(f, "{file}: analog channel #{index} {id:?} has unit {unit:?}; read as {assumed}")
+                }
+            }
+            ReplayWarning::LineFrequency { file, found, assumed } => write!(
+                f,
+                "{file}: field `lf`: line frequency {found} Hz is not within 10–1000 Hz; assumed {assumed} Hz (Table I; --relay sets it)"
+            ),
+            ReplayWarning::Trigger { file, trigger, trigger_s } => write!(
+                f,
+                "{file}: field `trigger time`: {trigger} is {trigger_s:.4e} s from the first sample, a placeholder; trigger_s not reported"
+            ),
+            ReplayWarning::SegmentGap { file, after_sample, gap_s, step_s } => write!(
+                f,
+                "{file}: the time stamps jump {gap_s:.6} s after sample {after_sample} (a rate segment ends there; one step is {step_s:.6} s); the segments are spliced as if contiguous"
+            ),
+            ReplayWarning::Missing { file, target, count, longest, per_cycle } => write!(
+                f,
+                "{file}: {target}: {count} missing sample{} (longest run {longest}); each replaced by the sample one cycle ({per_cycle} samples) away{}",
+                if *count == 1 { "" } else { "s" },
+                if longest >= per_cycle { "; runs of a cycle or more: the verdict is unreliable" } else { "" }
+            ),
+            ReplayWarning::Implausible { file, message } => {
+                write!(f, "{file}: {message}; the verdict is unreliable")
+            }
+            ReplayWarning::BaseAuto { file, base_kv, measured_kv } => write!(
+                f,
+                "{file}: --base-kv auto: pre-fault voltage {measured_kv:.4} kV line to line; base_kv = {base_kv}"
+            ),
         }
-    });
-    (q, phase)
+    }
 }
 
 /// One mapped channel.
@@ -513,97 +560,270 @@ fn channel_list(cfg: &Config) -> String {
 }
 
 /// Find the six channels: an explicit map entry (`ch_id`, case and blanks ignored, or `#n`)
-/// wins; otherwise the single channel whose quantity and phase match (see `classify`).
+/// wins; the others are found by name ([`channels::propose`], rules M1–M9 of
+/// docs/comtrade.md). Units that are not the standard's spellings (`volt`, `ampere`) or
+/// blank are read with a warning (refused when `strict`). Two signals on one channel are
+/// refused.
 pub fn map_channels(
     cfg: &Config,
     map: &ChannelMap,
     file: &str,
-) -> Result<[Mapped; 6], ReplayError> {
-    let mut out: Vec<Mapped> = Vec::with_capacity(6);
+    strict: bool,
+) -> Result<([Mapped; 6], Vec<ReplayWarning>), StoreError> {
+    let mapping = map_positions(cfg, map, file, None)?;
+    Ok(positions_to_mapped(cfg, map, file, strict, &mapping)?)
+}
+
+/// Case- and blank-insensitive comparison of channel names.
+fn same_name(a: &str, b: &str) -> bool {
+    let squash = |s: &str| -> String {
+        s.chars()
+            .filter(|c| !c.is_whitespace())
+            .flat_map(char::to_lowercase)
+            .collect()
+    };
+    squash(a) == squash(b)
+}
+
+/// The record position of each of the six signals (explicit entries, then by name), or the
+/// refusal listing the candidates per signal; `template` (if given) receives a channel map
+/// to edit in both cases.
+fn map_positions(
+    cfg: &Config,
+    map: &ChannelMap,
+    file: &str,
+    template: Option<&Path>,
+) -> Result<[usize; 6], StoreError> {
+    let mut explicit: [Option<usize>; 6] = [None; 6];
     for (k, target) in TARGETS.iter().enumerate() {
-        let voltage = k < 3;
-        let position = match &map.channels[k] {
-            Some(want) => {
-                let w = want.trim();
-                let by_number = w
-                    .strip_prefix('#')
-                    .and_then(|n| n.trim().parse::<u32>().ok());
-                let found = match by_number {
-                    Some(n) => cfg.analog.iter().position(|c| c.index == n),
-                    None => cfg
-                        .analog
-                        .iter()
-                        .position(|c| c.id.trim().eq_ignore_ascii_case(w)),
-                };
-                found.ok_or_else(|| ReplayError::MapNamesNothing {
+        let Some(want) = &map.channels[k] else {
+            continue;
+        };
+        let w = want.trim();
+        let by_number = w
+            .strip_prefix('#')
+            .and_then(|n| n.trim().parse::<u32>().ok());
+        let found = match by_number {
+            Some(n) => cfg.analog.iter().position(|c| c.index == n),
+            None => cfg.analog.iter().position(|c| same_name(&c.id, w)),
+        };
+        explicit[k] = Some(found.ok_or_else(|| ReplayError::MapNamesNothing {
+            map: map.source.clone(),
+            target,
+            want: want.clone(),
+            file: file.to_string(),
+            channels: channel_list(cfg),
+        })?);
+    }
+    let taken: Vec<usize> = explicit.iter().flatten().copied().collect();
+    let roles = channels::propose(cfg, &taken);
+    let mut failed = Vec::new();
+    let mut out = [0usize; 6];
+    for (k, target) in TARGETS.iter().enumerate() {
+        if let Some(p) = explicit[k] {
+            out[k] = p;
+            continue;
+        }
+        let (q, phase) = if k < 3 {
+            ("voltage", k)
+        } else {
+            ("current", k - 3)
+        };
+        match &roles.proposals[k] {
+            Proposal::Found(p) => out[k] = *p,
+            Proposal::Missing => failed.push(format!(
+                "{target}: no analog channel is recognisably {target} ({q} phase {})",
+                ['A', 'B', 'C'][phase]
+            )),
+            Proposal::Ambiguous(c) => failed.push(format!(
+                "{target}: {} candidates {}",
+                c.len(),
+                c.iter()
+                    .filter_map(|&i| cfg.analog.get(i))
+                    .map(|c| format!("#{} {:?}", c.index, c.id))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+    let mut written = String::new();
+    if let Some(t) = template {
+        atomic_write(
+            t,
+            channels_template(cfg, file, map, &explicit, &roles).as_bytes(),
+        )?;
+        written = format!("; a map to edit was written to {}", t.display());
+    }
+    if !failed.is_empty() {
+        let hint = if template.is_none() {
+            "; --channels-template FILE writes one to edit".to_string()
+        } else {
+            written
+        };
+        return Err(ReplayError::Mapping {
+            file: file.to_string(),
+            roles: failed.join("; "),
+            template: hint,
+            channels: channel_list(cfg),
+        }
+        .into());
+    }
+    for a in 0..6 {
+        for b in a + 1..6 {
+            if out[a] == out[b] {
+                let c = &cfg.analog[out[a]];
+                return Err(ReplayError::DuplicateRole {
                     map: map.source.clone(),
-                    target,
-                    want: want.clone(),
                     file: file.to_string(),
-                    channels: channel_list(cfg),
-                })?
+                    first: TARGETS[a],
+                    second: TARGETS[b],
+                    index: c.index,
+                    id: c.id.clone(),
+                }
+                .into());
             }
-            None => {
-                let q = if voltage {
-                    Quantity::Voltage
-                } else {
-                    Quantity::Current
-                };
-                let phase = ['A', 'B', 'C'][k % 3];
-                let hits: Vec<usize> = cfg
-                    .analog
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, c)| classify(c) == (Some(q), Some(phase)))
-                    .map(|(i, _)| i)
-                    .collect();
-                match hits.as_slice() {
-                    [one] => *one,
-                    [] => {
-                        return Err(ReplayError::NoCandidate {
-                            file: file.to_string(),
-                            target,
-                            quantity: if voltage { "voltage" } else { "current" },
-                            phase,
-                            channels: channel_list(cfg),
-                        })
-                    }
-                    many => {
-                        return Err(ReplayError::Ambiguous {
-                            file: file.to_string(),
-                            count: many.len(),
-                            target,
-                            candidates: many
-                                .iter()
-                                .filter_map(|&i| cfg.analog.get(i))
-                                .map(|c| format!("#{} {:?}", c.index, c.id))
-                                .collect::<Vec<_>>()
-                                .join(", "),
-                        })
-                    }
+        }
+    }
+    Ok(out)
+}
+
+/// A channel map to edit: the bases, each signal's channel (found, or the candidates as
+/// comments), and every channel of the record with the role it was given.
+pub fn channels_template(
+    cfg: &Config,
+    file: &str,
+    map: &ChannelMap,
+    explicit: &[Option<usize>; 6],
+    roles: &RecordRoles,
+) -> String {
+    let esc = |s: &str| s.replace('\\', "\\\\").replace('"', "\\\"");
+    let mut t = format!(
+        "# Channel map for {file}: gfmswing replay RECORD --channels THIS_FILE (docs/comtrade.md §3).\n\
+         # Lines marked TODO need a choice: uncomment one of the candidates.\n\
+         base_kv = {}      # line-to-line kV of 1 pu (or --base-kv auto)\n\
+         base_mva = {}\n\n",
+        map.bases.base_kv, map.bases.base_mva
+    );
+    for (k, target) in TARGETS.iter().enumerate() {
+        let name = |i: usize| {
+            cfg.analog
+                .get(i)
+                .map_or(String::new(), |c| format!("#{} {:?}", c.index, c.id))
+        };
+        match (explicit[k], &roles.proposals[k]) {
+            (Some(i), _) | (None, &Proposal::Found(i)) => {
+                let c = &cfg.analog[i];
+                t.push_str(&format!(
+                    "{target} = \"#{}\"   # {}\n",
+                    c.index,
+                    esc(&name(i))
+                ));
+            }
+            (None, Proposal::Ambiguous(c)) => {
+                t.push_str(&format!(
+                    "# TODO {target}: one of {}\n",
+                    c.iter().map(|&i| name(i)).collect::<Vec<_>>().join(", ")
+                ));
+                for &i in c {
+                    t.push_str(&format!("# {target} = \"#{}\"\n", cfg.analog[i].index));
                 }
             }
+            (None, Proposal::Missing) => {
+                t.push_str(&format!("# TODO {target}: no channel recognised; name one of the channels below\n# {target} = \"#n\"\n"));
+            }
+        }
+    }
+    t.push_str("\n# voltage_unit = \"kV\"     # if the record's unit is missing or wrong\n# current_unit = \"A\"\n# invert_currents = false\n\n# The record's analog channels and what their names say:\n");
+    for (i, c) in cfg.analog.iter().enumerate() {
+        let cl = &roles.channels[i];
+        let what = match (cl.quantity, &cl.role, roles.phase[i]) {
+            (Some(q), _, Some(p)) => format!("{} phase {}", q.name(), ['A', 'B', 'C'][p as usize]),
+            (q, r, _) => format!("{} {:?}", q.map_or("unknown", |q| q.name()), r).to_lowercase(),
         };
+        t.push_str(&format!(
+            "#   #{} {:?} ph {:?} ccbm {:?} unit {:?}: {what}\n",
+            c.index, c.id, c.phase, c.ccbm, c.unit
+        ));
+    }
+    t
+}
+
+fn positions_to_mapped(
+    cfg: &Config,
+    map: &ChannelMap,
+    file: &str,
+    strict: bool,
+    positions: &[usize; 6],
+) -> Result<([Mapped; 6], Vec<ReplayWarning>), ReplayError> {
+    let mut out: Vec<Mapped> = Vec::with_capacity(6);
+    let mut warnings = Vec::new();
+    for (k, target) in TARGETS.iter().enumerate() {
+        let voltage = k < 3;
+        let position = positions[k];
         let Some(c) = cfg.analog.get(position) else {
             return Err(ReplayError::MissingChannel {
                 file: file.to_string(),
                 position,
             });
         };
-        let unit = if voltage {
+        let given = if voltage {
             map.voltage_unit.clone()
         } else {
             map.current_unit.clone()
-        }
-        .unwrap_or_else(|| c.unit.clone());
-        let factor = unit_factor(&unit, voltage).ok_or_else(|| ReplayError::Unit {
+        };
+        let unit = given.clone().unwrap_or_else(|| c.unit.clone());
+        let unit_err = || ReplayError::Unit {
             file: file.to_string(),
             index: c.index,
             id: c.id.clone(),
             target,
             unit: unit.clone(),
             voltage,
-        })?;
+        };
+        let (factor, unit) = match unit_factor(&unit, voltage) {
+            Some(f) if channels::standard_unit(&unit) || given.is_some() => (f, unit),
+            Some(f) if !strict => {
+                let assumed = if voltage { "V" } else { "A" };
+                let scaled = match f {
+                    x if x == 1e3 => {
+                        if voltage {
+                            "kV"
+                        } else {
+                            "kA"
+                        }
+                    }
+                    x if x == 1e-3 => {
+                        if voltage {
+                            "mV"
+                        } else {
+                            "mA"
+                        }
+                    }
+                    x if x == 1e6 => "MV",
+                    _ => assumed,
+                };
+                warnings.push(ReplayWarning::Unit {
+                    file: file.to_string(),
+                    index: c.index,
+                    id: c.id.clone(),
+                    unit: unit.clone(),
+                    assumed: scaled,
+                });
+                (f, scaled.to_string())
+            }
+            None if !strict && unit.trim().is_empty() => {
+                let assumed = if voltage { "V" } else { "A" };
+                warnings.push(ReplayWarning::Unit {
+                    file: file.to_string(),
+                    index: c.index,
+                    id: c.id.clone(),
+                    unit: unit.clone(),
+                    assumed,
+                });
+                (1.0, assumed.to_string())
+            }
+            _ => return Err(unit_err()),
+        };
         let base = if voltage {
             map.bases.volts()
         } else {
@@ -631,7 +851,7 @@ pub fn map_channels(
             unit,
         });
     }
-    Ok(std::array::from_fn(|k| out[k].clone()))
+    Ok((std::array::from_fn(|k| out[k].clone()), warnings))
 }
 
 /// A record read from disk.
@@ -643,6 +863,8 @@ pub struct Record {
     pub dat_file: String,
     pub cfg: Config,
     pub data: Data,
+    /// What the lenient reader assumed.
+    pub warnings: Vec<gfmswing_comtrade::Warning>,
 }
 
 /// An input record file: a `.cfg` with the settings-file limit, `.dat`/`.cff` with the data
@@ -680,63 +902,74 @@ fn dat_path(cfg: &Path) -> PathBuf {
     }
 }
 
-/// Read a `.cfg` (and its `.dat`) or a `.cff`, decoding only the analog channels that
-/// `select` picks from the configuration (all if it returns `None`).
+/// Read a `.cfg` (and its `.dat`) or a `.cff` as `parse` says (lenient unless strict),
+/// decoding only the analog channels that `select` picks from the configuration (all if it
+/// returns `None`).
 pub fn read_record(
     path: &Path,
+    parse: &ParseOptions,
     select: impl FnOnce(&Config) -> Result<Option<Vec<usize>>, StoreError>,
 ) -> Result<Record, StoreError> {
     let file = path.display().to_string();
     let bytes = read_bytes(path)?;
-    let is_cff = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("cff"));
-    if is_cff {
+    if is_cff(path) {
         // The configuration is needed before the channels can be chosen; parse it twice
         // (it is small) rather than decode every channel.
-        let probe = parse_cff(
+        let probe = read_cff(
             &file,
             &bytes,
             &ReadOptions {
                 analog: Some(Vec::new()),
                 status: false,
             },
+            parse,
         )?;
-        let analog = select(&probe.cfg)?;
-        let c = parse_cff(
+        let analog = select(&probe.value.cfg)?;
+        let c = read_cff(
             &file,
             &bytes,
             &ReadOptions {
                 analog,
                 status: false,
             },
+            parse,
         )?;
         return Ok(Record {
             dat_file: file.clone(),
             file,
-            cfg: c.cfg,
-            data: c.data,
+            cfg: c.value.cfg,
+            data: c.value.data,
+            warnings: c.warnings,
         });
     }
-    let cfg = parse_cfg(&file, &bytes)?;
-    let analog = select(&cfg)?;
+    let cfg = read_cfg(&file, &bytes, parse)?;
+    let analog = select(&cfg.value)?;
     let dat = dat_path(path);
     let dat_file = dat.display().to_string();
-    let data = parse_dat(
-        &cfg,
+    let data = read_dat(
+        &cfg.value,
         &dat_file,
         &read_bytes(&dat)?,
         &ReadOptions {
             analog,
             status: false,
         },
+        parse,
     )?;
+    let mut warnings = cfg.warnings;
+    warnings.extend(data.warnings);
     Ok(Record {
         file,
         dat_file,
-        cfg,
-        data,
+        cfg: cfg.value,
+        data: data.value,
+        warnings,
     })
+}
+
+fn is_cff(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("cff"))
 }
 
 /// Linear interpolation of samples taken at non-decreasing `times` onto the grid
@@ -859,12 +1092,208 @@ pub struct ReplayResult {
     pub by_scheme: Vec<(SchemeKind, RelayOutcome)>,
     pub settings: RelaySettings,
     pub mapping: [Mapped; 6],
+    /// What was assumed on the way, the record's deviations first.
+    pub warnings: Vec<ReplayWarning>,
+    /// False when a warning says the verdict cannot be trusted (implausible per-unit values,
+    /// a cycle or more of missing samples).
+    pub reliable: bool,
     pub summary: Value,
+}
+
+/// How the per-unit voltage base is chosen (`--base-kv`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BaseKv {
+    /// From the pre-fault RMS voltage, rounded to the nearest standard nominal voltage.
+    Auto,
+    /// This many kV, line to line (overrides the channel map's `base_kv`).
+    Kv(f64),
+}
+
+impl BaseKv {
+    /// `auto` or a positive number of kV.
+    pub fn parse(s: &str) -> Result<BaseKv, String> {
+        if s.trim().eq_ignore_ascii_case("auto") {
+            return Ok(BaseKv::Auto);
+        }
+        match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 && v <= 2000.0 => Ok(BaseKv::Kv(v)),
+            _ => Err(format!(
+                "{s:?} is neither `auto` nor a voltage in kV within (0, 2000]"
+            )),
+        }
+    }
+}
+
+/// What a replay does beyond the files it is given.
+#[derive(Debug, Clone, Default)]
+pub struct ReplayOptions {
+    /// Strict reading (`--strict`) and the names' encoding (`--encoding`).
+    pub parse: ParseOptions,
+    /// `--base-kv`; `None`: the channel map's (400 kV by default).
+    pub base_kv: Option<BaseKv>,
+    /// `--channels-template FILE`: write a channel map to edit there.
+    pub channels_template: Option<PathBuf>,
+}
+
+/// Standard nominal voltages, kV line to line (IEC 60038 and North American practice).
+pub const STANDARD_KV: [f64; 36] = [
+    0.4, 0.69, 3.3, 6.0, 6.6, 10.0, 11.0, 13.2, 13.8, 15.0, 20.0, 22.0, 25.0, 33.0, 34.5, 35.0,
+    66.0, 69.0, 110.0, 115.0, 132.0, 138.0, 150.0, 161.0, 220.0, 230.0, 275.0, 330.0, 345.0, 380.0,
+    400.0, 500.0, 525.0, 735.0, 765.0, 1000.0,
+];
+
+/// The standard voltage nearest to `kv` (by ratio) if within 15 %, else `kv` to three
+/// significant digits.
+pub fn nominal_kv(kv: f64) -> f64 {
+    let best = STANDARD_KV
+        .iter()
+        .copied()
+        .min_by(|a, b| (kv / a).ln().abs().total_cmp(&(kv / b).ln().abs()))
+        .unwrap_or(kv);
+    if (kv / best).ln().abs() <= 0.15f64.ln_1p() {
+        best
+    } else {
+        let mag = 10f64.powf(kv.abs().log10().floor() - 2.0);
+        (kv / mag).round() * mag
+    }
+}
+
+/// The plausible band of the pre-fault per-unit voltage (P1) and the highest plausible
+/// pre-fault current (P2).
+pub const PLAUSIBLE_V_PU: (f64, f64) = (0.5, 1.5);
+pub const PLAUSIBLE_I_PU: f64 = 2.0;
+
+/// Pre-fault RMS of the three voltages and currents (pu), and the window (samples): whole
+/// cycles before the trigger, at least one and at most five.
+fn prefault_rms(
+    rec: &SampledRecord,
+    per_cycle: usize,
+    trigger_s: Option<f64>,
+) -> (f64, f64, usize) {
+    let n = rec.len();
+    let cycles = trigger_s
+        .map(|t| ((t - rec.t0_s) / (rec.dt_s * per_cycle as f64)).floor())
+        .filter(|c| c.is_finite())
+        .map_or(1.0, |c| c.clamp(1.0, 5.0)) as usize;
+    let w = (cycles * per_cycle).min(n).max(1);
+    let rms = |x: &[f64]| -> f64 {
+        let (s, k) = x
+            .iter()
+            .take(w)
+            .filter(|v| v.is_finite())
+            .fold((0.0, 0usize), |(s, k), v| (s + v * v, k + 1));
+        if k == 0 {
+            f64::NAN
+        } else {
+            (s / k as f64).sqrt()
+        }
+    };
+    let mean = |a: &[&Vec<f64>]| a.iter().map(|x| rms(x)).sum::<f64>() / a.len() as f64;
+    (
+        mean(&[&rec.va, &rec.vb, &rec.vc]),
+        mean(&[&rec.ia, &rec.ib, &rec.ic]),
+        w,
+    )
+}
+
+/// Replace each missing (NaN) sample by the sample one cycle earlier (else one later, else
+/// 0), so the relay sees the waveform continued rather than a step (no spurious events);
+/// the count and the longest run of missing samples.
+pub fn fill_missing(x: &mut [f64], per_cycle: usize) -> (usize, usize) {
+    let n = x.len();
+    let (mut count, mut run, mut longest) = (0, 0, 0);
+    for v in x.iter() {
+        if v.is_nan() {
+            count += 1;
+            run += 1;
+            longest = longest.max(run);
+        } else {
+            run = 0;
+        }
+    }
+    if count == 0 {
+        return (0, 0);
+    }
+    let p = per_cycle.max(1);
+    for k in p..n {
+        if x[k].is_nan() && x[k - p].is_finite() {
+            x[k] = x[k - p];
+        }
+    }
+    for k in (0..n.saturating_sub(p)).rev() {
+        if x[k].is_nan() && x[k + p].is_finite() {
+            x[k] = x[k + p];
+        }
+    }
+    for v in x.iter_mut() {
+        if v.is_nan() {
+            *v = 0.0;
+        }
+    }
+    (count, longest)
+}
+
+/// Gaps in the time stamps where one sampling-rate segment ends and the next begins (rates
+/// given, so the time stamps are not the clock; a jump of more than 1.5 steps).
+fn segment_gaps(cfg: &Config, data: &Data, file: &str) -> Vec<ReplayWarning> {
+    if cfg.timestamps_critical() || cfg.sample_rates.len() < 2 {
+        return Vec::new();
+    }
+    let unit = cfg.time_base_s() * cfg.time_multiplier;
+    cfg.sample_rates
+        .windows(2)
+        .filter_map(|w| {
+            let e = usize::try_from(w[0].end_sample).ok()?;
+            let a = *data.timestamps.get(e.checked_sub(1)?)?;
+            let b = *data.timestamps.get(e)?;
+            let gap = (b - a) * unit;
+            let step = 1.0 / w[1].rate_hz;
+            (a.is_finite() && b.is_finite() && gap > 1.5 * step).then(|| {
+                ReplayWarning::SegmentGap {
+                    file: file.to_string(),
+                    after_sample: w[0].end_sample,
+                    gap_s: gap,
+                    step_s: step,
+                }
+            })
+        })
+        .collect()
+}
+
+/// The likely cause of an implausible pre-fault voltage.
+fn voltage_cause(v_pu: f64, base_kv: f64) -> String {
+    if !v_pu.is_finite() || v_pu == 0.0 {
+        return format!("pre-fault voltage {v_pu} pu: the mapped voltage channels hold no voltage");
+    }
+    let kv_pn = v_pu * base_kv / 3f64.sqrt();
+    let kv_ll = v_pu * base_kv;
+    let guess = nominal_kv(kv_ll);
+    let secondary = (0.09..=0.13).contains(&kv_ll);
+    format!(
+        "pre-fault voltage {v_pu:.3} pu: base_kv {base_kv} but the voltage is {} phase to neutral ({} line to line), outside {}–{} pu; {}",
+        fmt_kv(kv_pn),
+        fmt_kv(kv_ll),
+        PLAUSIBLE_V_PU.0,
+        PLAUSIBLE_V_PU.1,
+        if secondary {
+            format!("these look like VT secondary volts (set the VT ratio, or base_kv = {guess}); --base-kv auto derives the base")
+        } else {
+            format!("did you mean base_kv = {guess}? (--base-kv auto derives it)")
+        }
+    )
+}
+
+fn fmt_kv(kv: f64) -> String {
+    if kv < 1.0 {
+        format!("{:.1} V", kv * 1e3)
+    } else {
+        format!("{kv:.3} kV")
+    }
 }
 
 /// Replay the record at `path` through the relay with `settings` (described by
 /// `settings_source` in the summary) and channel map `map`, once per scheme in `schemes`
-/// (empty: only `settings.scheme`; the first is the relay's own).
+/// (empty: only `settings.scheme`; the first is the relay's own), reading leniently.
 pub fn replay_record(
     path: &Path,
     settings: &RelaySettings,
@@ -872,21 +1301,135 @@ pub fn replay_record(
     map: &ChannelMap,
     schemes: &[SchemeKind],
 ) -> Result<ReplayResult, StoreError> {
+    replay_record_with(
+        path,
+        settings,
+        settings_source,
+        map,
+        schemes,
+        &ReplayOptions::default(),
+        Vec::new(),
+    )
+}
+
+/// [`replay_record`] with options, and warnings found before (the line frequency).
+///
+/// After reading (lenient unless strict) and mapping: T1 a placeholder trigger is warned of
+/// and not reported; M missing samples are continued from the cycle before and counted; B
+/// `--base-kv auto` derives the base from the pre-fault voltage; P1/P2 the pre-fault
+/// voltage and current on the bases must be plausible, else the verdict is unreliable.
+pub fn replay_record_with(
+    path: &Path,
+    settings: &RelaySettings,
+    settings_source: &str,
+    map: &ChannelMap,
+    schemes: &[SchemeKind],
+    opts: &ReplayOptions,
+    earlier: Vec<ReplayWarning>,
+) -> Result<ReplayResult, StoreError> {
     let file = path.display().to_string();
+    let mut map = map.clone();
+    let mut base_source = map.source.clone();
+    if let Some(BaseKv::Kv(kv)) = opts.base_kv {
+        map.bases.base_kv = kv;
+        base_source = "--base-kv".into();
+    }
     let mut mapping = None;
-    let rec = read_record(path, |cfg| {
-        let m = map_channels(cfg, map, &file)?;
+    let mut map_warnings = Vec::new();
+    let rec = read_record(path, &opts.parse, |cfg| {
+        let positions = map_positions(cfg, &map, &file, opts.channels_template.as_deref())?;
+        let (m, w) = positions_to_mapped(cfg, &map, &file, opts.parse.strict, &positions)?;
         let wanted = m.iter().map(|m| m.position).collect();
         mapping = Some(m);
+        map_warnings = w;
         Ok(Some(wanted))
     })?;
-    let Some(mapping) = mapping else {
+    let Some(mut mapping) = mapping else {
         unreachable!("read_record calls `select` before it returns a record")
     };
+    let mut warnings: Vec<ReplayWarning> = rec
+        .warnings
+        .iter()
+        .cloned()
+        .map(ReplayWarning::Record)
+        .collect();
+    warnings.extend(earlier);
+    warnings.extend(map_warnings);
+    warnings.extend(segment_gaps(&rec.cfg, &rec.data, &file));
     let cfg = rec.cfg.clone();
     let samples = rec.data.len();
+    // T1: a trigger more than an hour before the first sample or after the last is a
+    // placeholder date (01/01/1970 and the like).
+    let span_s = samples as f64 / cfg.uniform_rate_hz().unwrap_or(1.0);
+    let trigger_s = cfg.trigger_s();
+    let trigger_ok = trigger_s.is_finite() && trigger_s > -3600.0 && trigger_s < span_s + 3600.0;
+    if !trigger_ok {
+        warnings.push(ReplayWarning::Trigger {
+            file: file.clone(),
+            trigger: cfg.trigger.to_cfg(cfg.revision),
+            trigger_s,
+        });
+    }
     let relay_rate = settings.f_nominal_hz * f64::from(settings.samples_per_cycle.max(4));
-    let (pu, resampled) = to_pu_samples(rec, &mapping, relay_rate)?;
+    let (mut pu, resampled) = to_pu_samples(rec, &mapping, relay_rate)?;
+    let per_cycle = ((1.0 / pu.dt_s) / settings.f_nominal_hz).round().max(1.0) as usize;
+    // Missing samples: continued from the cycle before, counted, warned.
+    let mut missing = serde_json::Map::new();
+    for (t, col) in TARGETS.iter().zip(pu.channels_mut()) {
+        let (count, longest) = fill_missing(col, per_cycle);
+        missing.insert(t.to_string(), json!(count));
+        if count > 0 {
+            warnings.push(ReplayWarning::Missing {
+                file: file.clone(),
+                target: t,
+                count,
+                longest,
+                per_cycle,
+            });
+        }
+    }
+    let trig = trigger_ok.then_some(trigger_s);
+    let (mut v_pu, mut i_pu, window) = prefault_rms(&pu, per_cycle, trig);
+    if opts.base_kv == Some(BaseKv::Auto) && v_pu.is_finite() && v_pu > 0.0 {
+        let measured = v_pu * map.bases.base_kv;
+        let kv = nominal_kv(measured);
+        let ratio = map.bases.base_kv / kv;
+        for (k, col) in pu.channels_mut().into_iter().enumerate() {
+            // Voltage in pu scales with 1/base_kv, current with base_kv.
+            let f = if k < 3 { ratio } else { 1.0 / ratio };
+            col.iter_mut().for_each(|x| *x *= f);
+            mapping[k].to_pu *= f;
+        }
+        v_pu *= ratio;
+        i_pu /= ratio;
+        map.bases.base_kv = kv;
+        base_source = "--base-kv auto".into();
+        warnings.push(ReplayWarning::BaseAuto {
+            file: file.clone(),
+            base_kv: kv,
+            measured_kv: measured,
+        });
+    }
+    // P1, P2: plausible pre-fault values on the chosen bases.
+    if !(PLAUSIBLE_V_PU.0..=PLAUSIBLE_V_PU.1).contains(&v_pu) {
+        warnings.push(ReplayWarning::Implausible {
+            file: file.clone(),
+            message: voltage_cause(v_pu, map.bases.base_kv),
+        });
+    }
+    if i_pu > PLAUSIBLE_I_PU {
+        warnings.push(ReplayWarning::Implausible {
+            file: file.clone(),
+            message: format!(
+                "pre-fault current {i_pu:.3} pu ({:.1} A) on {} MVA at {} kV ({:.1} A per pu), above {PLAUSIBLE_I_PU} pu before the trigger: check base_mva, the CT ratio or the current unit",
+                i_pu * map.bases.amperes(),
+                map.bases.base_mva,
+                map.bases.base_kv,
+                map.bases.amperes()
+            ),
+        });
+    }
+    let reliable = !warnings.iter().any(ReplayWarning::makes_unreliable);
     let kinds = if schemes.is_empty() {
         vec![settings.scheme]
     } else {
@@ -935,6 +1478,7 @@ pub fn replay_record(
     relay_json["settings"] = json!(settings_source);
     relay_json["f_nominal_hz"] = json!(settings.f_nominal_hz);
     relay_json["samples_per_cycle"] = json!(settings.samples_per_cycle);
+    let finite = |x: f64| if x.is_finite() { json!(x) } else { Value::Null };
     let summary = json!({
         "record": file,
         "station_name": cfg.station_name,
@@ -947,12 +1491,23 @@ pub fn replay_record(
         "duration_s": duration,
         "start": cfg.start.to_cfg(cfg.revision),
         "trigger": cfg.trigger.to_cfg(cfg.revision),
-        "trigger_s": cfg.trigger_s(),
+        "trigger_s": if trigger_ok { finite(trigger_s) } else { Value::Null },
         "resampled_to_uniform": resampled,
         "channels": channels,
         "channel_map": map.source,
         "base_kv": map.bases.base_kv,
         "base_mva": map.bases.base_mva,
+        "base_kv_source": base_source,
+        "prefault": {
+            "v_pu": finite(v_pu),
+            "i_pu": finite(i_pu),
+            "window_s": window as f64 * pu.dt_s,
+            "plausible_v_pu": [PLAUSIBLE_V_PU.0, PLAUSIBLE_V_PU.1],
+            "plausible_i_pu_max": PLAUSIBLE_I_PU,
+        },
+        "missing_samples": missing,
+        "reliable": reliable,
+        "warnings": warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
         "relay": relay_json,
         "schemes": by_scheme
             .iter()
@@ -966,6 +1521,8 @@ pub fn replay_record(
         by_scheme,
         settings: settings.clone(),
         mapping,
+        warnings,
+        reliable,
         summary,
     })
 }
@@ -979,7 +1536,7 @@ pub fn describe(r: &ReplayResult) -> String {
         .collect();
     format!(
         "{}: {} {} record, {} samples ({:.3} s), channels {}\n\
-         relay: PSB {}, OST {} ({} pole slip{}), zone trips [{}], first trip {}",
+         relay: PSB {}, OST {} ({} pole slip{}), zone trips [{}], first trip {}{}",
         s["record"].as_str().unwrap_or(""),
         r.cfg.revision.year(),
         r.cfg.format.name(),
@@ -999,6 +1556,11 @@ pub fn describe(r: &ReplayResult) -> String {
         r.relay
             .first_trip_s
             .map_or("none".to_string(), |t| format!("{t:.4} s")),
+        if r.reliable {
+            String::new()
+        } else {
+            "\nverdict UNRELIABLE: see the warnings above (summary.json `warnings`)".to_string()
+        },
     )
 }
 
@@ -1033,43 +1595,65 @@ pub fn replay_settings(
 }
 
 /// `gfmswing replay` before anything is written: read the channel map, the relay settings
-/// (or Table I at the record's line frequency) and the record, and replay it.
+/// (or Table I at the record's line frequency) and the record, and replay it (leniently).
 pub fn replay_inputs(
     record: &Path,
     relay: Option<&Path>,
     channels: Option<&Path>,
     schemes: &[SchemeKind],
 ) -> Result<ReplayResult, StoreError> {
+    replay_inputs_with(record, relay, channels, schemes, &ReplayOptions::default())
+}
+
+/// [`replay_inputs`] with the options of `--strict`, `--encoding`, `--base-kv` and
+/// `--channels-template`.
+pub fn replay_inputs_with(
+    record: &Path,
+    relay: Option<&Path>,
+    channels: Option<&Path>,
+    schemes: &[SchemeKind],
+    opts: &ReplayOptions,
+) -> Result<ReplayResult, StoreError> {
     let map = match channels {
         Some(p) => ChannelMap::from_toml(&p.display().to_string(), &read_text(p)?)?,
         None => ChannelMap::default(),
     };
+    let mut earlier = Vec::new();
     // The line frequency comes from the configuration (cheap to read twice).
     let lf = if relay.is_none() {
         let bytes = read_bytes(record)?;
         let file = record.display().to_string();
-        if record
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("cff"))
-        {
-            parse_cff(
+        let lf = if is_cff(record) {
+            read_cff(
                 &file,
                 &bytes,
                 &ReadOptions {
                     analog: Some(Vec::new()),
                     status: false,
                 },
+                &opts.parse,
             )?
+            .value
             .cfg
             .line_frequency_hz
         } else {
-            parse_cfg(&file, &bytes)?.line_frequency_hz
+            read_cfg(&file, &bytes, &opts.parse)?
+                .value
+                .line_frequency_hz
+        };
+        if !(10.0..=1000.0).contains(&lf) {
+            earlier.push(ReplayWarning::LineFrequency {
+                file,
+                found: lf,
+                assumed: RelaySettings::default().f_nominal_hz,
+            });
         }
+        lf
     } else {
         0.0
     };
     let (settings, source) = replay_settings(relay, lf)?;
-    replay_record(record, &settings, &source, &map, schemes)
+    replay_record_with(record, &settings, &source, &map, schemes, opts, earlier)
 }
 
 /// A replay's event logs (`events.csv`, `events_<scheme>.csv`) into `out`; the summary
@@ -1106,10 +1690,6 @@ pub fn write_replay_summary(r: &ReplayResult, out: &Path) -> Result<(), StoreErr
 mod tests {
     use super::*;
 
-    fn ch(id: &str, ph: &str, unit: &str) -> AnalogChannel {
-        AnalogChannel::primary_values(1, id, ph, unit)
-    }
-
     #[test]
     fn bases_by_hand() {
         let b = Bases {
@@ -1119,22 +1699,6 @@ mod tests {
         // 400 kV/√3 = 230 940.1 V; 100 MVA/(√3·400 kV) = 144.34 A.
         assert!((b.volts() - 230_940.107_675_850_3).abs() < 1e-6);
         assert!((b.amperes() - 144.337_567_297_406_4).abs() < 1e-9);
-    }
-
-    #[test]
-    fn classification_by_unit_phase_and_name() {
-        let q = |c: AnalogChannel| classify(&c);
-        assert_eq!(q(ch("VA", "", "kV")), (Some(Quantity::Voltage), Some('A')));
-        assert_eq!(q(ch("IL2", "", "A")), (Some(Quantity::Current), Some('B')));
-        assert_eq!(
-            q(ch("Bus volts", "C", "V")),
-            (Some(Quantity::Voltage), Some('C'))
-        );
-        assert_eq!(q(ch("I_C", "", "")), (Some(Quantity::Current), Some('C')));
-        assert_eq!(q(ch("UB", "", "")), (Some(Quantity::Voltage), Some('B')));
-        assert_eq!(q(ch("VAB", "", "kV")), (Some(Quantity::Voltage), None));
-        assert_eq!(q(ch("IN", "N", "A")), (Some(Quantity::Current), None));
-        assert_eq!(q(ch("Frequency", "", "Hz")), (None, None));
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! * [`reproduction`] — the reproduction's per-case folders and `reproduction.json`.
 
 pub mod atomic;
+pub mod channels;
 pub mod comtrade_io;
 pub mod events;
 pub mod folder;
