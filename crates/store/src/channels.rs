@@ -133,19 +133,41 @@ pub fn words(name: &str) -> Vec<String> {
     ] {
         s = s.replace(from, to);
     }
-    let s: String = s
-        .chars()
-        .map(|c| match c {
-            'А' => 'A',
-            'В' => 'B',
-            'С' => 'C',
-            'Е' => 'E',
-            'У' => 'U',
-            c if c.is_ascii_alphanumeric() => c,
-            _ => ' ',
-        })
-        .collect();
-    s.split_whitespace().map(str::to_string).collect()
+    // Cyrillic letters that look like Latin ones count as Latin in a word with Latin letters
+    // (`Uа`) or alone (the phase `А`); other non-ASCII letters (`ВЛ`, overhead line)
+    // separate words.
+    let latin = |c: char| match c {
+        'А' => Some('A'),
+        'В' => Some('B'),
+        'С' => Some('C'),
+        'Е' => Some('E'),
+        'У' => Some('U'),
+        c if c.is_ascii_alphanumeric() => Some(c),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for word in s.split(|c: char| !c.is_alphanumeric()) {
+        if word.is_empty() {
+            continue;
+        }
+        let has_ascii = word.chars().any(|c| c.is_ascii_alphanumeric());
+        let single = word.chars().count() == 1;
+        let mut cur = String::new();
+        for c in word.chars() {
+            match latin(c) {
+                Some(l) if c.is_ascii() || has_ascii || single => cur.push(l),
+                _ => {
+                    if !cur.is_empty() {
+                        out.push(std::mem::take(&mut cur));
+                    }
+                }
+            }
+        }
+        if !cur.is_empty() {
+            out.push(cur);
+        }
+    }
+    out
 }
 
 fn quantity_letter(c: u8) -> Option<Quantity> {
@@ -589,6 +611,9 @@ mod tests {
             ("Ea", "kV", V, A),
             ("N3 IA", "kA", I, A),
             ("Vabc_1", "kV", V, Unknown),
+            ("Ua ВЛ", "kV", V, A),
+            ("3I0 ВЛ", "A", I, Residual),
+            ("Uс", "kV", V, C),
             // Words.
             ("Phase A voltage", "V", V, A),
             ("Tension L2", "V", V, B),

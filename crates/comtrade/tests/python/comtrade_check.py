@@ -3,6 +3,8 @@ package (version 0.2.0, which only reads).
 
     python3 comtrade_check.py read DIR    # load every .cfg/.cff in DIR with `comtrade`,
                                           # print what it read as JSON
+    python3 comtrade_check.py probe DIR   # the same, but a record the package refuses is
+                                          # {"ok": false, "error": ...}, not a failure
     python3 comtrade_check.py write DIR   # write records with this script's own writer
                                           # (struct and text, no gfmswing code involved)
 
@@ -67,6 +69,18 @@ def dump(path):
         "analog": [[num(v) for v in ch] for ch in rec.analog],
         "status": [[int(v) for v in ch] for ch in rec.status],
     }
+
+
+def probe(folder):
+    """Every record in DIR: what the package read, or the error it raised."""
+    out = {}
+    for name in sorted(os.listdir(folder)):
+        if name.lower().endswith((".cfg", ".cff")):
+            try:
+                out[name] = {"ok": True, **dump(os.path.join(folder, name))}
+            except Exception as e:  # noqa: BLE001 - any refusal counts as "not read"
+                out[name] = {"ok": False, "error": "%s: %s" % (type(e).__name__, e)}
+    json.dump(out, sys.stdout)
 
 
 def read(folder):
@@ -303,6 +317,6 @@ def write(folder):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) != 3 or sys.argv[1] not in ("read", "write"):
+    if len(sys.argv) != 3 or sys.argv[1] not in ("read", "write", "probe"):
         sys.exit(__doc__)
-    (read if sys.argv[1] == "read" else write)(sys.argv[2])
+    {"read": read, "write": write, "probe": probe}[sys.argv[1]](sys.argv[2])
