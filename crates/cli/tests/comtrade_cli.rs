@@ -194,6 +194,7 @@ fn malformed_records_exit_2_naming_file_line_and_field() {
     let out = bin()
         .arg("replay")
         .arg(d.path().join("short.cfg"))
+        .arg("--strict")
         .arg("--out")
         .arg(d.path().join("o"))
         .output()
@@ -204,6 +205,21 @@ fn malformed_records_exit_2_naming_file_line_and_field() {
         err.contains("short.dat: record 2 (byte 20): field `record`"),
         "{err}"
     );
+    // Read leniently, the incomplete record and the missing ones are warned of.
+    let out = bin()
+        .arg("replay")
+        .arg(d.path().join("short.cfg"))
+        .arg("--out")
+        .arg(d.path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("short.dat: record 2 (byte 20): field `record`: the data ends 10 bytes into a 20-byte record"), "{err}");
+    assert!(
+        err.contains("the data holds 1 records, the configuration declares 3"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(d.path().join("o"));
 
     // A record whose channels cannot be recognised.
     let cfg = "S,D,2013\r\n1,1A,0D\r\n1,X1,,,Hz,1,0,0,-1,1,1,1,P\r\n50\r\n1\r\n1000,1\r\n\
@@ -239,4 +255,120 @@ fn malformed_records_exit_2_naming_file_line_and_field() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("outputs.comtrade_rate_hz"));
+}
+
+fn corpus(file: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../comtrade/tests/corpus")
+        .join(file)
+}
+
+/// `--strict`, `--encoding`, `--base-kv` and `--channels-template` end to end, on records of
+/// the corpus: warnings on standard error and in summary.json, refusals with exit code 2.
+#[test]
+fn replay_flags_for_field_records() {
+    let d = tempfile::tempdir().unwrap();
+    let summary = |dir: &str| -> serde_json::Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(d.path().join(dir).join("summary.json")).unwrap(),
+        )
+        .unwrap()
+    };
+    // A 6-kV record on the default 400 kV base: exit 0, but warned and unreliable.
+    let out = bin()
+        .arg("replay")
+        .arg(corpus("gen_6kv.cfg"))
+        .arg("--out")
+        .arg(d.path().join("g400"))
+        .output()
+        .unwrap();
+    let text = ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("did you mean base_kv = 6?"), "{err}");
+    assert!(text.contains("verdict UNRELIABLE"), "{text}");
+    let s = summary("g400");
+    assert_eq!(s["reliable"], false);
+    assert!(s["warnings"][0]
+        .as_str()
+        .unwrap()
+        .contains("pre-fault voltage 0.015 pu"));
+    // --base-kv auto: 6 kV, reliable; --base-kv 6 the same.
+    for (arg, dir) in [("auto", "gauto"), ("6", "g6")] {
+        ok(bin()
+            .arg("replay")
+            .arg(corpus("gen_6kv.cfg"))
+            .args(["--base-kv", arg, "--out"])
+            .arg(d.path().join(dir))
+            .output()
+            .unwrap());
+        let s = summary(dir);
+        assert_eq!(
+            (s["base_kv"].as_f64(), &s["reliable"]),
+            (Some(6.0), &serde_json::json!(true)),
+            "{arg}"
+        );
+    }
+    let e = fails_with_2(
+        bin()
+            .arg("replay")
+            .arg(corpus("gen_6kv.cfg"))
+            .args(["--base-kv", "x", "--out"])
+            .arg(d.path().join("gx"))
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("--base-kv"), "{e}");
+    // --strict refuses what is otherwise read with a warning.
+    let e = fails_with_2(
+        bin()
+            .arg("replay")
+            .arg(corpus("ge_d60_rev2001.cfg"))
+            .args(["--strict", "--out"])
+            .arg(d.path().join("s"))
+            .output()
+            .unwrap(),
+    );
+    assert!(e.contains("ge_d60_rev2001.cfg:1: field `rev_year`"), "{e}");
+    assert!(!d.path().join("s").exists());
+    // --encoding: GBK names shown decoded; forced latin-1 they are not found by name.
+    let out = bin()
+        .arg("replay")
+        .arg(corpus("nr_pcs931_gbk.cfg"))
+        .args(["--base-kv", "auto", "--out"])
+        .arg(d.path().join("nr"))
+        .output()
+        .unwrap();
+    assert!(ok(&out).contains("va=线路A相电压"));
+    assert_eq!(summary("nr")["channels"]["ia"]["id"], "线路A相电流");
+    // Forced latin-1 the names are garbled (the `ph` fields A/B/C still tell the phases).
+    ok(bin()
+        .arg("replay")
+        .arg(corpus("nr_pcs931_gbk.cfg"))
+        .args(["--encoding", "latin-1", "--out"])
+        .arg(d.path().join("nr2"))
+        .output()
+        .unwrap());
+    assert_eq!(summary("nr2")["channels"]["ia"]["id"], "ÏßÂ·AÏàµçÁ÷");
+    // --channels-template on an ambiguous record: exit 2, the map written.
+    let t = d.path().join("map.toml");
+    let e = fails_with_2(
+        bin()
+            .arg("replay")
+            .arg(corpus("two_lines_ambiguous.cfg"))
+            .arg("--channels-template")
+            .arg(&t)
+            .arg("--out")
+            .arg(d.path().join("amb"))
+            .output()
+            .unwrap(),
+    );
+    assert!(
+        e.contains("ia: 2 candidates #4 \"LINE1 IA\", #7 \"LINE2 IA\""),
+        "{e}"
+    );
+    let map = std::fs::read_to_string(&t).unwrap();
+    assert!(
+        map.contains("# TODO ib: one of #5 \"LINE1 IB\", #8 \"LINE2 IB\""),
+        "{map}"
+    );
 }

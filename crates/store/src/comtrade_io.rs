@@ -1701,6 +1701,56 @@ mod tests {
         assert!((b.amperes() - 144.337_567_297_406_4).abs() < 1e-9);
     }
 
+    /// B: the nearest standard voltage within 15 %, else three significant digits.
+    #[test]
+    fn b_nominal_voltage_by_hand() {
+        assert_eq!(nominal_kv(6.06), 6.0);
+        assert_eq!(nominal_kv(238.0), 230.0);
+        assert_eq!(nominal_kv(0.4 * 1.08), 0.4);
+        assert_eq!(nominal_kv(1450.0), 1450.0);
+        assert!(
+            (nominal_kv(51.234) - 51.2).abs() < 1e-9,
+            "{}",
+            nominal_kv(51.234)
+        );
+        assert_eq!(BaseKv::parse(" AUTO "), Ok(BaseKv::Auto));
+        assert_eq!(BaseKv::parse("6.6"), Ok(BaseKv::Kv(6.6)));
+        assert!(BaseKv::parse("0").is_err() && BaseKv::parse("x").is_err());
+    }
+
+    /// MS: a missing sample takes the value one cycle earlier (or later at the start).
+    #[test]
+    fn ms_missing_samples_continue_the_waveform() {
+        let n = 4;
+        let wave: Vec<f64> = (0..12).map(|k| (k % n) as f64).collect();
+        let mut x = wave.clone();
+        x[1] = f64::NAN;
+        x[6] = f64::NAN;
+        x[7] = f64::NAN;
+        assert_eq!(fill_missing(&mut x, n), (3, 2));
+        assert_eq!(x, wave);
+        let mut none = wave.clone();
+        assert_eq!(fill_missing(&mut none, n), (0, 0));
+        let mut all = vec![f64::NAN; 3];
+        assert_eq!(fill_missing(&mut all, n), (3, 3));
+        assert_eq!(all, [0.0; 3]);
+    }
+
+    /// P1: the cause names the voltage and a base; VT secondary values are named so.
+    #[test]
+    fn p1_cause_of_an_implausible_voltage() {
+        let m = voltage_cause(6.0 / 400.0, 400.0);
+        assert!(
+            m.contains("3.464 kV phase to neutral (6.000 kV line to line)"),
+            "{m}"
+        );
+        assert!(m.contains("did you mean base_kv = 6?"), "{m}");
+        let m = voltage_cause(0.11 / 400.0, 400.0);
+        assert!(m.contains("VT secondary"), "{m}");
+        let m = voltage_cause(0.0, 400.0);
+        assert!(m.contains("no voltage"), "{m}");
+    }
+
     #[test]
     fn units() {
         assert_eq!(unit_factor("kV", true), Some(1e3));
