@@ -16,7 +16,17 @@ fn corpus() -> PathBuf {
 
 /// (file, revision, format, samples, analog channels, fields or texts each warning list
 /// must hold (empty: none), strict reading refuses it).
-const RECORDS: &[(&str, &str, &str, usize, usize, &[&str], bool)] = &[
+type Expected = (
+    &'static str,
+    &'static str,
+    &'static str,
+    usize,
+    usize,
+    &'static [&'static str],
+    bool,
+);
+
+const RECORDS: &[Expected] = &[
     (
         "abb_rel670_iec.cfg",
         "2013",

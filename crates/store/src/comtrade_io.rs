@@ -784,22 +784,12 @@ fn positions_to_mapped(
             Some(f) if channels::standard_unit(&unit) || given.is_some() => (f, unit),
             Some(f) if !strict => {
                 let assumed = if voltage { "V" } else { "A" };
-                let scaled = match f {
-                    x if x == 1e3 => {
-                        if voltage {
-                            "kV"
-                        } else {
-                            "kA"
-                        }
-                    }
-                    x if x == 1e-3 => {
-                        if voltage {
-                            "mV"
-                        } else {
-                            "mA"
-                        }
-                    }
-                    x if x == 1e6 => "MV",
+                let scaled = match (f, voltage) {
+                    (1e3, true) => "kV",
+                    (1e3, false) => "kA",
+                    (1e-3, true) => "mV",
+                    (1e-3, false) => "mA",
+                    (1e6, _) => "MV",
                     _ => assumed,
                 };
                 warnings.push(ReplayWarning::Unit {
