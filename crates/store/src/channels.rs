@@ -264,8 +264,11 @@ pub fn signal(s: &str) -> Option<(Quantity, NameRole, String)> {
         return Some((q, NameRole::Phase(phase), String::new()));
     }
     // A set number after a letter phase: IA1, VA2 (not after 1/2/3 or L1: "I12" is phase to
-    // phase, "IL12" too).
-    if !numeric && tail.bytes().all(|c| c.is_ascii_digit()) && tail.len() <= 2 {
+    // phase, "IL12" too); or a terminal letter W/X/Y/Z with an optional number (SEL-411L and
+    // -487: IAW, IAW1, VAY, VAZ).
+    let digits = |t: &str| t.len() <= 2 && t.bytes().all(|c| c.is_ascii_digit());
+    let terminal = tail.strip_prefix(['W', 'X', 'Y', 'Z']).is_some_and(digits);
+    if !numeric && (digits(tail) || terminal) {
         return Some((q, NameRole::Phase(phase), tail.to_string()));
     }
     None
@@ -365,11 +368,22 @@ pub fn classify(c: &AnalogChannel) -> Classified {
     }
     let (wq, role) = from_words(&w);
     let (cq, crole) = from_words(&words(&c.ccbm));
-    let role = if role == NameRole::Unknown {
+    let mut role = if role == NameRole::Unknown {
         crole
     } else {
         role
     };
+    // A unit that tells the quantity and one lone phase word (`L2 V` in kV).
+    if role == NameRole::Unknown && unit_q.is_some() {
+        let phases: Vec<PhaseName> = w
+            .iter()
+            .filter(|x| !x.bytes().all(|b| b.is_ascii_digit()))
+            .filter_map(|x| phase_name(x))
+            .collect();
+        if let [p] = phases.as_slice() {
+            role = NameRole::Phase(*p);
+        }
+    }
     Classified {
         quantity: unit_q.or(wq).or(cq),
         role,
@@ -510,8 +524,15 @@ pub fn propose(cfg: &Config, taken: &[usize]) -> RecordRoles {
             [] => None,
             many => {
                 let shared: Vec<&String> = many.iter().filter(|g| other.contains(g)).collect();
-                match shared.as_slice() {
-                    [one] => Some((*one).clone()),
+                if let [one] = shared.as_slice() {
+                    return Some((*one).clone());
+                }
+                // A line set and bus sets: the line's (a distance relay's own VT).
+                let has = |g: &str, w: &str| g.split([' ', '|']).any(|x| x.starts_with(w));
+                let line: Vec<&String> = many.iter().filter(|g| has(g, "LINE")).collect();
+                let bus = many.iter().filter(|g| has(g, "BUS")).count();
+                match line.as_slice() {
+                    [one] if bus + 1 == many.len() => Some((*one).clone()),
                     _ => None,
                 }
             }
@@ -626,6 +647,11 @@ mod tests {
             ("V AN", "V", V, A),
             ("VA-N", "V", V, A),
             ("IA2", "A", I, A),
+            ("IAW1", "A", I, A),
+            ("VCZ", "kV", V, C),
+            ("L2 V", "kV", V, B),
+            ("Ia (A)", "A", I, A),
+            ("U_L1-N", "kV", V, A),
             ("Frequency", "Hz", None, Unknown),
             ("TRIP A", "", None, Unknown),
         ];
@@ -805,6 +831,23 @@ mod tests {
             &[],
         );
         assert_eq!(found(&r)[3..], [Some(0), Some(1), Some(2)]);
+        // A line and a bus set of voltages, one set of currents: the line's.
+        let lb = [
+            ("BUS VA", "", "", "kV"),
+            ("BUS VB", "", "", "kV"),
+            ("BUS VC", "", "", "kV"),
+            ("LINE VA", "", "", "kV"),
+            ("LINE VB", "", "", "kV"),
+            ("LINE VC", "", "", "kV"),
+            ("IA", "", "", "A"),
+            ("IB", "", "", "A"),
+            ("IC", "", "", "A"),
+        ];
+        let r = propose(&cfg(&lb), &[]);
+        assert_eq!(
+            found(&r),
+            [Some(3), Some(4), Some(5), Some(6), Some(7), Some(8)]
+        );
         // Explicitly mapped channels are left out.
         let r = propose(&cfg(&two), &[3, 4, 5]);
         assert_eq!(found(&r)[3..], [Some(6), Some(7), Some(8)]);

@@ -1741,6 +1741,14 @@ mod tests {
         assert!(m.contains("no voltage"), "{m}");
     }
 
+    /// Map entries match names with case and blanks ignored.
+    #[test]
+    fn map_names_ignore_case_and_blanks() {
+        assert!(same_name("LINE1 IA", "line 1 ia"));
+        assert!(same_name(" Ua  ВЛ", "uaвл"));
+        assert!(!same_name("IA", "IB"));
+    }
+
     #[test]
     fn units() {
         assert_eq!(unit_factor("kV", true), Some(1e3));
