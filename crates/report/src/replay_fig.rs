@@ -100,6 +100,34 @@ pub fn replay_notes(r: &ReplayResult) -> Vec<String> {
 mod tests {
     use super::*;
 
+    /// The figure says when the verdict is unreliable, and why, without the record's path.
+    #[test]
+    fn notes_carry_the_warnings() {
+        let rec =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../comtrade/tests/corpus/gen_6kv.cfg");
+        let r = gfmswing_store::comtrade_io::replay_inputs(&rec, None, None, &[]).unwrap();
+        let notes = replay_notes(&r);
+        assert!(
+            notes[0].starts_with("VERDICT UNRELIABLE. 2 warnings"),
+            "{notes:?}"
+        );
+        assert!(
+            notes[1].starts_with("pre-fault voltage 0.015 pu"),
+            "{notes:?}"
+        );
+        assert!(notes[1].contains("did you mean base_kv = 6?"), "{notes:?}");
+        assert_eq!(replay_rx_figure(&rec, &r).notes, notes);
+        let ok =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../comtrade/tests/corpus/hv_bus_rst.cfg");
+        let opts = gfmswing_store::comtrade_io::ReplayOptions {
+            base_kv: Some(gfmswing_store::comtrade_io::BaseKv::Kv(220.0)),
+            ..Default::default()
+        };
+        let r =
+            gfmswing_store::comtrade_io::replay_inputs_with(&ok, None, None, &[], &opts).unwrap();
+        assert!(replay_notes(&r).is_empty());
+    }
+
     #[test]
     fn thinning_keeps_ends_and_bounds_count() {
         let pts: Vec<(f64, f64)> = (0..200_000).map(|k| (k as f64 * 1e-3, 0.0)).collect();
