@@ -56,12 +56,77 @@ pub fn replay_rx_figure(record: &Path, r: &ReplayResult) -> Figure {
             .map(|(_, z)| (z.re, z.im))
     };
     crate::figures::mark_relay_events(&mut rx, &r.relay.events, at);
+    rx.notes = replay_notes(r);
     rx
+}
+
+/// At most this many warnings are written into the figure (all are in summary.json).
+pub const MAX_NOTES: usize = 6;
+
+/// The figure's notes: the verdict's reliability, then the warnings.
+pub fn replay_notes(r: &ReplayResult) -> Vec<String> {
+    let mut notes = Vec::new();
+    if r.warnings.is_empty() {
+        return notes;
+    }
+    notes.push(format!(
+        "{}{} warning{} (summary.json lists them):",
+        if r.reliable {
+            ""
+        } else {
+            "VERDICT UNRELIABLE. "
+        },
+        r.warnings.len(),
+        if r.warnings.len() == 1 { "" } else { "s" }
+    ));
+    // The file is the figure's own: leave its path out.
+    let short = |w: String| -> String {
+        let file = r.summary["record"].as_str().unwrap_or("");
+        w.strip_prefix(file)
+            .map_or(w.clone(), |x| x.trim_start_matches(':').trim().to_string())
+    };
+    let mut ws: Vec<_> = r.warnings.iter().collect();
+    ws.sort_by_key(|w| !w.makes_unreliable());
+    for w in ws.iter().take(MAX_NOTES) {
+        notes.push(short(w.to_string()));
+    }
+    if r.warnings.len() > MAX_NOTES {
+        notes.push(format!("… and {} more", r.warnings.len() - MAX_NOTES));
+    }
+    notes
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The figure says when the verdict is unreliable, and why, without the record's path.
+    #[test]
+    fn notes_carry_the_warnings() {
+        let rec =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../comtrade/tests/corpus/gen_6kv.cfg");
+        let r = gfmswing_store::comtrade_io::replay_inputs(&rec, None, None, &[]).unwrap();
+        let notes = replay_notes(&r);
+        assert!(
+            notes[0].starts_with("VERDICT UNRELIABLE. 2 warnings"),
+            "{notes:?}"
+        );
+        assert!(
+            notes[1].starts_with("pre-fault voltage 0.015 pu"),
+            "{notes:?}"
+        );
+        assert!(notes[1].contains("did you mean base_kv = 6?"), "{notes:?}");
+        assert_eq!(replay_rx_figure(&rec, &r).notes, notes);
+        let ok =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../comtrade/tests/corpus/hv_bus_rst.cfg");
+        let opts = gfmswing_store::comtrade_io::ReplayOptions {
+            base_kv: Some(gfmswing_store::comtrade_io::BaseKv::Kv(220.0)),
+            ..Default::default()
+        };
+        let r =
+            gfmswing_store::comtrade_io::replay_inputs_with(&ok, None, None, &[], &opts).unwrap();
+        assert!(replay_notes(&r).is_empty());
+    }
 
     #[test]
     fn thinning_keeps_ends_and_bounds_count() {
