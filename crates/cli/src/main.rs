@@ -561,7 +561,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &opts,
             )?;
             for w in &r.warnings {
-                esay!("warning: {w}");
+                eprintln!("warning: {w}");
             }
             if let Some(t) = &opts.channels_template {
                 say!("channel map to edit: {}", t.display());
