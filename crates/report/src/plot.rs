@@ -629,7 +629,31 @@ fn notes_of(fig: &Figure) -> Vec<String> {
         ));
     }
     notes.extend(fig.notes.iter().cloned());
-    notes
+    // Wrapped to the figure's width (DejaVu Sans averages about 0.55 em a character).
+    let max = ((fig.size.0 - 2 * MARGIN) as f64 / (NOTE_PX as f64 * 0.56)) as usize;
+    notes.iter().flat_map(|n| wrap(n, max.max(20))).collect()
+}
+
+/// Break `text` at blanks into lines of at most `max` characters (a longer word stays
+/// whole); continuation lines are indented.
+fn wrap(text: &str, max: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut cur = String::new();
+    for w in text.split(' ') {
+        let len = cur.chars().count();
+        if len > 0 && len + 1 + w.chars().count() > max {
+            lines.push(std::mem::take(&mut cur));
+            cur.push_str("    ");
+        }
+        if !cur.is_empty() && !cur.ends_with("    ") {
+            cur.push(' ');
+        }
+        cur.push_str(w);
+    }
+    if !cur.trim().is_empty() {
+        lines.push(cur);
+    }
+    lines
 }
 
 /// The size of the rendered figure: [`Figure::size`] plus the lines of notes under it.
@@ -789,6 +813,15 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(d <= 0.4 + 1e-9, "{p:?} is {d} px from the drawn line");
         }
+    }
+
+    #[test]
+    fn notes_wrap_at_blanks() {
+        let w = wrap("aa bb cc dd", 5);
+        assert_eq!(w, ["aa bb", "    cc", "    dd"]);
+        assert!(wrap(&"word ".repeat(100), 40)
+            .iter()
+            .all(|l| l.chars().count() <= 40));
     }
 
     #[test]
