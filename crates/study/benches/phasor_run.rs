@@ -35,6 +35,21 @@ fn case_a_20s_simulation_and_relay(bencher: Bencher, name: &str) {
     });
 }
 
+/// The adaptive engine (`solver.method = "dopri5"`, rtol 1e-8, atol 1e-10, steps ≤ 16 ms)
+/// on the same runs: the trace keeps the 1-ms rows, read off the dense output.
+#[divan::bench(args = ["none", "variable", "adaptive"])]
+fn case_a_20s_simulation_dopri5(bencher: Bencher, name: &str) {
+    let sc = case(name);
+    let tol = gfmswing_sim::adaptive::Tolerances {
+        rtol: 1e-8,
+        atol: 1e-10,
+        h_max: 16.0 * sc.solver.step_s,
+    };
+    bencher.bench(|| {
+        gfmswing_sim::run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &tol).expect("runs")
+    });
+}
+
 /// EMT: 10 s of Case A (event at 8 s) at the default 100 µs step (100 000 RK4 steps).
 #[divan::bench(args = ["none", "variable", "adaptive"])]
 fn case_a_10s_emt(bencher: Bencher, name: &str) {
