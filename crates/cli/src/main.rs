@@ -318,6 +318,14 @@ enum Command {
     },
 }
 
+fn yes_no(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
 fn zones(z: &[ZoneId]) -> String {
     z.iter().map(|z| z.name()).collect::<Vec<_>>().join(", ")
 }
@@ -357,7 +365,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     .map(|(f, ok, _)| {
                         format!(
                             "{}: {}",
-                            f.name(),
+                            f.label(),
                             match ok {
                                 Some(true) => "reproduced",
                                 Some(false) => "NOT reproduced",
@@ -423,22 +431,23 @@ fn run(cli: Cli) -> Result<(), Error> {
                 a.max_i_pu
             );
             say!(
-                "relay: PSB {}, OST {}, zone trips [{}], verdict {} (ground truth: {})",
-                r.relay.psb,
-                r.relay.ost,
+                "relay ({}): PSB {}, OST {}, zone trips [{}], verdict: {} (ground truth: {})",
+                r.schemes[0].scheme.label(),
+                yes_no(r.relay.psb),
+                yes_no(r.relay.ost),
                 zones(&r.relay.zone_trips),
-                r.verdict.as_str(),
-                r.truth.label()
+                r.verdict,
+                r.truth
             );
             if r.schemes.len() > 1 {
                 for s in &r.schemes {
                     say!(
-                        "  {:<11} PSB {}, OST {}, zone trips [{}], verdict {}",
-                        s.scheme.name(),
-                        s.relay.psb,
-                        s.relay.ost,
+                        "  {:<22} PSB {}, OST {}, zone trips [{}], verdict: {}",
+                        s.scheme.label(),
+                        yes_no(s.relay.psb),
+                        yes_no(s.relay.ost),
                         zones(&s.relay.zone_trips),
-                        s.verdict.as_str()
+                        s.verdict
                     );
                 }
             }

@@ -785,7 +785,7 @@ fn axis_columns_take_the_type_of_their_field() {
     let t = run_sweep(&s, Some(1), NO_PROGRESS).unwrap();
     assert_eq!(
         t.column("relay.ost.enabled"),
-        Some(&Column::Bool(vec![true, false]))
+        Some(&Column::Bool(vec![Some(true), Some(false)]))
     );
     assert_eq!(
         t.column("relay.front_end.samples_per_cycle"),

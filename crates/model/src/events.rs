@@ -34,6 +34,85 @@ pub enum FaultSite {
     Pcc,
 }
 
+/// A number as a person reads it: at most nine decimals, no float noise (`0.3 * 100` is
+/// `30`, not `30.000000000000004`).
+fn num(x: f64) -> String {
+    let r = (x * 1e9).round() / 1e9;
+    if r == 0.0 {
+        "0".to_string()
+    } else {
+        format!("{r}")
+    }
+}
+
+/// With its sign (`+0.4`, `-1.59`).
+fn signed(x: f64) -> String {
+    if x > 0.0 {
+        format!("+{}", num(x))
+    } else {
+        num(x)
+    }
+}
+
+/// `line B–C at 50 %`, `the PCC`.
+impl std::fmt::Display for FaultSite {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            FaultSite::Line { m } => write!(f, "line B–C at {} %", num(m * 100.0)),
+            FaultSite::Pcc => f.write_str("the PCC"),
+        }
+    }
+}
+
+/// As a person reads it: `P0 step +0.4 pu at 8 s`, `fault on line B–C at 50 % at 1 s for
+/// 0.25 s`, `grid phase jump -1.59 rad at 8 s`.
+impl std::fmt::Display for Event {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Event::PhaseJump { t_s, jump_rad } => {
+                write!(f, "grid phase jump {} rad at {} s", signed(jump_rad), num(t_s))
+            }
+            Event::Fault {
+                t_s,
+                duration_s,
+                site,
+                r_f_pu,
+            } => {
+                write!(
+                    f,
+                    "fault on {site} at {} s for {} s",
+                    num(t_s),
+                    num(duration_s)
+                )?;
+                if r_f_pu > 0.0 {
+                    write!(f, " through R_f = {} pu", num(r_f_pu))?;
+                }
+                Ok(())
+            }
+            Event::P0Step { t_s, dp_pu } => {
+                write!(f, "P0 step {} pu at {} s", signed(dp_pu), num(t_s))
+            }
+            Event::P0Pulse {
+                t_s,
+                dp_pu,
+                duration_s,
+            } => write!(
+                f,
+                "P0 pulse {} pu at {} s for {} s",
+                signed(dp_pu),
+                num(t_s),
+                num(duration_s)
+            ),
+            Event::GridVoltageStep { t_s, dv_pu } => write!(
+                f,
+                "grid voltage step {} pu at {} s",
+                signed(dv_pu),
+                num(t_s)
+            ),
+        }
+    }
+}
+
 /// A fault in force.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
@@ -318,6 +397,52 @@ pub fn conditions_at(events: &[Event], t: f64, p0_pu: f64, v_grid_pu: f64) -> Co
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn events_read_as_a_person_writes_them() {
+        let fault = Event::Fault {
+            t_s: 1.0,
+            duration_s: 0.25,
+            site: FaultSite::Line { m: 0.5 },
+            r_f_pu: 0.0,
+        };
+        assert_eq!(
+            fault.to_string(),
+            "fault on line B–C at 50 % at 1 s for 0.25 s"
+        );
+        let far = Event::Fault {
+            t_s: 2.0,
+            duration_s: 0.1,
+            site: FaultSite::Line { m: 0.3 },
+            r_f_pu: 0.05,
+        };
+        assert_eq!(
+            far.to_string(),
+            "fault on line B–C at 30 % at 2 s for 0.1 s through R_f = 0.05 pu"
+        );
+        assert_eq!(FaultSite::Pcc.to_string(), "the PCC");
+        let step = Event::P0Step {
+            t_s: 8.0,
+            dp_pu: 0.4,
+        };
+        assert_eq!(step.to_string(), "P0 step +0.4 pu at 8 s");
+        let jump = Event::PhaseJump {
+            t_s: 8.0,
+            jump_rad: -1.59,
+        };
+        assert_eq!(jump.to_string(), "grid phase jump -1.59 rad at 8 s");
+        let pulse = Event::P0Pulse {
+            t_s: 8.0,
+            dp_pu: -0.2,
+            duration_s: 0.5,
+        };
+        assert_eq!(pulse.to_string(), "P0 pulse -0.2 pu at 8 s for 0.5 s");
+        let v = Event::GridVoltageStep {
+            t_s: 3.0,
+            dv_pu: 0.1,
+        };
+        assert_eq!(v.to_string(), "grid voltage step +0.1 pu at 3 s");
+    }
 
     #[test]
     fn conditions_switch_at_event_times() {

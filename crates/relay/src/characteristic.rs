@@ -29,6 +29,23 @@ impl gfmswing_params::Choice for ReachReading {
     }
 }
 
+impl ReachReading {
+    /// As a person reads it (`reactance lines`).
+    pub fn label(self) -> &'static str {
+        match self {
+            ReachReading::Reactance => "reactance lines",
+            ReachReading::AlongAngle => "distances along the blinder angle",
+        }
+    }
+}
+
+/// [`ReachReading::label`].
+impl std::fmt::Display for ReachReading {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
 /// A closed region of the impedance plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Characteristic {

@@ -285,13 +285,18 @@ pub(crate) fn log(events: &mut Vec<RelayEvent>, t_s: f64, element: Element, even
 pub fn events_csv(events: &[RelayEvent]) -> String {
     let mut s = String::from("t_s,element,event\n");
     for e in events {
+        // Nanoseconds, trailing zeros cut but one decimal kept (`1.0`, not `1`): a data tool
+        // reading the file infers a float column.
         let t = format!("{:.9}", e.t_s);
         let t = if t.contains('.') {
-            t.trim_end_matches('0').trim_end_matches('.')
+            t.trim_end_matches('0')
         } else {
             &t
         };
         s.push_str(t);
+        if t.ends_with('.') {
+            s.push('0');
+        }
         s.push(',');
         s.push_str(e.element.name());
         s.push(',');
@@ -334,7 +339,7 @@ mod tests {
         ];
         assert_eq!(
             events_csv(&ev),
-            "t_s,element,event\n0.12,OUT,entered\n1,Z2,trip\n1.5,PSD,fault_detected\n"
+            "t_s,element,event\n0.12,OUT,entered\n1.0,Z2,trip\n1.5,PSD,fault_detected\n"
         );
         assert_eq!(events_csv(&[]), "t_s,element,event\n");
         let json = serde_json::to_value(ev[1]).unwrap();

@@ -38,6 +38,7 @@ pub mod frontend;
 pub mod relay;
 pub mod scheme;
 pub mod settings;
+pub mod state;
 pub mod verdict;
 mod zones;
 
@@ -55,4 +56,5 @@ pub use settings::{
     BlinderSettings, ConcentricSettings, ContinuousSettings, PhasorFilter, RelaySettings,
     SchemeKind, ScvRegion, ScvSettings, TripOn, ZoneSettings,
 };
+pub use state::{held_at, states_at, RelayState};
 pub use verdict::{verdict, GroundTruth, Verdict};

@@ -127,6 +127,23 @@ impl Choice for TripOn {
     }
 }
 
+impl TripOn {
+    /// As a person reads it (`way out`).
+    pub fn label(self) -> &'static str {
+        match self {
+            TripOn::WayOut => "way out",
+            TripOn::WayIn => "way in",
+        }
+    }
+}
+
+/// [`TripOn::label`].
+impl std::fmt::Display for TripOn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
 /// Which power-swing scheme runs (`psb.scheme`; docs/relay.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -158,6 +175,15 @@ impl SchemeKind {
     }
     pub fn parse(s: &str) -> Option<SchemeKind> {
         SchemeKind::ALL.into_iter().find(|k| k.name() == s)
+    }
+    /// As a person reads it (`three-step blinders`).
+    pub fn label(self) -> &'static str {
+        match self {
+            SchemeKind::ThreeStep => "three-step blinders",
+            SchemeKind::Concentric => "concentric blinders",
+            SchemeKind::Continuous => "continuous supervision",
+            SchemeKind::Scv => "swing-centre voltage",
+        }
     }
 }
 

@@ -266,7 +266,7 @@ fn key_at(c: &Column, r: usize) -> Option<Key> {
     match c {
         Column::F64(v) => v[r].is_finite().then_some(Key::Num(v[r])),
         Column::I64(v) => v[r].map(|x| Key::Num(x as f64)),
-        Column::Bool(v) => Some(Key::Text(v[r].to_string())),
+        Column::Bool(v) => v[r].map(|b| Key::Text(b.to_string())),
         Column::Text(v) => Some(Key::Text(v[r].clone())),
     }
 }
@@ -275,7 +275,7 @@ fn cell_text(c: &Column, r: usize) -> String {
     match c {
         Column::F64(v) => format!("{}", v[r]),
         Column::I64(v) => v[r].map(|x| x.to_string()).unwrap_or_default(),
-        Column::Bool(v) => v[r].to_string(),
+        Column::Bool(v) => v[r].map(|b| b.to_string()).unwrap_or_default(),
         Column::Text(v) => v[r].clone(),
     }
 }
@@ -299,7 +299,7 @@ fn matches(c: &Column, r: usize, want: &str) -> Result<bool, String> {
             let w: bool = want
                 .parse()
                 .map_err(|_| format!("`{want}` is not true or false"))?;
-            v[r] == w
+            v[r] == Some(w)
         }
         Column::Text(v) => v[r] == want,
     })

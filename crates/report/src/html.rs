@@ -264,6 +264,7 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                         }
                     }
                 }
+                footer { "gfmswing " (gfmswing_study::version()) }
             }
         }
     };
@@ -573,7 +574,7 @@ pub fn assumptions(rep: &Reproduction) -> Vec<(String, String, String)> {
         if let Some(gfmswing_model::Event::Fault { site, r_f_pu, .. }) = s.events.first() {
             v.push((
                 "Case B/D fault location and resistance".into(),
-                format!("{site:?}, R_f = {r_f_pu} pu"),
+                format!("{site}, R_f = {r_f_pu} pu"),
                 "not stated: mid-line, bolted (three-phase to ground)".into(),
             ));
         }
@@ -629,7 +630,7 @@ pub fn assumptions(rep: &Reproduction) -> Vec<(String, String, String)> {
         ));
         v.push((
             "Blinder forward/reverse reach".into(),
-            format!("{:?} lines", s.relay.reach_reading),
+            s.relay.reach_reading.label().to_string(),
             "Table I gives reaches without saying how they are drawn".into(),
         ));
         v.push((
@@ -639,7 +640,7 @@ pub fn assumptions(rep: &Reproduction) -> Vec<(String, String, String)> {
         ));
         v.push((
             "OST trip".into(),
-            format!("{:?}", s.relay.ost_trip_on),
+            s.relay.ost_trip_on.label().to_string(),
             "trip on the way out of INN".into(),
         ));
         v.push((
@@ -655,7 +656,7 @@ pub fn assumptions(rep: &Reproduction) -> Vec<(String, String, String)> {
         if let Some(e) = s.events.first() {
             v.push((
                 "Case E step".into(),
-                format!("{e:?}"),
+                e.to_string(),
                 "read as permanent: the paper gives no end".into(),
             ));
         }

@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::ReportError;
 use gfmswing_model::{CurrentLimiter, LimiterKind, Strategy};
+use gfmswing_store::table::CsvFloat as F;
 use gfmswing_store::{atomic_write, ensure_dir, write_json};
 use gfmswing_study::theory::{blinder_crossings, TheoryInputs};
 use gfmswing_theory::{critical, equilibria, p_max, Trajectory};
@@ -175,13 +176,14 @@ fn extra_limiters(inp: &TheoryInputs) -> (String, Figure, serde_json::Map<String
             };
             let _ = writeln!(
                 csv,
-                "{},{d},{},{},{},{},{}",
+                "{},{},{},{},{},{},{}",
                 name.name(),
-                i.norm(),
-                i.arg().to_degrees(),
-                z.re,
-                z.im,
-                p.p
+                F(d),
+                F(i.norm()),
+                F(i.arg().to_degrees()),
+                F(z.re),
+                F(z.im),
+                F(p.p)
             );
         }
         // The d/q-priority rest point can jump between branches (M42): break the line there
@@ -256,16 +258,16 @@ pub fn compute(inp: &TheoryInputs) -> TheoryOutput {
                 traj_csv,
                 "{},{},{},{},{}",
                 s.name(),
-                d,
-                p.i.norm(),
-                p.z_app.re,
-                p.z_app.im
+                F(d),
+                F(p.i.norm()),
+                F(p.z_app.re),
+                F(p.z_app.im)
             );
         }
         for k in 0..=720 {
             let d = k as f64 * 0.5;
             let p = t.point(d.to_radians());
-            let _ = writeln!(p_csv, "{},{},{}", s.name(), d, p.p);
+            let _ = writeln!(p_csv, "{},{},{}", s.name(), F(d), F(p.p));
             pl.push((d, p.p));
         }
         let (pm, dm) = p_max(&t);

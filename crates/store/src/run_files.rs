@@ -7,11 +7,15 @@
 
 use std::path::Path;
 
-use gfmswing_relay::{events_csv, phasors_to_samples};
+use gfmswing_relay::state::join_names;
+use gfmswing_relay::{
+    events_csv, held_at, impedance, phasors_to_samples, states_at, Element, ZoneId,
+};
 use gfmswing_sim::Trace;
 use gfmswing_study::run::{nominal_frame, RunResult};
 use gfmswing_study::scenario::Scenario;
 use gfmswing_study::table::{Column, Table};
+use gfmswing_study::Fidelity;
 
 use crate::events::write_scheme_events;
 use crate::{atomic_write, ensure_dir, write_json, StoreError, TableIo};
@@ -58,7 +62,84 @@ pub fn trace_table(tr: &Trace) -> Table {
     t.push("i_re_pu", f(&|k| tr.i[k].re));
     t.push("i_im_pu", f(&|k| tr.i[k].im));
     t.push("theta_g_rad", Column::F64(tr.theta_g.clone()));
-    t.push("faulted", Column::Bool(tr.faulted.clone()));
+    t.push(
+        "faulted",
+        Column::Bool(tr.faulted.iter().map(|&b| Some(b)).collect()),
+    );
+    t.push("side", Column::Text(switching_sides(&tr.t)));
+    t
+}
+
+/// The `side` column: at a switching instant the trace holds two rows with the same time
+/// stamp, the state just before the switching (`pre`) and just after it (`post`); every
+/// other row is empty. `df[df.side != "pre"]` (keeping empty cells) gives strictly
+/// increasing times, as `np.interp` needs.
+pub fn switching_sides(t: &[f64]) -> Vec<String> {
+    let n = t.len();
+    (0..n)
+        .map(|k| {
+            if k + 1 < n && t[k + 1] == t[k] {
+                "pre".to_string()
+            } else if k > 0 && t[k - 1] == t[k] {
+                "post".to_string()
+            } else {
+                String::new()
+            }
+        })
+        .collect()
+}
+
+/// The trace of a finished run: [`trace_table`] and what the relay (its own scheme, the
+/// first of `--scheme`) saw and did at each row — `relay_r_pu`, `relay_x_pu`: the impedance
+/// it measured (the phasor path: V_B/I at the row; EMT: the DFT front end's latest
+/// estimate, held between processing instants; empty where it has none); `relay_region`
+/// (`OUT`, `MID`, `INN` or `none`), `relay_psb`, `relay_pickup` (zones picked up, `Z2;Z3`)
+/// and `relay_trips` (elements tripped so far, `Z3;OST`): the state after every event
+/// logged at or before the row's time.
+pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
+    let tr = &r.trace;
+    let mut t = trace_table(tr);
+    let z = match sc.fidelity {
+        Fidelity::Emt => held_at(&r.relay.estimated, &tr.t),
+        Fidelity::Phasor => (0..tr.len())
+            .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
+            .collect(),
+    };
+    t.push(
+        "relay_r_pu",
+        Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.re)).collect()),
+    );
+    t.push(
+        "relay_x_pu",
+        Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect()),
+    );
+    let states = states_at(&r.relay.events, &tr.t);
+    t.push(
+        "relay_region",
+        Column::Text(states.iter().map(|s| s.region_name().to_string()).collect()),
+    );
+    t.push(
+        "relay_psb",
+        Column::Bool(states.iter().map(|s| Some(s.psb)).collect()),
+    );
+    t.push(
+        "relay_pickup",
+        Column::Text(
+            states
+                .iter()
+                .map(|s| join_names(&s.picked_up, ZoneId::name))
+                .collect(),
+        ),
+    );
+    t.push(
+        "relay_trips",
+        Column::Text(
+            states
+                .iter()
+                .map(|s| join_names(&s.tripped, Element::name))
+                .collect(),
+        ),
+    );
     t
 }
 
@@ -86,7 +167,7 @@ pub fn write_table(
 pub fn write_run_data(sc: &Scenario, r: &RunResult, out: &Path) -> Result<(), StoreError> {
     ensure_dir(out)?;
     let o = &sc.outputs;
-    write_table(out, "trace", &trace_table(&r.trace), o.csv, o.parquet)?;
+    write_table(out, "trace", &run_trace_table(sc, r), o.csv, o.parquet)?;
     if o.waveforms {
         let w = waveform_table(
             &r.trace,

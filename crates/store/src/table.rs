@@ -13,17 +13,45 @@ use parquet::basic::Compression;
 use parquet::errors::ParquetError;
 use parquet::file::properties::WriterProperties;
 
+/// A float as every CSV of gfmswing writes it, so that data tools infer a float column
+/// without hints: Rust's shortest representation that reads back to the same bits, with
+/// `.0` added to an integral value (`8.0`, not `8`); `inf` and `-inf` for infinities; NaN
+/// (a missing value) as nothing, an empty cell.
+pub struct CsvFloat(pub f64);
+
+impl std::fmt::Display for CsvFloat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x.is_nan() {
+            return Ok(());
+        }
+        if x.is_infinite() {
+            return f.write_str(if x > 0.0 { "inf" } else { "-inf" });
+        }
+        let s = format!("{x}");
+        f.write_str(&s)?;
+        if !s.contains(['.', 'e', 'E']) {
+            f.write_str(".0")?;
+        }
+        Ok(())
+    }
+}
+
 fn cell(c: &Column, k: usize, out: &mut String) {
     match c {
         Column::F64(v) => {
-            let _ = write!(out, "{}", v[k]);
+            let _ = write!(out, "{}", CsvFloat(v[k]));
         }
         Column::I64(v) => {
             if let Some(x) = v[k] {
                 let _ = write!(out, "{x}");
             }
         }
-        Column::Bool(v) => out.push_str(if v[k] { "true" } else { "false" }),
+        Column::Bool(v) => out.push_str(match v[k] {
+            Some(true) => "true",
+            Some(false) => "false",
+            None => "",
+        }),
         Column::Text(v) => {
             let s = &v[k];
             if s.contains([',', '"', '\n']) {
@@ -39,7 +67,9 @@ fn cell(c: &Column, k: usize, out: &mut String) {
 
 /// Reading and writing a [`Table`] as CSV and Parquet.
 pub trait TableIo: Sized {
-    /// CSV text; floats in Rust's shortest round-trip form (deterministic, lossless).
+    /// CSV text; floats in Rust's shortest round-trip form with `.0` on integral values
+    /// ([`CsvFloat`]: deterministic, lossless), missing values (NaN, no integer, no boolean)
+    /// as empty cells.
     fn to_csv(&self) -> String;
     /// Parquet bytes (Snappy-compressed, one row group).
     fn to_parquet(&self) -> Result<Vec<u8>, ParquetError>;
@@ -91,9 +121,11 @@ impl TableIo for Table {
             .columns
             .iter()
             .map(|(n, c)| {
+                // Floats and booleans are nullable: NaN (a missing value, as in the CSV) is
+                // written as null and read back as NaN.
                 let (t, nullable) = match c {
-                    Column::F64(_) => (DataType::Float64, false),
-                    Column::Bool(_) => (DataType::Boolean, false),
+                    Column::F64(_) => (DataType::Float64, true),
+                    Column::Bool(_) => (DataType::Boolean, true),
                     Column::Text(_) => (DataType::Utf8, false),
                     Column::I64(_) => (DataType::Int64, true),
                 };
@@ -105,7 +137,11 @@ impl TableIo for Table {
             .iter()
             .map(|(_, c)| -> ArrayRef {
                 match c {
-                    Column::F64(v) => Arc::new(Float64Array::from(v.clone())),
+                    Column::F64(v) => Arc::new(Float64Array::from(
+                        v.iter()
+                            .map(|x| (!x.is_nan()).then_some(*x))
+                            .collect::<Vec<_>>(),
+                    )),
                     Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
                     Column::Text(v) => Arc::new(StringArray::from(v.clone())),
                     Column::I64(v) => Arc::new(Int64Array::from(v.clone())),
@@ -140,19 +176,27 @@ impl TableIo for Table {
             for (j, f) in batch.schema().fields().iter().enumerate() {
                 let a = batch.column(j);
                 let col = match f.data_type() {
-                    DataType::Float64 => Column::F64(
-                        a.as_any()
+                    DataType::Float64 => {
+                        let x = a
+                            .as_any()
                             .downcast_ref::<Float64Array>()
-                            .ok_or_else(|| bad("f64"))?
-                            .values()
-                            .to_vec(),
-                    ),
+                            .ok_or_else(|| bad("f64"))?;
+                        Column::F64(
+                            (0..x.len())
+                                .map(|k| if x.is_null(k) { f64::NAN } else { x.value(k) })
+                                .collect(),
+                        )
+                    }
                     DataType::Boolean => {
                         let b = a
                             .as_any()
                             .downcast_ref::<BooleanArray>()
                             .ok_or_else(|| bad("bool"))?;
-                        Column::Bool((0..b.len()).map(|k| b.value(k)).collect())
+                        Column::Bool(
+                            (0..b.len())
+                                .map(|k| (!b.is_null(k)).then(|| b.value(k)))
+                                .collect(),
+                        )
                     }
                     DataType::Utf8 => {
                         let s = a
@@ -195,22 +239,75 @@ mod tests {
     use super::*;
 
     #[test]
+    fn floats_always_read_as_floats_and_round_trip_exactly() {
+        let f = |x: f64| CsvFloat(x).to_string();
+        assert_eq!(f(0.0), "0.0");
+        assert_eq!(f(-0.0), "-0.0");
+        assert_eq!(f(8.0), "8.0");
+        assert_eq!(f(-3.0), "-3.0");
+        assert_eq!(f(0.1), "0.1");
+        assert_eq!(f(1e300), format!("{}.0", 1e300));
+        assert_eq!(f(f64::NAN), "");
+        assert_eq!(f(f64::INFINITY), "inf");
+        assert_eq!(f(f64::NEG_INFINITY), "-inf");
+        for x in [
+            0.1,
+            1.0 / 3.0,
+            -2.5e-300,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            123456789.0,
+            std::f64::consts::PI,
+            5e-324,
+        ] {
+            let s = f(x);
+            assert!(s.contains(['.', 'e']), "{s}");
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
+        }
+    }
+
+    #[test]
+    fn missing_values_are_empty_cells_and_parquet_nulls() {
+        let mut t = Table::default();
+        t.push("x", Column::F64(vec![1.0, f64::NAN]));
+        t.push("b", Column::Bool(vec![Some(false), None]));
+        assert_eq!(t.to_csv(), "x,b\n1.0,false\n,\n");
+        let bytes = t.to_parquet().unwrap();
+        use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+        let batch = ParquetRecordBatchReaderBuilder::try_new(bytes::Bytes::from(bytes.clone()))
+            .unwrap()
+            .build()
+            .unwrap()
+            .next()
+            .unwrap()
+            .unwrap();
+        assert_eq!(batch.column(0).null_count(), 1);
+        assert_eq!(batch.column(1).null_count(), 1);
+        let back = Table::from_parquet(bytes).unwrap();
+        match back.column("x") {
+            Some(Column::F64(v)) => assert!(v[0] == 1.0 && v[1].is_nan()),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(back.column("b"), Some(&Column::Bool(vec![Some(false), None])));
+    }
+
+    #[test]
     fn csv_and_parquet_round_trip() {
         let mut t = Table::default();
         t.push("t_s", Column::F64(vec![0.0, 0.1, 1.0 / 3.0]));
-        t.push("flag", Column::Bool(vec![true, false, true]));
+        t.push("flag", Column::Bool(vec![Some(true), Some(false), Some(true)]));
         t.push(
             "name",
             Column::Text(vec!["a".into(), "b,c".into(), "d\"e".into()]),
         );
         assert_eq!(
             t.to_csv(),
-            "t_s,flag,name\n0,true,a\n0.1,false,\"b,c\"\n0.3333333333333333,true,\"d\"\"e\"\n"
+            "t_s,flag,name\n0.0,true,a\n0.1,false,\"b,c\"\n0.3333333333333333,true,\"d\"\"e\"\n"
         );
         t.push("n", Column::I64(vec![Some(-3), None, Some(i64::MAX)]));
         assert!(t
             .to_csv()
-            .starts_with("t_s,flag,name,n\n0,true,a,-3\n0.1,false,\"b,c\",\n"));
+            .starts_with("t_s,flag,name,n\n0.0,true,a,-3\n0.1,false,\"b,c\",\n"));
         let back = Table::from_parquet(t.to_parquet().unwrap()).unwrap();
         assert_eq!(back, t);
         let mut twice = t.clone();

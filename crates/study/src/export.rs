@@ -102,9 +102,9 @@ pub fn params() -> Vec<Param> {
         Param::new(
             DEVICE_ID,
             Kind::Text,
-            D::Text("gfmswing"),
+            D::Unset,
             "-",
-            "rec_dev_id of the record; no commas, at most 64 characters",
+            "rec_dev_id of the record (default: `gfmswing` and the program version, e.g. `gfmswing 0.1.0 (git 1a2b3c4)`); no commas, at most 64 characters",
         ),
     ]);
     v
@@ -141,6 +141,13 @@ pub struct ExportSettings {
     pub ct_ratio: f64,
     pub station_name: String,
     pub device_id: String,
+}
+
+/// The `rec_dev_id` of an exported record unless `comtrade.device_id` is set: the program
+/// and its version (the `.cfg` has no free-text field; `rec_dev_id` travels inside every
+/// `.cfg` and `.cff`, where a `.hdr` beside it is easily lost).
+pub fn default_device_id() -> String {
+    format!("gfmswing {}", crate::version())
 }
 
 /// A text field of the `.cfg`: commas and line breaks are not allowed, 64 characters at most.
@@ -190,8 +197,13 @@ impl ExportSettings {
                 .take(64)
                 .collect(),
         };
-        let device_id = r.text(DEVICE_ID).to_string();
-        check_name(r, DEVICE_ID, &device_id)?;
+        let device_id = match r.opt_text(DEVICE_ID) {
+            Some(s) => {
+                check_name(r, DEVICE_ID, s)?;
+                s.to_string()
+            }
+            None => default_device_id(),
+        };
         let ct = ComtradeTable::from_resolved(r);
         Ok(Some(ExportSettings {
             format: sw.comtrade_format.0,

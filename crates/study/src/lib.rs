@@ -27,6 +27,14 @@ pub use gfmswing_params::{read_limited, read_text_limited, DATA_LIMIT, TEXT_LIMI
 pub use progress::{Progress, NO_PROGRESS};
 pub use vocab::{Fidelity, MarginKind};
 
+/// The program version, with the git commit when built from a checkout:
+/// `"0.1.0 (git 1a2b3c4)"`, or `"0.1.0"` (see `build.rs`). Every `summary.json`,
+/// `sweep.json`, `reproduction.json`, the report's footer and the COMTRADE `rec_dev_id`
+/// carry it.
+pub fn version() -> &'static str {
+    env!("GFMSWING_VERSION")
+}
+
 /// Everything that can go wrong in a study. Every variant but `Sim` and `ThreadPool` is the
 /// user's input (exit code 2).
 #[derive(Debug, thiserror::Error)]
@@ -89,4 +97,23 @@ pub fn read_text(path: &std::path::Path) -> Result<String, ConfigError> {
         file: path.display().to_string(),
         message: e.to_string(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn version_is_the_package_version_with_the_commit_of_a_checkout() {
+        let pkg = env!("CARGO_PKG_VERSION");
+        let commit = std::process::Command::new("git")
+            .args(["rev-parse", "--short=7", "HEAD"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string());
+        match commit {
+            Some(c) => assert_eq!(super::version(), format!("{pkg} (git {c})")),
+            None => assert_eq!(super::version(), pkg),
+        }
+    }
 }

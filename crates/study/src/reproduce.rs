@@ -439,6 +439,7 @@ impl Reproduction {
     /// Machine-readable summary: per run the summary.json, the margins and the claims.
     pub fn to_json(&self) -> Value {
         json!({
+            "gfmswing_version": crate::version(),
             "runs": self.runs.iter().map(|d| json!({
                 "case": d.case, "fidelity": d.fidelity,
                 "summary": d.result.as_ref().map(|r| r.summary.clone()).unwrap_or_else(|e| json!({"error": e})),

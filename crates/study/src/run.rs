@@ -282,6 +282,7 @@ fn summary(
     let theory = theory_of(sc);
     let deviation = theory_deviation(tr, &theory, &sc.events);
     json!({
+        "gfmswing_version": crate::version(),
         "scenario_file": sc.file,
         "name": sc.name,
         "fidelity": sc.fidelity,

@@ -721,7 +721,13 @@ impl Sweep {
                     })
                     .collect(),
                 ),
-                Kind::Bool => Column::Bool(vals.map(|v| matches!(v, Value::Bool(true))).collect()),
+                Kind::Bool => Column::Bool(
+                    vals.map(|v| match v {
+                        Value::Bool(b) => Some(*b),
+                        _ => None,
+                    })
+                    .collect(),
+                ),
                 _ => Column::Text(
                     vals.map(|v| match v {
                         Value::Text(s) => s.clone(),
@@ -738,7 +744,7 @@ impl Sweep {
             Column::F64(ok.iter().map(|o| o.map_or(f64::NAN, g)).collect())
         };
         let b = |g: &dyn Fn(&PointOutcome) -> bool| {
-            Column::Bool(ok.iter().map(|o| o.is_some_and(g)).collect())
+            Column::Bool(ok.iter().map(|o| o.map(g)).collect())
         };
         let s = |g: &dyn Fn(&PointOutcome) -> String| {
             Column::Text(ok.iter().map(|o| o.map(g).unwrap_or_default()).collect())
@@ -839,7 +845,7 @@ impl Sweep {
     pub fn manifest(&self, shard: Shard) -> Json {
         json!({
             "format": FORMAT,
-            "gfmswing_version": env!("CARGO_PKG_VERSION"),
+            "gfmswing_version": crate::version(),
             "name": self.name,
             "description": self.description,
             "sweep_file": self.file,

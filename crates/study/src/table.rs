@@ -1,11 +1,12 @@
 //! Named columns of equal length: the typed form of every tabular result (sweep rows, traces).
 //! The CSV and Parquet codecs live in `gfmswing-store`.
 
-/// One column.
+/// One column. A float column's missing value is NaN (an empty CSV cell, a Parquet null).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Column {
     F64(Vec<f64>),
-    Bool(Vec<bool>),
+    /// Booleans, `None` where there is no value (a failed sweep point).
+    Bool(Vec<Option<bool>>),
     Text(Vec<String>),
     /// Integers, `None` where there is no value (an empty CSV cell, a Parquet null; the
     /// Parquet column is always declared nullable so that every file of a kind has one schema).
