@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, Parser, Subcommand, ValueEnum};
 
 /// Print a line to stdout, ignoring a closed pipe (`gfmswing run … | head -1`): what a
 /// command reports on stdout is a courtesy, its results are the files it writes, and a
@@ -16,7 +16,7 @@ macro_rules! say {
     }};
 }
 use gfmswing::commands;
-use gfmswing::progress::{progress_default, Bar};
+use gfmswing::progress::{Mode, Reporter};
 use gfmswing::Error;
 use gfmswing_relay::{SchemeKind, ZoneId};
 use gfmswing_report::heatmap as map;
@@ -110,8 +110,22 @@ mod plan;
     about = "What a distance relay sees when a grid-forming inverter swings under a virtual-impedance current limiter"
 )]
 struct Cli {
+    /// Print no progress (bars, per-10 % lines, the sweep announcement); results and
+    /// errors are still printed.
+    #[arg(long, short, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
+}
+
+/// `completions` shells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ShellArg {
+    Bash,
+    Zsh,
+    Fish,
+    Elvish,
+    Powershell,
 }
 
 #[derive(Subcommand)]
@@ -127,9 +141,10 @@ enum Command {
         /// Which models to run.
         #[arg(long, value_enum, default_value = "both")]
         fidelity: FidelitiesArg,
-        /// Folder of case files.
-        #[arg(long, default_value = "cases/paper")]
-        cases: PathBuf,
+        /// Folder of case files (default: the paper's cases, built into the program; the
+        /// same files as cases/paper in the repository).
+        #[arg(long, value_name = "DIR")]
+        cases: Option<PathBuf>,
         /// Skip the stability-margin bisections.
         #[arg(long)]
         no_margins: bool,
@@ -145,15 +160,23 @@ enum Command {
     },
     /// Closed-form trajectories, critical angles and P-δ curves (paper §III) with figures.
     Theory {
+        /// Scenario file (TOML, as for `run`): its system, limiter and relay settings (its
+        /// events are not used).
+        #[arg(conflicts_with = "system")]
+        scenario: Option<PathBuf>,
         /// Output folder.
         #[arg(long, default_value = "out/theory")]
         out: PathBuf,
-        /// System settings (TOML; tables system, limiter, controls, source). Default: Table I.
+        /// System settings (TOML; tables system, limiter, controls, source; or a whole
+        /// scenario file). Default: Table I.
         #[arg(long)]
         system: Option<PathBuf>,
-        /// Relay settings (TOML). Default: Table I.
+        /// Relay settings (TOML). Default: Table I (or the scenario's).
         #[arg(long)]
         relay: Option<PathBuf>,
+        /// Override any field first: `--set controls.p0_pu=0.6 --set limiter.i_max_pu=1.2`.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
     },
     /// Simulate one scenario and run the relay at bus B: trace, events, summary, figures.
     Run {
@@ -229,6 +252,13 @@ enum Command {
         /// confirmation on a terminal).
         #[arg(long)]
         yes: bool,
+        /// Override any field of the base scenario at every point (a swept field keeps its
+        /// axis values): `--set solver.t_end_s=10`.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        sets: Vec<String>,
+        /// Simulation fidelity of every point (overrides the base scenario's `fidelity`).
+        #[arg(long, value_enum)]
+        fidelity: Option<FidelityArg>,
         /// Run only the K-th of N deterministic slices (a Slurm array task, a Kubernetes
         /// indexed-job pod); join the N outputs with `gfmswing merge`.
         #[arg(long, value_name = "K/N")]
@@ -316,6 +346,14 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Print a shell completion script: `gfmswing completions bash > /etc/bash_completion.d/gfmswing`.
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: ShellArg,
+    },
+    /// Print the man page (roff): `gfmswing man > gfmswing.1`.
+    Man,
 }
 
 fn yes_no(b: bool) -> &'static str {
@@ -331,6 +369,9 @@ fn zones(z: &[ZoneId]) -> String {
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
+    let quiet = cli.quiet;
+    let reporter = Reporter::new(Mode::for_process(quiet));
+    let progress = reporter.progress();
     match cli.command {
         Command::Reproduce {
             out,
@@ -356,7 +397,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &opts,
                 commands::ReproduceOutputs { case_plots },
                 &out,
-                &Bar::new(progress_default()),
+                progress,
             )?;
             for c in &rep.claims {
                 let v: Vec<String> = c
@@ -385,8 +426,20 @@ fn run(cli: Cli) -> Result<(), Error> {
             );
             Ok(())
         }
-        Command::Theory { out, system, relay } => {
-            let inp = TheoryInputs::load(system.as_deref(), relay.as_deref())?;
+        Command::Theory {
+            scenario,
+            out,
+            system,
+            relay,
+            sets,
+        } => {
+            let sets = parse_sets(&sets)?;
+            let inp = match scenario {
+                Some(p) => {
+                    TheoryInputs::from_scenario(&Scenario::load(&p, &sets)?, relay.as_deref())?
+                }
+                None => TheoryInputs::load_with(system.as_deref(), relay.as_deref(), &sets)?,
+            };
             let o = commands::theory_and_write(&inp, &out)?;
             let c = &o.critical;
             say!(
@@ -515,15 +568,27 @@ fn run(cli: Cli) -> Result<(), Error> {
             schemes,
             plan: None,
             yes,
-        } => cmd_sweep(
-            &sweep,
-            &out.unwrap_or_default(), // clap requires --out without --plan
-            shard.as_deref(),
-            resume,
-            threads,
-            &scheme_kinds(&schemes),
-            yes,
-        ),
+            mut sets,
+            fidelity,
+        } => {
+            if let Some(f) = fidelity {
+                sets.push(format!("fidelity={}", Fidelity::from(f).name()));
+            }
+            cmd_sweep(
+                &SweepArgs {
+                    file: &sweep,
+                    out: &out.unwrap_or_default(), // clap requires --out without --plan
+                    shard: shard.as_deref(),
+                    resume,
+                    threads,
+                    schemes: &scheme_kinds(&schemes),
+                    yes,
+                    sets: &parse_sets(&sets)?,
+                    quiet,
+                },
+                progress,
+            )
+        }
         Command::Merge { dirs, out, force } => {
             let o = sweep_dir::merge(&dirs, &out, force)?;
             say!(
@@ -569,12 +634,39 @@ fn run(cli: Cli) -> Result<(), Error> {
             let sc = Scenario::load(&scenario, &parse_sets(&sets)?)?;
             let (lo, hi) = study_margin::default_bounds(&sc, &param, lo, hi)?;
             let tol = tol.unwrap_or_else(|| study_margin::default_tol(lo, hi));
-            let m = study_margin::margin_with(&sc, &param, lo, hi, tol, criterion.into())?;
+            let m = study_margin::margin_with_progress(
+                &sc,
+                &param,
+                lo,
+                hi,
+                tol,
+                criterion.into(),
+                progress,
+            )?;
             say!("{}", study_margin::describe(&m));
             if let Some(p) = out {
                 gfmswing_store::write_json(&p, &m.to_json())?;
                 say!("wrote {}", p.display());
             }
+            Ok(())
+        }
+        Command::Completions { shell } => {
+            let mut cmd = Cli::command();
+            let mut out = std::io::stdout().lock();
+            use clap_complete::Shell;
+            let shell = match shell {
+                ShellArg::Bash => Shell::Bash,
+                ShellArg::Zsh => Shell::Zsh,
+                ShellArg::Fish => Shell::Fish,
+                ShellArg::Elvish => Shell::Elvish,
+                ShellArg::Powershell => Shell::PowerShell,
+            };
+            clap_complete::generate(shell, &mut cmd, "gfmswing", &mut out);
+            Ok(())
+        }
+        Command::Man => {
+            // A closed pipe (`gfmswing man | head`) is not an error.
+            let _ = clap_mangen::Man::new(Cli::command()).render(&mut std::io::stdout().lock());
             Ok(())
         }
     }
@@ -591,6 +683,7 @@ fn announce_sweep(
     shard: study_sweep::Shard,
     threads: Option<usize>,
     yes: bool,
+    quiet: bool,
 ) -> Result<(), Error> {
     use std::io::IsTerminal;
     let points = shard.count(sw.len());
@@ -604,12 +697,12 @@ fn announce_sweep(
         ),
         None => "nothing to run".to_string(),
     };
-    eprintln!(
-        "sweep {} (shard {}/{}): {points} points; {estimate}",
-        sw.name,
-        shard.k,
-        shard.n
-    );
+    if !quiet {
+        eprintln!(
+            "sweep {} (shard {}/{}): {points} points; {estimate}",
+            sw.name, shard.k, shard.n
+        );
+    }
     if points <= CONFIRM_POINTS || yes {
         return Ok(());
     }
@@ -629,16 +722,32 @@ fn announce_sweep(
     })
 }
 
-fn cmd_sweep(
-    file: &std::path::Path,
-    out: &std::path::Path,
-    shard: Option<&str>,
+/// What `gfmswing sweep` was asked (without `--plan`).
+struct SweepArgs<'a> {
+    file: &'a std::path::Path,
+    out: &'a std::path::Path,
+    shard: Option<&'a str>,
     resume: bool,
     threads: Option<usize>,
-    schemes: &[SchemeKind],
+    schemes: &'a [SchemeKind],
     yes: bool,
-) -> Result<(), Error> {
-    let mut sw = study_sweep::Sweep::load(file)?;
+    sets: &'a [(String, String)],
+    quiet: bool,
+}
+
+fn cmd_sweep(a: &SweepArgs, progress: &dyn gfmswing_study::Progress) -> Result<(), Error> {
+    let SweepArgs {
+        file,
+        out,
+        shard,
+        resume,
+        threads,
+        schemes,
+        yes,
+        sets,
+        quiet,
+    } = *a;
+    let mut sw = study_sweep::Sweep::load_with(file, sets)?;
     sw.schemes = schemes.to_vec();
     let opts = sweep_dir::SweepOptions {
         shard: shard
@@ -650,8 +759,8 @@ fn cmd_sweep(
     };
     // Refuse an impossible thread count before timing anything.
     drop(study_sweep::thread_pool(opts.threads)?);
-    announce_sweep(&sw, opts.shard, opts.threads, yes)?;
-    let o = sweep_dir::run_to_dir(&sw, out, &opts, &Bar::new(progress_default()))?;
+    announce_sweep(&sw, opts.shard, opts.threads, yes, quiet)?;
+    let o = sweep_dir::run_to_dir(&sw, out, &opts, progress)?;
     say!(
         "sweep {} (shard {}/{}): {} points, {} run now, {} from an earlier run, {} failed (see the error column)",
         sw.name,

@@ -1,7 +1,10 @@
-//! Progress on the terminal: a bar with ETA on stderr when it is a terminal (and `CI` is not
-//! set), nothing otherwise.
+//! Progress on stderr: a bar with ETA when stderr is a terminal (and `CI` is not set), a
+//! plain line per ~10 % otherwise (a log, a pipe, CI), nothing with `--quiet`.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::Instant;
 
 use gfmswing_study::Progress;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
@@ -17,6 +20,30 @@ pub fn progress_default() -> bool {
         std::io::stderr().is_terminal(),
         std::env::var("CI").ok().as_deref(),
     )
+}
+
+/// How progress is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// An indicatif bar with ETA.
+    Bar,
+    /// A line per ~10 % (see [`Lines`]).
+    Lines,
+    /// Nothing (`--quiet`).
+    Quiet,
+}
+
+impl Mode {
+    /// The mode for this process: `Quiet` if asked, a bar on a terminal, lines otherwise.
+    pub fn for_process(quiet: bool) -> Mode {
+        if quiet {
+            Mode::Quiet
+        } else if progress_default() {
+            Mode::Bar
+        } else {
+            Mode::Lines
+        }
+    }
 }
 
 /// A terminal bar per stage (hidden when not wanted).
@@ -64,6 +91,121 @@ impl Progress for Bar {
     }
 }
 
+/// Seconds as a person reads them: `42 s`, `3 min 20 s`, `1 h 05 min`.
+pub fn human_secs(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    if s < 60 {
+        format!("{s} s")
+    } else if s < 3600 {
+        format!("{} min {:02} s", s / 60, s % 60)
+    } else {
+        format!("{} h {:02} min", s / 3600, (s % 3600) / 60)
+    }
+}
+
+/// The line [`Lines`] writes when `done` of `total` items are finished after `elapsed_s`
+/// seconds, `resumed` of them before this process started (they take no time, so the
+/// rate is measured on the others).
+pub fn progress_line(stage: &str, done: u64, total: u64, resumed: u64, elapsed_s: f64) -> String {
+    let pct = if total == 0 { 100 } else { done * 100 / total };
+    let run = done.saturating_sub(resumed);
+    let eta = if done >= total {
+        "done".to_string()
+    } else if run == 0 || elapsed_s <= 0.0 {
+        "ETA unknown".to_string()
+    } else {
+        let rate = run as f64 / elapsed_s;
+        format!("ETA {}", human_secs((total - done) as f64 / rate))
+    };
+    format!(
+        "{stage}: {pct:>3} % ({done}/{total}), {} elapsed, {eta}",
+        human_secs(elapsed_s)
+    )
+}
+
+/// Plain progress lines, one each time another tenth of a stage is done (and at its end),
+/// for stderr that is not a terminal.
+pub struct Lines<W: Write + Send> {
+    out: Mutex<W>,
+    state: Mutex<(String, u64, u64, Instant, u64)>,
+    done: AtomicU64,
+}
+
+impl<W: Write + Send> Lines<W> {
+    pub fn new(out: W) -> Lines<W> {
+        Lines {
+            out: Mutex::new(out),
+            state: Mutex::new((String::new(), 0, 0, Instant::now(), 0)),
+            done: AtomicU64::new(0),
+        }
+    }
+    /// The writer (for tests).
+    pub fn into_inner(self) -> W {
+        self.out.into_inner().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+impl<W: Write + Send> Progress for Lines<W> {
+    fn start(&self, stage: &str, total: u64, done: u64) {
+        if let Ok(mut s) = self.state.lock() {
+            // (stage, total, resumed, start, last decile printed)
+            let decile = if total == 0 { 10 } else { done * 10 / total };
+            *s = (stage.to_string(), total, done, Instant::now(), decile);
+        }
+        self.done.store(done, Ordering::Relaxed);
+    }
+    fn advance(&self, n: u64) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
+        let Ok(mut s) = self.state.lock() else {
+            return;
+        };
+        let total = s.1;
+        if total == 0 {
+            return;
+        }
+        let decile = (done.min(total) * 10 / total).min(10);
+        if decile > s.4 {
+            s.4 = decile;
+            let line = progress_line(
+                &s.0,
+                done.min(total),
+                total,
+                s.2,
+                s.3.elapsed().as_secs_f64(),
+            );
+            if let Ok(mut w) = self.out.lock() {
+                let _ = writeln!(w, "{line}");
+                let _ = w.flush();
+            }
+        }
+    }
+    fn finish(&self) {}
+}
+
+/// What a command reports progress to, by [`Mode`].
+pub enum Reporter {
+    Bar(Bar),
+    Lines(Lines<std::io::Stderr>),
+    Quiet,
+}
+
+impl Reporter {
+    pub fn new(mode: Mode) -> Reporter {
+        match mode {
+            Mode::Bar => Reporter::Bar(Bar::new(true)),
+            Mode::Lines => Reporter::Lines(Lines::new(std::io::stderr())),
+            Mode::Quiet => Reporter::Quiet,
+        }
+    }
+    pub fn progress(&self) -> &dyn Progress {
+        match self {
+            Reporter::Bar(b) => b,
+            Reporter::Lines(l) => l,
+            Reporter::Quiet => gfmswing_study::NO_PROGRESS,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -76,5 +218,43 @@ mod tests {
         assert!(!progress_wanted(true, Some("TRUE")));
         assert!(!progress_wanted(true, Some("1")));
         assert!(!progress_wanted(false, None));
+        assert_eq!(Mode::for_process(true), Mode::Quiet);
+    }
+
+    #[test]
+    fn a_line_per_tenth_with_eta() {
+        let l = Lines::new(Vec::new());
+        l.start("points", 100, 0);
+        for _ in 0..100 {
+            l.advance(1);
+        }
+        l.finish();
+        let text = String::from_utf8(l.into_inner()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 10, "{text}");
+        assert!(lines[0].starts_with("points:  10 % (10/100), "), "{text}");
+        assert!(lines[0].contains("ETA "), "{text}");
+        assert!(lines[9].starts_with("points: 100 % (100/100)") && lines[9].ends_with("done"));
+        // Large steps print once per tenth crossed, not once per tenth skipped.
+        let l = Lines::new(Vec::new());
+        l.start("runs", 7, 2);
+        l.advance(5);
+        let text = String::from_utf8(l.into_inner()).unwrap();
+        assert_eq!(text.lines().count(), 1, "{text}");
+    }
+
+    #[test]
+    fn eta_from_the_rate_of_this_process() {
+        assert_eq!(
+            progress_line("points", 50, 100, 0, 10.0),
+            "points:  50 % (50/100), 10 s elapsed, ETA 10 s"
+        );
+        // 40 resumed points took no time: 10 run in 10 s, 50 to go.
+        assert_eq!(
+            progress_line("points", 50, 100, 40, 10.0),
+            "points:  50 % (50/100), 10 s elapsed, ETA 50 s"
+        );
+        assert_eq!(human_secs(200.0), "3 min 20 s");
+        assert_eq!(human_secs(3900.0), "1 h 05 min");
     }
 }

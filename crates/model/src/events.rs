@@ -70,7 +70,12 @@ impl std::fmt::Display for Event {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
             Event::PhaseJump { t_s, jump_rad } => {
-                write!(f, "grid phase jump {} rad at {} s", signed(jump_rad), num(t_s))
+                write!(
+                    f,
+                    "grid phase jump {} rad at {} s",
+                    signed(jump_rad),
+                    num(t_s)
+                )
             }
             Event::Fault {
                 t_s,

@@ -138,7 +138,14 @@ mod tests {
         let t = [0.0, 0.01, 0.02 - 1e-12, 0.03, 0.04, 0.05];
         assert_eq!(
             held_at(&est, &t),
-            [None, None, Some(z(1.0)), Some(z(1.0)), Some(z(2.0)), Some(z(2.0))]
+            [
+                None,
+                None,
+                Some(z(1.0)),
+                Some(z(1.0)),
+                Some(z(2.0)),
+                Some(z(2.0))
+            ]
         );
     }
 }

@@ -288,14 +288,20 @@ mod tests {
             Some(Column::F64(v)) => assert!(v[0] == 1.0 && v[1].is_nan()),
             other => panic!("{other:?}"),
         }
-        assert_eq!(back.column("b"), Some(&Column::Bool(vec![Some(false), None])));
+        assert_eq!(
+            back.column("b"),
+            Some(&Column::Bool(vec![Some(false), None]))
+        );
     }
 
     #[test]
     fn csv_and_parquet_round_trip() {
         let mut t = Table::default();
         t.push("t_s", Column::F64(vec![0.0, 0.1, 1.0 / 3.0]));
-        t.push("flag", Column::Bool(vec![Some(true), Some(false), Some(true)]));
+        t.push(
+            "flag",
+            Column::Bool(vec![Some(true), Some(false), Some(true)]),
+        );
         t.push(
             "name",
             Column::Text(vec!["a".into(), "b,c".into(), "d\"e".into()]),

@@ -213,6 +213,30 @@ pub fn margin_with(
     tol: f64,
     criterion: Criterion,
 ) -> Result<MarginResult, StudyError> {
+    margin_with_progress(base, field, lo, hi, tol, criterion, crate::NO_PROGRESS)
+}
+
+/// The runs a bisection of `[lo, hi]` down to `tol` makes: both ends, then one per halving
+/// (fewer if the interval reaches the resolution of `f64` first).
+pub fn planned_runs(lo: f64, hi: f64, tol: f64) -> u64 {
+    let halvings = ((hi - lo).abs() / tol).log2().ceil();
+    2 + if halvings.is_finite() && halvings > 0.0 {
+        halvings.min(200.0) as u64
+    } else {
+        0
+    }
+}
+
+/// [`margin_with`], telling `progress` of every run (a stage of [`planned_runs`] items).
+pub fn margin_with_progress(
+    base: &Scenario,
+    field: &str,
+    lo: f64,
+    hi: f64,
+    tol: f64,
+    criterion: Criterion,
+    progress: &dyn crate::Progress,
+) -> Result<MarginResult, StudyError> {
     let field_error = |source: ConfigError| MarginError::Field {
         field: field.to_string(),
         source: Box::new(source),
@@ -246,7 +270,10 @@ pub fn margin_with(
                 other => field_error(other),
             })?;
     }
-    Ok(bisect(base, field, lo, hi, tol, criterion))
+    progress.start("margin runs", planned_runs(lo, hi, tol), 0);
+    let m = bisect(base, field, lo, hi, tol, criterion, progress);
+    progress.finish();
+    Ok(m)
 }
 
 /// Is `base` with `field = x` stable? `Err` (counted as not stable) when it cannot run.
@@ -265,11 +292,13 @@ pub(crate) fn bisect(
     hi: f64,
     tol: f64,
     criterion: Criterion,
+    progress: &dyn crate::Progress,
 ) -> MarginResult {
     let mut runs = 0;
     let mut note: Option<String> = None;
     let mut probe = |x: f64| -> bool {
         runs += 1;
+        progress.advance(1);
         stable_at(base, field, x, criterion).unwrap_or_else(|e| {
             note.get_or_insert_with(|| format!("{field} = {x}: {e}"));
             false

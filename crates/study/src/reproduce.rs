@@ -15,10 +15,138 @@ use crate::sweep::Sweep;
 use crate::table::{Column, Table};
 use crate::{Fidelity, MarginKind, Progress, StudyError};
 
+/// The paper's case files, built into the program: `(stem, text)` of every
+/// `cases/paper/*.toml`, so that `gfmswing reproduce` runs from any directory.
+pub const PAPER_CASES: [(&str, &str); 16] = [
+    (
+        "case-a-adaptive",
+        include_str!("../../../cases/paper/case-a-adaptive.toml"),
+    ),
+    (
+        "case-a-none",
+        include_str!("../../../cases/paper/case-a-none.toml"),
+    ),
+    (
+        "case-a-variable",
+        include_str!("../../../cases/paper/case-a-variable.toml"),
+    ),
+    (
+        "case-b-adaptive",
+        include_str!("../../../cases/paper/case-b-adaptive.toml"),
+    ),
+    (
+        "case-b-none",
+        include_str!("../../../cases/paper/case-b-none.toml"),
+    ),
+    (
+        "case-b-variable",
+        include_str!("../../../cases/paper/case-b-variable.toml"),
+    ),
+    ("case-c1", include_str!("../../../cases/paper/case-c1.toml")),
+    ("case-c2", include_str!("../../../cases/paper/case-c2.toml")),
+    ("case-c3", include_str!("../../../cases/paper/case-c3.toml")),
+    ("case-d", include_str!("../../../cases/paper/case-d.toml")),
+    (
+        "case-e1-adaptive",
+        include_str!("../../../cases/paper/case-e1-adaptive.toml"),
+    ),
+    (
+        "case-e1-none",
+        include_str!("../../../cases/paper/case-e1-none.toml"),
+    ),
+    (
+        "case-e1-variable",
+        include_str!("../../../cases/paper/case-e1-variable.toml"),
+    ),
+    (
+        "case-e2-adaptive",
+        include_str!("../../../cases/paper/case-e2-adaptive.toml"),
+    ),
+    (
+        "case-e2-none",
+        include_str!("../../../cases/paper/case-e2-none.toml"),
+    ),
+    (
+        "case-e2-variable",
+        include_str!("../../../cases/paper/case-e2-variable.toml"),
+    ),
+];
+
+/// The name built-in cases carry in summaries and errors: the path they have in the
+/// repository (so a reproduction from the built-in cases writes the same files as one from
+/// `--cases cases/paper` at the repository root).
+pub const PAPER_CASES_DIR: &str = "cases/paper";
+
+/// One case file: its stem, the name it carries, its text and the folder its relative
+/// paths are resolved from.
+#[derive(Debug, Clone)]
+pub struct CaseFile {
+    pub stem: String,
+    pub file: String,
+    pub text: String,
+    pub dir: Option<PathBuf>,
+}
+
+impl CaseFile {
+    /// The validated scenario with `sets` applied.
+    pub fn load(&self, sets: &[(String, String)]) -> Result<Scenario, StudyError> {
+        Scenario::from_text(&self.file, &self.text, self.dir.as_deref(), sets)
+    }
+}
+
+/// The case files of a reproduction: every `*.toml` of `dir` in name order, or the built-in
+/// [`PAPER_CASES`] when `dir` is `None`.
+pub fn case_files(dir: Option<&Path>) -> Result<Vec<CaseFile>, StudyError> {
+    let Some(dir) = dir else {
+        return Ok(PAPER_CASES
+            .iter()
+            .map(|(stem, text)| CaseFile {
+                stem: stem.to_string(),
+                file: format!("{PAPER_CASES_DIR}/{stem}.toml"),
+                text: text.to_string(),
+                dir: None,
+            })
+            .collect());
+    };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| StudyError::CaseDir {
+            dir: dir.to_path_buf(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(StudyError::NoCases {
+            dir: dir.to_path_buf(),
+        });
+    }
+    files
+        .iter()
+        .map(|f| {
+            Ok(CaseFile {
+                stem: f
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                file: f.display().to_string(),
+                text: crate::read_text(f)?,
+                dir: f.parent().map(Path::to_path_buf),
+            })
+        })
+        .collect()
+}
+
+fn find<'a>(cases: &'a [CaseFile], stem: &str) -> Option<&'a CaseFile> {
+    cases.iter().find(|c| c.stem == stem)
+}
+
 /// What to reproduce.
 #[derive(Debug, Clone)]
 pub struct Options {
-    pub cases_dir: PathBuf,
+    /// Folder of case files; `None`: the built-in paper cases ([`PAPER_CASES`]).
+    pub cases_dir: Option<PathBuf>,
     pub fidelities: Vec<Fidelity>,
     /// Run the stability-margin bisections (the slowest part).
     pub margins: bool,
@@ -100,21 +228,23 @@ pub fn compare_limiters() -> Vec<Strategy> {
 /// The comparison's scenarios: `(case, file, limiter, fidelity, scenario)`.
 type CompareJob = (&'static str, &'static str, Strategy, Fidelity, Scenario);
 
-fn compare_jobs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<CompareJob>, StudyError> {
+fn compare_jobs(
+    cases: &[CaseFile],
+    fidelities: &[Fidelity],
+) -> Result<Vec<CompareJob>, StudyError> {
     let mut v = Vec::new();
     for &fid in fidelities {
         for (case, file) in COMPARE_CASES {
-            let path = cases_dir.join(format!("{file}.toml"));
-            if !path.exists() {
+            let Some(cf) = find(cases, file) else {
                 continue;
-            }
+            };
             for lim in compare_limiters() {
                 let mut sets = vec![("fidelity".to_string(), fid.name().to_string())];
                 match lim {
                     Strategy::Sg => sets.push(("source.kind".into(), "sg".into())),
                     Strategy::Gfm(k) => sets.push(("limiter.kind".into(), k.name().into())),
                 }
-                let mut sc = Scenario::load(&path, &sets)?;
+                let mut sc = cf.load(&sets)?;
                 sc.set_schemes(&SchemeKind::ALL);
                 v.push((case, file, lim, fid, sc));
             }
@@ -177,39 +307,22 @@ pub const STRATEGIES: [LimiterKind; 3] = LimiterKind::PAPER;
 
 /// Every scenario of the reproduction: each `*.toml` in `cases_dir`, and Case C's second
 /// reading (one strategy for all three of C-I/II/III; DESIGN §6), for each fidelity.
-pub fn jobs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<Job>, StudyError> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(cases_dir)
-        .map_err(|source| StudyError::CaseDir {
-            dir: cases_dir.to_path_buf(),
-            source,
-        })?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
-    if files.is_empty() {
-        return Err(StudyError::NoCases {
-            dir: cases_dir.to_path_buf(),
-        });
-    }
+pub fn jobs(cases: &[CaseFile], fidelities: &[Fidelity]) -> Result<Vec<Job>, StudyError> {
     let mut out = Vec::new();
-    for f in &files {
-        let stem = f
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+    for f in cases {
+        let stem = f.stem.clone();
         for &fid in fidelities {
             let sets = vec![("fidelity".to_string(), fid.name().to_string())];
             out.push(Job {
                 case: stem.clone(),
                 fidelity: fid,
-                scenario: Scenario::load(f, &sets)?,
+                scenario: f.load(&sets)?,
             });
             if stem.starts_with("case-c") {
                 for s in STRATEGIES {
                     let mut sets = sets.clone();
                     sets.push(("limiter.kind".into(), s.name().into()));
-                    let mut sc = Scenario::load(f, &sets)?;
+                    let mut sc = f.load(&sets)?;
                     sc.name = format!("{stem}@{}", s.name());
                     out.push(Job {
                         case: format!("{stem}@{}", s.name()),
@@ -238,51 +351,51 @@ type MarginSpec = (
 /// The margin bisections: largest permanent P0 step (Case E-I base, 0.005 pu), largest grid
 /// phase jump (Case A base, 0.01 rad) and the critical clearing time of Case B's fault
 /// (1 ms), per strategy and fidelity.
-fn margin_specs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<MarginSpec>, StudyError> {
+fn margin_specs(
+    cases: &[CaseFile],
+    fidelities: &[Fidelity],
+) -> Result<Vec<MarginSpec>, StudyError> {
     let mut v = Vec::new();
     for &fid in fidelities {
         for s in STRATEGIES {
             let s_name = s.name();
-            let load = |name: &str| {
-                Scenario::load(
-                    &cases_dir.join(name),
-                    &[
-                        ("fidelity".into(), fid.name().to_string()),
-                        ("outputs.plots".into(), "false".into()),
-                    ],
-                )
+            let load = |stem: &str| match find(cases, stem) {
+                Some(cf) => cf.load(&[
+                    ("fidelity".into(), fid.name().to_string()),
+                    ("outputs.plots".into(), "false".into()),
+                ]),
+                None => unreachable!("looked up before loading"),
             };
-            let e = cases_dir.join(format!("case-e1-{s_name}.toml"));
-            if e.exists() {
+            if find(cases, &format!("case-e1-{s_name}")).is_some() {
                 v.push((
                     s,
                     fid,
                     MarginKind::P0Step,
-                    load(&format!("case-e1-{s_name}.toml"))?,
+                    load(&format!("case-e1-{s_name}"))?,
                     "events.0.dp_pu",
                     0.0,
                     1.0,
                     0.005,
                 ));
             }
-            if cases_dir.join(format!("case-a-{s_name}.toml")).exists() {
+            if find(cases, &format!("case-a-{s_name}")).is_some() {
                 v.push((
                     s,
                     fid,
                     MarginKind::PhaseJump,
-                    load(&format!("case-a-{s_name}.toml"))?,
+                    load(&format!("case-a-{s_name}"))?,
                     "events.0.jump_rad",
                     -3.1,
                     0.0,
                     0.01,
                 ));
             }
-            if cases_dir.join(format!("case-b-{s_name}.toml")).exists() {
+            if find(cases, &format!("case-b-{s_name}")).is_some() {
                 v.push((
                     s,
                     fid,
                     MarginKind::Cct,
-                    load(&format!("case-b-{s_name}.toml"))?,
+                    load(&format!("case-b-{s_name}"))?,
                     "events.0.duration_s",
                     0.001,
                     1.0,
@@ -299,10 +412,11 @@ fn margin_specs(cases_dir: &Path, fidelities: &[Fidelity]) -> Result<Vec<MarginS
 /// nothing: `gfmswing-store` writes each run's folder and `reproduction.json`,
 /// `gfmswing-report` the page.
 pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction, StudyError> {
-    let jobs = jobs(&opts.cases_dir, &opts.fidelities)?;
-    let compare = compare_jobs(&opts.cases_dir, &opts.fidelities)?;
+    let cases = case_files(opts.cases_dir.as_deref())?;
+    let jobs = jobs(&cases, &opts.fidelities)?;
+    let compare = compare_jobs(&cases, &opts.fidelities)?;
     let mut specs = if opts.margins {
-        margin_specs(&opts.cases_dir, &opts.fidelities)?
+        margin_specs(&cases, &opts.fidelities)?
     } else {
         vec![]
     };
@@ -707,4 +821,28 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
         Some((n > a && a > v, format!("largest stable ΔP0: none {} pu, adaptive {} pu, variable {} pu", fmt(n), fmt(a), fmt(v))))
     });
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn built_in_cases_are_the_repository_files() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper");
+        let on_disk = case_files(Some(&dir)).unwrap();
+        let built_in = case_files(None).unwrap();
+        let stems = |v: &[CaseFile]| v.iter().map(|c| c.stem.clone()).collect::<Vec<_>>();
+        assert_eq!(
+            stems(&built_in),
+            stems(&on_disk),
+            "a case file was added or removed: update PAPER_CASES"
+        );
+        for (b, d) in built_in.iter().zip(&on_disk) {
+            assert_eq!(b.text, d.text, "{}", b.stem);
+            assert_eq!(b.file, format!("cases/paper/{}.toml", b.stem));
+            let sc = b.load(&[]).unwrap();
+            assert_eq!(sc.file, b.file);
+        }
+    }
 }

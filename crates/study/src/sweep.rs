@@ -421,12 +421,28 @@ fn invalid(origin: &Origin, field: &str, message: String, allowed: &str) -> Stud
 impl Sweep {
     /// Read and validate a sweep file.
     pub fn load(path: &Path) -> Result<Sweep, StudyError> {
+        Self::load_with(path, &[])
+    }
+
+    /// Read and validate a sweep file, then apply `--set` overrides to its base scenario
+    /// (after the file's own `set` list; `sweep --fidelity` is `fidelity=…`).
+    pub fn load_with(path: &Path, overrides: &[(String, String)]) -> Result<Sweep, StudyError> {
         let text = read_text(path)?;
-        Self::from_text(&path.display().to_string(), &text, path.parent())
+        Self::from_text_with(&path.display().to_string(), &text, path.parent(), overrides)
     }
 
     /// Validate sweep text; `dir` resolves `base`.
     pub fn from_text(file: &str, text: &str, dir: Option<&Path>) -> Result<Sweep, StudyError> {
+        Self::from_text_with(file, text, dir, &[])
+    }
+
+    /// [`Sweep::from_text`] with `--set` overrides of the base scenario.
+    pub fn from_text_with(
+        file: &str,
+        text: &str,
+        dir: Option<&Path>,
+        overrides: &[(String, String)],
+    ) -> Result<Sweep, StudyError> {
         let r = Resolved::from_toml(&schema(), file, text)?;
         let rel = r.text(keys::BASE);
         let base_file = dir
@@ -465,6 +481,7 @@ impl Sweep {
             };
             base.set_checked(path.trim(), parse_override(value.trim()), origin.clone())?;
         }
+        base.apply_overrides(overrides)?;
         let base_dir = base_file.parent().map(Path::to_path_buf);
         let base_scenario = Scenario::from_resolved(base.clone(), base_dir.as_deref())?;
         let seed = r.int(keys::SEED) as u64;
@@ -602,7 +619,17 @@ impl Sweep {
             let margins = self
                 .margins
                 .iter()
-                .map(|m| margin::bisect(&sc, &m.field, m.lo, m.hi, m.tol, m.criterion))
+                .map(|m| {
+                    margin::bisect(
+                        &sc,
+                        &m.field,
+                        m.lo,
+                        m.hi,
+                        m.tol,
+                        m.criterion,
+                        crate::NO_PROGRESS,
+                    )
+                })
                 .collect();
             Ok((
                 PointOutcome {
@@ -743,9 +770,8 @@ impl Sweep {
         let f = |g: &dyn Fn(&PointOutcome) -> f64| {
             Column::F64(ok.iter().map(|o| o.map_or(f64::NAN, g)).collect())
         };
-        let b = |g: &dyn Fn(&PointOutcome) -> bool| {
-            Column::Bool(ok.iter().map(|o| o.map(g)).collect())
-        };
+        let b =
+            |g: &dyn Fn(&PointOutcome) -> bool| Column::Bool(ok.iter().map(|o| o.map(g)).collect());
         let s = |g: &dyn Fn(&PointOutcome) -> String| {
             Column::Text(ok.iter().map(|o| o.map(g).unwrap_or_default()).collect())
         };

@@ -12,6 +12,7 @@ use gfmswing_relay::characteristic::reach_coordinate;
 use gfmswing_relay::{blinder_resistance, RelaySettings};
 use gfmswing_theory::{find_roots, Trajectory};
 
+use crate::scenario::Scenario;
 use crate::{read_text, StudyError};
 
 /// Validated inputs of the theory command.
@@ -28,11 +29,57 @@ pub struct TheoryInputs {
 impl TheoryInputs {
     /// Read the optional system and relay files (built-in Table I defaults otherwise).
     pub fn load(system: Option<&Path>, relay: Option<&Path>) -> Result<TheoryInputs, StudyError> {
+        Self::load_with(system, relay, &[])
+    }
+
+    /// The theory of a scenario: its system, limiter settings and relay (`relay`, if
+    /// given, replaces the scenario's relay settings).
+    pub fn from_scenario(sc: &Scenario, relay: Option<&Path>) -> Result<TheoryInputs, StudyError> {
+        let (relay, relay_source) = match relay {
+            Some(p) => (
+                RelaySettings::from_toml(&p.display().to_string(), &read_text(p)?)?,
+                p.display().to_string(),
+            ),
+            None => (sc.relay.clone(), sc.relay_source.clone()),
+        };
+        Ok(TheoryInputs {
+            resolved: sc.resolved.clone(),
+            system: sc.system.clone(),
+            limiters: sc.limiters.clone(),
+            x_d_prime: sc.x_d_prime,
+            relay,
+            relay_source,
+        })
+    }
+
+    /// As [`TheoryInputs::load`], with `--set` overrides of the system fields. The system
+    /// file may also be a whole scenario file (its system, limiter and relay settings are
+    /// used; its events are not), as `gfmswing theory SCENARIO` reads it.
+    pub fn load_with(
+        system: Option<&Path>,
+        relay: Option<&Path>,
+        sets: &[(String, String)],
+    ) -> Result<TheoryInputs, StudyError> {
         let schema = system_schema();
         let resolved = match system {
-            Some(p) => Resolved::from_toml(&schema, &p.display().to_string(), &read_text(p)?)?,
+            Some(p) => {
+                let text = read_text(p)?;
+                match Resolved::from_toml(&schema, &p.display().to_string(), &text) {
+                    Ok(r) => r,
+                    Err(gfmswing_params::ConfigError::UnknownField { .. }) => {
+                        // Fields beyond the system tables: a scenario file (the larger
+                        // schema, whose errors name the same file, line and field).
+                        let sc =
+                            Scenario::from_text(&p.display().to_string(), &text, p.parent(), sets)?;
+                        return Self::from_scenario(&sc, relay);
+                    }
+                    Err(e) => return Err(e.into()),
+                }
+            }
             None => Resolved::defaults(&schema, "built-in Table I")?,
         };
+        let mut resolved = resolved;
+        resolved.apply_overrides(sets)?;
         let (relay, relay_source) = match relay {
             Some(p) => (
                 RelaySettings::from_toml(&p.display().to_string(), &read_text(p)?)?,
