@@ -16,7 +16,7 @@ fn main() {
 fn full_reproduction_both_fidelities() -> usize {
     let out = std::env::temp_dir().join(format!("gfmswing-bench-{}", std::process::id()));
     let opts = Options {
-        cases_dir: Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper"),
+        cases_dir: Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper")),
         fidelities: Fidelity::ALL.to_vec(),
         margins: true,
         maps_dir: None,

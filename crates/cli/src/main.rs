@@ -244,7 +244,7 @@ enum Command {
         out: Option<PathBuf>,
         /// Run nothing: print the point count, an estimated run time per shard (a few sample
         /// points timed) and a Slurm array script for N shards (docs/slurm/sweep-array.sbatch).
-        #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "schemes"],
+        #[arg(long, value_name = "N", conflicts_with_all = ["shard", "resume", "schemes", "sets", "fidelity"],
               value_parser = clap::value_parser!(u32).range(1..))]
         plan: Option<u32>,
         /// Start a sweep of more than a million points without asking (it is announced with

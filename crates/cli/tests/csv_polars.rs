@@ -174,9 +174,50 @@ for c in ["relay_r_pu", "relay_x_pu"]:
     assert df[c].dtype == pl.Float64 and df[c].null_count() < len(df) // 2, c
 assert df["relay_psb"].dtype == pl.Boolean
 assert set(df["relay_region"].unique().to_list()) <= {"none", "OUT", "MID", "INN"}
-assert df["relay_pickup"].drop_nulls().len() > 0, "the fault picks up a zone"
+# The measured impedance: on the phasor path the relay's V/I is the trace's Z_app; in EMT the
+# DFT of the waveforms rebuilt from the trace agrees with it in the steady state before the
+# event (0.2 s to 0.5 s: past the first cycle, before the fault).
+if sys.argv[3] == "run-phasor":
+    both = df.drop_nulls(["relay_r_pu", "relay_x_pu"])
+    assert len(both) == len(df)
+    for a, b in [("relay_r_pu", "r_pu"), ("relay_x_pu", "x_pu")]:
+        assert ((both[a] - both[b]).abs() <= 1e-12 * both[b].abs().clip(lower_bound=1.0)).all(), a
+else:
+    assert df["relay_r_pu"][0] is None, "no estimate before the DFT window fills"
+    pre = df.filter((pl.col("t_s") > 0.2) & (pl.col("t_s") < 0.5))
+    assert len(pre) > 10
+    for a, b in [("relay_r_pu", "r_pu"), ("relay_x_pu", "x_pu")]:
+        assert ((pre[a] - pre[b]).abs() < 1e-6).all(), (a, (pre[a] - pre[b]).abs().max())
+
+# The state columns follow events.csv: after each trip the element is listed in
+# relay_trips, before the first one nothing is; PSB as logged.
+ev = pl.read_csv(sys.argv[2])
+trips = ev.filter(pl.col("event") == "trip")
+assert len(trips) > 0, "the fault trips a zone"
+for t, el in zip(trips["t_s"], trips["element"]):
+    after = df.filter(pl.col("t_s") >= t + 1e-9)["relay_trips"].to_list()
+    assert all(el in (s or "").split(";") for s in after), (t, el)
+first = trips["t_s"].min()
+# Z1 trips at the fault onset: the row before the switching has not tripped, the row after has.
+onset = df.filter((pl.col("t_s") - first).abs() < 1e-9)
+if len(onset) == 2:
+    assert onset["side"].to_list() == ["pre", "post"]
+    assert onset["relay_trips"][0] is None and onset["relay_trips"][1] is not None
+assert df.filter(pl.col("t_s") < first - 1e-9)["relay_trips"].null_count() == \
+    len(df.filter(pl.col("t_s") < first - 1e-9))
+for t, e in zip(ev["t_s"], ev["event"]):
+    if e in ("on", "off"):
+        later = df.filter(pl.col("t_s") >= t + 1e-9)
+        if len(later):
+            nxt = ev.filter((pl.col("element") == "PSB") & (pl.col("t_s") > t))
+            if len(nxt) == 0 or nxt["t_s"].min() > later["t_s"][0]:
+                assert later["relay_psb"][0] == (e == "on"), (t, e)
 "#,
-            &[&root.join(run).join("trace.csv")],
+            &[
+                &root.join(run).join("trace.csv"),
+                &root.join(run).join("events.csv"),
+                Path::new(run),
+            ],
         );
     }
 }

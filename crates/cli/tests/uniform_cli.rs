@@ -243,17 +243,17 @@ fn theory_reads_a_scenario_file_and_sets() {
 
 #[test]
 fn completions_and_man_page_come_from_the_parser() {
-    for (shell, marker) in [
-        ("bash", "_gfmswing()"),
-        ("zsh", "#compdef gfmswing"),
-        ("fish", "complete -c gfmswing"),
+    for (shell, marker, quiet) in [
+        ("bash", "_gfmswing()", "--quiet"),
+        ("zsh", "#compdef gfmswing", "--quiet"),
+        ("fish", "complete -c gfmswing", "-l quiet"),
     ] {
         let s = ok(bin().args(["completions", shell]).output().unwrap());
         assert!(s.contains(marker), "{shell}: {}", &s[..s.len().min(200)]);
         for sub in ["reproduce", "sweep", "margin", "completions"] {
             assert!(s.contains(sub), "{shell} completes {sub}");
         }
-        assert!(s.contains("--quiet"), "{shell} completes --quiet");
+        assert!(s.contains(quiet), "{shell} completes --quiet");
     }
     let man = ok(bin().arg("man").output().unwrap());
     assert!(

@@ -30,14 +30,19 @@ pub fn join_names<T: Copy>(items: &[T], name: impl Fn(T) -> &'static str) -> Str
     items.iter().map(|&x| name(x)).collect::<Vec<_>>().join(";")
 }
 
-/// The state after each instant of `t` (ascending), from the time-ordered `events`.
-pub fn states_at(events: &[RelayEvent], t: &[f64]) -> Vec<RelayState> {
+/// The state after each instant of `t` (ascending), from the time-ordered `events`: after
+/// every event logged at or before `t[k]`, or strictly before it where `before[k]` is set
+/// (the row just before a switching at `t[k]`, whose events the row after it caused; a
+/// missing flag is unset).
+pub fn states_at(events: &[RelayEvent], t: &[f64], before: &[bool]) -> Vec<RelayState> {
     let mut inside = [false; 3];
     let mut s = RelayState::default();
     let mut next = 0;
     let mut out = Vec::with_capacity(t.len());
-    for &tk in t {
-        while next < events.len() && events[next].t_s <= tk {
+    for (k, &tk) in t.iter().enumerate() {
+        let strict = before.get(k).copied().unwrap_or(false);
+        while next < events.len() && (events[next].t_s < tk || (!strict && events[next].t_s == tk))
+        {
             let e = events[next];
             next += 1;
             match (e.element, e.event) {
@@ -67,17 +72,28 @@ pub fn states_at(events: &[RelayEvent], t: &[f64]) -> Vec<RelayState> {
 }
 
 /// The sampled front end's latest estimate at or before each instant of `t` (ascending),
-/// as the relay holds it between processing instants; `None` before the first estimate.
-/// `estimated` is [`crate::RelayOutcome::estimated`] (time-ordered).
-pub fn held_at(estimated: &[(f64, Complex64)], t: &[f64]) -> Vec<Option<Complex64>> {
+/// as the relay holds it between processing instants (strictly before where `before[k]`
+/// is set, as in [`states_at`]); `None` before the first estimate. `estimated` is
+/// [`crate::RelayOutcome::estimated`] (time-ordered).
+pub fn held_at(
+    estimated: &[(f64, Complex64)],
+    t: &[f64],
+    before: &[bool],
+) -> Vec<Option<Complex64>> {
     let mut next = 0;
     let mut last = None;
     t.iter()
-        .map(|&tk| {
+        .enumerate()
+        .map(|(k, &tk)| {
             // The front end's instants and the trace's are the same sampling grid computed
             // two ways: allow for rounding.
             let tol = 1e-9 * tk.abs().max(1.0);
-            while next < estimated.len() && estimated[next].0 <= tk + tol {
+            let until = if before.get(k).copied().unwrap_or(false) {
+                tk - tol
+            } else {
+                tk + tol
+            };
+            while next < estimated.len() && estimated[next].0 < until {
                 last = Some(estimated[next].1);
                 next += 1;
             }
@@ -112,7 +128,7 @@ mod tests {
             e(1.8, "OUT", "left"),
         ];
         let t = [0.5, 1.0, 1.15, 1.25, 1.45, 1.55, 1.65, 1.75, 2.0];
-        let s = states_at(&log, &t);
+        let s = states_at(&log, &t, &[]);
         let regions: Vec<&str> = s.iter().map(|x| x.region_name()).collect();
         assert_eq!(
             regions,
@@ -129,6 +145,12 @@ mod tests {
         assert_eq!(join_names(&s[5].tripped, Element::name), "Z3");
         assert_eq!(join_names(&s[8].tripped, Element::name), "Z3;OST");
         assert_eq!(join_names(&s[0].tripped, Element::name), "");
+        // A switching at 1.1: the row before it has not seen the events logged at 1.1.
+        let t = [1.0, 1.1, 1.1, 1.2];
+        let s = states_at(&log, &t, &[false, true, false, false]);
+        let regions: Vec<&str> = s.iter().map(|x| x.region_name()).collect();
+        assert_eq!(regions, ["OUT", "OUT", "MID", "MID"]);
+        assert_eq!((s[1].psb, s[2].psb), (false, true));
     }
 
     #[test]
@@ -137,7 +159,7 @@ mod tests {
         let est = [(0.02, z(1.0)), (0.04, z(2.0))];
         let t = [0.0, 0.01, 0.02 - 1e-12, 0.03, 0.04, 0.05];
         assert_eq!(
-            held_at(&est, &t),
+            held_at(&est, &t, &[]),
             [
                 None,
                 None,
@@ -146,6 +168,12 @@ mod tests {
                 Some(z(2.0)),
                 Some(z(2.0))
             ]
+        );
+        // A switching at 0.04: the row before it holds the previous estimate.
+        let t = [0.03, 0.04, 0.04];
+        assert_eq!(
+            held_at(&est, &t, &[false, true, false]),
+            [Some(z(1.0)), Some(z(1.0)), Some(z(2.0))]
         );
     }
 }

@@ -95,12 +95,14 @@ pub fn switching_sides(t: &[f64]) -> Vec<String> {
 /// estimate, held between processing instants; empty where it has none); `relay_region`
 /// (`OUT`, `MID`, `INN` or `none`), `relay_psb`, `relay_pickup` (zones picked up, `Z2;Z3`)
 /// and `relay_trips` (elements tripped so far, `Z3;OST`): the state after every event
-/// logged at or before the row's time.
+/// logged at or before the row's time (strictly before it on a `pre` row: the events at a
+/// switching instant come from the row after the switching).
 pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
     let tr = &r.trace;
     let mut t = trace_table(tr);
+    let pre: Vec<bool> = switching_sides(&tr.t).iter().map(|s| s == "pre").collect();
     let z = match sc.fidelity {
-        Fidelity::Emt => held_at(&r.relay.estimated, &tr.t),
+        Fidelity::Emt => held_at(&r.relay.estimated, &tr.t, &pre),
         Fidelity::Phasor => (0..tr.len())
             .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
             .collect(),
@@ -113,7 +115,7 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
         "relay_x_pu",
         Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect()),
     );
-    let states = states_at(&r.relay.events, &tr.t);
+    let states = states_at(&r.relay.events, &tr.t, &pre);
     t.push(
         "relay_region",
         Column::Text(states.iter().map(|s| s.region_name().to_string()).collect()),

@@ -102,9 +102,9 @@ pub fn params() -> Vec<Param> {
         Param::new(
             DEVICE_ID,
             Kind::Text,
-            D::Unset,
+            D::Text("gfmswing"),
             "-",
-            "rec_dev_id of the record (default: `gfmswing` and the program version, e.g. `gfmswing 0.1.0 (git 1a2b3c4)`); no commas, at most 64 characters",
+            "rec_dev_id of the record (left at the default, the program version is added: `gfmswing 0.1.0 (git 1a2b3c4)`); no commas, at most 64 characters",
         ),
     ]);
     v
@@ -197,12 +197,13 @@ impl ExportSettings {
                 .take(64)
                 .collect(),
         };
-        let device_id = match r.opt_text(DEVICE_ID) {
-            Some(s) => {
+        let device_id = match r.origin(DEVICE_ID) {
+            gfmswing_params::Origin::Default { .. } => default_device_id(),
+            _ => {
+                let s = r.text(DEVICE_ID);
                 check_name(r, DEVICE_ID, s)?;
                 s.to_string()
             }
-            None => default_device_id(),
         };
         let ct = ComtradeTable::from_resolved(r);
         Ok(Some(ExportSettings {

@@ -12,7 +12,7 @@ fn cases() -> PathBuf {
 
 fn opts(cases_dir: PathBuf) -> Options {
     Options {
-        cases_dir,
+        cases_dir: Some(cases_dir),
         fidelities: vec![Fidelity::Phasor],
         margins: false,
         maps_dir: None,
