@@ -29,7 +29,10 @@ fn run_exports_and_replay_reads_back() {
     );
     let cfg = std::fs::read_to_string(run_out.join("comtrade.cfg")).unwrap();
     assert!(
-        cfg.starts_with("case-b-variable,gfmswing,2013\r\n14,6A,8D\r\n"),
+        cfg.starts_with(&format!(
+            "case-b-variable,gfmswing {},2013\r\n14,6A,8D\r\n",
+            gfmswing_study::version()
+        )),
         "{cfg}"
     );
     assert!(

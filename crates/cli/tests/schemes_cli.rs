@@ -36,7 +36,9 @@ fn run_with_every_scheme_equals_one_run_per_scheme() {
         .output()
         .unwrap());
     for s in SCHEMES {
-        assert!(text.contains(&format!("  {s}")), "{text}");
+        // Each scheme's line, in words (`  three-step blinders  PSB yes, …`).
+        let label = gfmswing_relay::SchemeKind::parse(s).unwrap().label();
+        assert!(text.contains(&format!("  {label} ")), "{text}");
     }
     let summary = json(&all.join("summary.json"));
     let listed: Vec<&str> = summary["schemes"]
