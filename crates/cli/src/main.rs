@@ -106,7 +106,7 @@ mod plan;
 #[derive(Parser)]
 #[command(
     name = "gfmswing",
-    version,
+    version = gfmswing_study::version(),
     about = "What a distance relay sees when a grid-forming inverter swings under a virtual-impedance current limiter"
 )]
 struct Cli {

@@ -107,7 +107,7 @@ pub fn human_secs(s: f64) -> String {
 /// seconds, `resumed` of them before this process started (they take no time, so the
 /// rate is measured on the others).
 pub fn progress_line(stage: &str, done: u64, total: u64, resumed: u64, elapsed_s: f64) -> String {
-    let pct = if total == 0 { 100 } else { done * 100 / total };
+    let pct = (done * 100).checked_div(total).unwrap_or(100);
     let run = done.saturating_sub(resumed);
     let eta = if done >= total {
         "done".to_string()
@@ -149,7 +149,7 @@ impl<W: Write + Send> Progress for Lines<W> {
     fn start(&self, stage: &str, total: u64, done: u64) {
         if let Ok(mut s) = self.state.lock() {
             // (stage, total, resumed, start, last decile printed)
-            let decile = if total == 0 { 10 } else { done * 10 / total };
+            let decile = (done * 10).checked_div(total).unwrap_or(10);
             *s = (stage.to_string(), total, done, Instant::now(), decile);
         }
         self.done.store(done, Ordering::Relaxed);

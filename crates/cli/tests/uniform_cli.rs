@@ -304,8 +304,14 @@ fn reproduce_runs_from_any_directory() {
     )));
     assert!(!html.contains("Line { m"), "no Debug names in the report");
     assert!(html.contains("line B–C at 50 %"), "the fault site in words");
-    assert!(html.contains("way out") && !html.contains("WayOut"), "OST trip in words");
-    assert!(html.contains("P0 step +0.4 pu at 8 s"), "Case E's step in words");
+    assert!(
+        html.contains("way out") && !html.contains("WayOut"),
+        "OST trip in words"
+    );
+    assert!(
+        html.contains("P0 step +0.4 pu at 8 s"),
+        "Case E's step in words"
+    );
     // --cases still overrides: a folder without case files is refused with exit 2.
     std::fs::create_dir(d.path().join("empty")).unwrap();
     let err = fails_with_2(

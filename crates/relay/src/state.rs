@@ -50,11 +50,9 @@ pub fn states_at(events: &[RelayEvent], t: &[f64], before: &[bool]) -> Vec<Relay
                 (Element::Region(l), EventKind::Left) => inside[l.index()] = false,
                 (Element::Psb, EventKind::On) => s.psb = true,
                 (Element::Psb, EventKind::Off) => s.psb = false,
-                (Element::Zone(z), EventKind::Pickup) => {
-                    if !s.picked_up.contains(&z) {
-                        s.picked_up.push(z);
-                        s.picked_up.sort();
-                    }
+                (Element::Zone(z), EventKind::Pickup) if !s.picked_up.contains(&z) => {
+                    s.picked_up.push(z);
+                    s.picked_up.sort();
                 }
                 (Element::Zone(z), EventKind::Dropout | EventKind::Trip) => {
                     s.picked_up.retain(|&p| p != z);

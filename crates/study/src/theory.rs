@@ -44,8 +44,8 @@ impl TheoryInputs {
         };
         Ok(TheoryInputs {
             resolved: sc.resolved.clone(),
-            system: sc.system.clone(),
-            limiters: sc.limiters.clone(),
+            system: sc.system,
+            limiters: sc.limiters,
             x_d_prime: sc.x_d_prime,
             relay,
             relay_source,
