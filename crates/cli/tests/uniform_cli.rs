@@ -325,4 +325,17 @@ fn reproduce_runs_from_any_directory() {
         err.contains("empty") && err.contains("no case files"),
         "{err}"
     );
+    // `--maps` outside the repository (no sweeps/ here) is refused before anything runs.
+    let err = fails_with_2(
+        bin()
+            .current_dir(d.path())
+            .args(["reproduce", "--maps", "--out", "rep3", "-q"])
+            .output()
+            .unwrap(),
+    );
+    assert!(
+        err.contains("--maps sweeps: no verdict-map sweep files"),
+        "{err}"
+    );
+    assert!(!d.path().join("rep3").exists(), "nothing written");
 }

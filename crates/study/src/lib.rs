@@ -53,6 +53,8 @@ pub enum StudyError {
     },
     #[error("{}: no case files (*.toml)", dir.display())]
     NoCases { dir: PathBuf },
+    #[error("--maps {}: no verdict-map sweep files there (case-a-h-dp-<limiter>.toml, case-d-zl-zg-<limiter>.toml; the repository's sweeps/ folder)", dir.display())]
+    NoMaps { dir: PathBuf },
     #[error("--shard `{text}`: expected K/N with 1 ≤ K ≤ N (e.g. 3/8)")]
     Shard { text: String },
     #[error("environment variable {var} = `{value}`: allowed: {allowed}")]
@@ -82,6 +84,7 @@ impl StudyError {
             | StudyError::Margin(_)
             | StudyError::CaseDir { .. }
             | StudyError::NoCases { .. }
+            | StudyError::NoMaps { .. }
             | StudyError::Shard { .. }
             | StudyError::Threads { .. }
             | StudyError::Env { .. } => 2,

@@ -413,6 +413,12 @@ fn margin_specs(
 /// `gfmswing-report` the page.
 pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction, StudyError> {
     let cases = case_files(opts.cases_dir.as_deref())?;
+    if let Some(dir) = &opts.maps_dir {
+        if map_files(dir).is_empty() {
+            // Refused before anything runs (e.g. `--maps` outside the repository).
+            return Err(StudyError::NoMaps { dir: dir.clone() });
+        }
+    }
     let jobs = jobs(&cases, &opts.fidelities)?;
     let compare = compare_jobs(&cases, &opts.fidelities)?;
     let mut specs = if opts.margins {
@@ -492,8 +498,9 @@ pub struct VerdictMap {
 /// The report's verdict maps: per limiter, Case A over (H, D_p) and Case D over (Z_l, Z_g),
 /// from the sweep files `case-a-h-dp-<limiter>.toml` and `case-d-zl-zg-<limiter>.toml` in
 /// `dir` (a missing file is skipped), every point judged by every scheme.
-fn verdict_maps(dir: &Path, progress: &dyn Progress) -> Vec<VerdictMap> {
-    let mut out = Vec::new();
+/// The verdict-map sweep files present in `dir`: `(name, path, x, y)` in report order.
+fn map_files(dir: &Path) -> Vec<(String, PathBuf, &'static str, &'static str)> {
+    let mut v = Vec::new();
     for (stem, x, y) in [
         ("case-a-h-dp", "controls.h_s", "controls.d_p"),
         ("case-d-zl-zg", "system.z_line_pu", "system.z_grid_pu"),
@@ -501,24 +508,31 @@ fn verdict_maps(dir: &Path, progress: &dyn Progress) -> Vec<VerdictMap> {
         for s in LimiterKind::ALL {
             let name = format!("{stem}-{}", s.name());
             let path = dir.join(format!("{name}.toml"));
-            if !path.exists() {
-                continue;
+            if path.exists() {
+                v.push((name, path, x, y));
             }
-            let results = Sweep::load(&path)
-                .and_then(|mut sw| {
-                    sw.schemes = SchemeKind::ALL.to_vec();
-                    crate::sweep::run_sweep(&sw, None, progress)
-                })
-                .map_err(|e| e.to_string());
-            let tally = results.as_ref().map(tally_schemes).unwrap_or_default();
-            out.push(VerdictMap {
-                name,
-                x: x.to_string(),
-                y: y.to_string(),
-                results,
-                tally,
-            });
         }
+    }
+    v
+}
+
+fn verdict_maps(dir: &Path, progress: &dyn Progress) -> Vec<VerdictMap> {
+    let mut out = Vec::new();
+    for (name, path, x, y) in map_files(dir) {
+        let results = Sweep::load(&path)
+            .and_then(|mut sw| {
+                sw.schemes = SchemeKind::ALL.to_vec();
+                crate::sweep::run_sweep(&sw, None, progress)
+            })
+            .map_err(|e| e.to_string());
+        let tally = results.as_ref().map(tally_schemes).unwrap_or_default();
+        out.push(VerdictMap {
+            name,
+            x: x.to_string(),
+            y: y.to_string(),
+            results,
+            tally,
+        });
     }
     out
 }
