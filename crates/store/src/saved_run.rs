@@ -82,7 +82,7 @@ pub fn read_run(dir: &Path) -> Result<SavedRun, StoreError> {
     };
     let omega0 = scenario.system.apcl.omega0_pu;
     let faulted = match table.column("faulted") {
-        Some(Column::Bool(v)) => v.clone(),
+        Some(Column::Bool(v)) => v.iter().map(|b| b.unwrap_or(false)).collect(),
         _ => return Err(bad(&tp, "no bool column `faulted`")),
     };
     let ep = dir.join("events.csv");
