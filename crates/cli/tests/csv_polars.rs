@@ -120,6 +120,19 @@ fn every_csv_reads_into_polars_with_the_right_types() {
         .arg(root.join("theory"))
         .output()
         .unwrap());
+    // A replay of the phasor run's own COMTRADE export: its measurements table.
+    short_run(
+        "case-b-variable.toml",
+        &root.join("run-ct"),
+        &["--comtrade", "--set", "outputs.csv=false"],
+    );
+    ok(bin()
+        .arg("replay")
+        .arg(root.join("run-ct/comtrade.cfg"))
+        .arg("--out")
+        .arg(root.join("replay"))
+        .output()
+        .unwrap());
     let checked = py(CHECK, &[&root]);
     for f in [
         "run-phasor/trace.csv",
@@ -131,9 +144,36 @@ fn every_csv_reads_into_polars_with_the_right_types() {
         "theory/trajectory.csv",
         "theory/pdelta.csv",
         "theory/limiters.csv",
+        "replay/measurements.csv",
     ] {
         assert!(checked.contains(f), "{f} not checked:\n{checked}");
     }
+    // The replay's measurements: one row per processing instant, time increasing, the PSB
+    // column on exactly between the PSB on and off events of its events.csv.
+    py(
+        r#"
+import sys, polars as pl
+m = pl.read_csv(sys.argv[1])
+ev = pl.read_csv(sys.argv[2])
+t = m["t_s"].to_list()
+assert len(t) > 100 and all(b > a for a, b in zip(t, t[1:]))
+assert m["relay_r_pu"].null_count() == 0 and m["relay_x_pu"].dtype == pl.Float64
+psb = [(r["t_s"], r["event"]) for r in ev.filter(pl.col("element") == "PSB").iter_rows(named=True)]
+assert psb, "the replay asserts PSB"
+def on(tk):
+    state = False
+    for (te, e) in psb:
+        if te <= tk + 1e-9:
+            state = (e == "on")
+    return state
+bad = [tk for tk, p in zip(t, m["relay_psb"].to_list()) if p != on(tk)]
+assert not bad, bad[:5]
+"#,
+        &[
+            &root.join("replay/measurements.csv"),
+            &root.join("replay/events.csv"),
+        ],
+    );
 
     // Failed points: null results, an error; good points: values, no error.
     py(

@@ -10,7 +10,8 @@
 //! (Ramer–Douglas–Peucker, a quarter pixel at the plots' default frames, every event row
 //! kept) and rounded to 5 significant digits.
 
-use gfmswing_relay::{Element, EventKind, RelayEvent, RelaySettings};
+use gfmswing_relay::state::states_at;
+use gfmswing_relay::{RelayEvent, RelaySettings};
 use gfmswing_study::run::RunResult;
 use gfmswing_study::scenario::Scenario;
 use maud::{html, Markup, PreEscaped};
@@ -42,55 +43,47 @@ fn round5(v: f64) -> Value {
     json!((v * f).round() / f)
 }
 
-/// The relay's state after each instant of `t`: blinder regions inside, PSB, trips so far
-/// ("inside OUTER, MIDDLE; PSB on; Z1 trip"), as an index into a table of distinct states.
+/// The relay's state at each row (`gfmswing_relay::state::states_at`; at an event
+/// instant the first row is the state before the switching) as a sentence — "inside MID;
+/// PSB on; Z2, Z3 picked up; Z1 tripped" — as an index into a table of distinct sentences.
 fn relay_states(events: &[RelayEvent], t: &[f64]) -> (Vec<usize>, Vec<String>) {
-    let mut inside: Vec<String> = Vec::new();
-    let mut psb = false;
-    let mut trips: Vec<String> = Vec::new();
+    let before: Vec<bool> = (0..t.len())
+        .map(|k| k + 1 < t.len() && t[k + 1] == t[k])
+        .collect();
     let mut table: Vec<String> = Vec::new();
-    let mut out = Vec::with_capacity(t.len());
-    let mut k = 0;
-    for &tk in t {
-        while k < events.len() && events[k].t_s <= tk + 1e-12 {
-            let e = &events[k];
-            match (e.element, e.event) {
-                (Element::Region(_), EventKind::Entered) => inside.push(e.element.to_string()),
-                (Element::Region(_), EventKind::Left) => {
-                    inside.retain(|n| *n != e.element.to_string())
-                }
-                (Element::Psb, EventKind::On) => psb = true,
-                (Element::Psb, EventKind::Off) => psb = false,
-                (el, EventKind::Trip) => {
-                    let n = format!("{el} trip");
-                    if !trips.contains(&n) {
-                        trips.push(n);
-                    }
-                }
-                _ => {}
+    let out = states_at(events, t, &before)
+        .iter()
+        .map(|st| {
+            let mut parts = vec![
+                match st.region {
+                    None => "outside the blinders".to_string(),
+                    Some(_) => format!("inside {}", st.region_name()),
+                },
+                if st.psb { "PSB on" } else { "PSB off" }.to_string(),
+            ];
+            let names = |v: Vec<&str>| v.join(", ");
+            if !st.picked_up.is_empty() {
+                parts.push(format!(
+                    "{} picked up",
+                    names(st.picked_up.iter().map(|z| z.name()).collect())
+                ));
             }
-            k += 1;
-        }
-        let mut parts = Vec::new();
-        parts.push(if inside.is_empty() {
-            "outside the blinders".to_string()
-        } else {
-            format!("inside {}", inside.join(", "))
-        });
-        parts.push(if psb { "PSB on" } else { "PSB off" }.to_string());
-        if !trips.is_empty() {
-            parts.push(trips.join(", "));
-        }
-        let s = parts.join("; ");
-        let idx = match table.iter().position(|x| *x == s) {
-            Some(i) => i,
-            None => {
-                table.push(s);
-                table.len() - 1
+            if !st.tripped.is_empty() {
+                parts.push(format!(
+                    "{} tripped",
+                    names(st.tripped.iter().map(|e| e.name()).collect())
+                ));
             }
-        };
-        out.push(idx);
-    }
+            let s = parts.join("; ");
+            match table.iter().position(|x| *x == s) {
+                Some(i) => i,
+                None => {
+                    table.push(s);
+                    table.len() - 1
+                }
+            }
+        })
+        .collect();
     (out, table)
 }
 
@@ -260,7 +253,8 @@ mod tests {
             ev(1.5, "OUT", "left"),
             ev(2.0, "OST", "trip"),
         ];
-        let (s, table) = relay_states(&events, &[0.5, 1.0, 1.3, 1.6, 2.5]);
+        // 2.0 appears twice: the row before the trip, then the row after it.
+        let (s, table) = relay_states(&events, &[0.5, 1.0, 1.3, 1.6, 2.0, 2.0]);
         let got: Vec<&str> = s.iter().map(|&i| table[i].as_str()).collect();
         assert_eq!(
             got,
@@ -269,7 +263,8 @@ mod tests {
                 "inside OUT; PSB off",
                 "inside OUT; PSB on",
                 "outside the blinders; PSB on",
-                "outside the blinders; PSB on; OST trip",
+                "outside the blinders; PSB on",
+                "outside the blinders; PSB on; OST tripped",
             ]
         );
     }

@@ -31,6 +31,8 @@ use crate::channels::{self, Proposal, Quantity, RecordRoles};
 use crate::{atomic_write, ensure_dir, StoreError};
 /// The reading options of a replay (`--strict`, `--encoding`), from the format crate.
 pub use gfmswing_comtrade::TextEncoding;
+use gfmswing_study::table::{Column, Table};
+use num_complex::Complex64;
 
 /// The file's field names, each written once: its declarations and its reading use these.
 mod map_keys {
@@ -1648,8 +1650,22 @@ pub fn replay_inputs_with(
 
 /// A replay's event logs (`events.csv`, `events_<scheme>.csv`) into `out`; the summary
 /// (`summary.json`) is written last by [`write_replay_summary`], after the figure.
+/// What the relay measured during a replay: one row per processing instant of its sampled
+/// front end with a valid estimate — `t_s` (record time) and the relay columns of a run's
+/// trace (`relay_r_pu`, `relay_x_pu`, `relay_region`, `relay_psb`, `relay_pickup`,
+/// `relay_trips`; docs/outputs.md), the state after every event at or before the instant.
+pub fn measurements_table(r: &ReplayResult) -> Table {
+    let times: Vec<f64> = r.relay.estimated.iter().map(|(t, _)| *t).collect();
+    let z: Vec<Option<Complex64>> = r.relay.estimated.iter().map(|(_, z)| Some(*z)).collect();
+    let mut t = Table::default();
+    t.push("t_s", Column::F64(times.clone()));
+    crate::run_files::push_relay_columns(&mut t, &times, &[], &z, &r.relay.events);
+    t
+}
+
 pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError> {
     ensure_dir(out)?;
+    crate::run_files::write_table(out, "measurements", &measurements_table(r), true, true)?;
     atomic_write(
         &out.join("events.csv"),
         events_csv(&r.relay.events).as_bytes(),
@@ -1662,7 +1678,12 @@ pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError>
 
 /// Every file a replay writes but its figure (`rx.*`, from the report).
 pub fn replay_files() -> Vec<String> {
-    let mut v: Vec<String> = vec![crate::folder::SUMMARY.into(), "events.csv".into()];
+    let mut v: Vec<String> = vec![
+        crate::folder::SUMMARY.into(),
+        "events.csv".into(),
+        "measurements.csv".into(),
+        "measurements.parquet".into(),
+    ];
     v.extend(
         SchemeKind::ALL
             .iter()

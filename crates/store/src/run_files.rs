@@ -107,6 +107,21 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
             .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
             .collect(),
     };
+    push_relay_columns(&mut t, &tr.t, &pre, &z, &r.relay.events);
+    t
+}
+
+/// Append the relay columns (`relay_r_pu`, `relay_x_pu`, `relay_region`, `relay_psb`,
+/// `relay_pickup`, `relay_trips`) for the instants `t` (`pre`: the row before a switching),
+/// the measured impedances `z` and the relay's event log. Shared by the run trace and the
+/// replay's `measurements` table.
+pub fn push_relay_columns(
+    t: &mut Table,
+    times: &[f64],
+    pre: &[bool],
+    z: &[Option<num_complex::Complex64>],
+    events: &[gfmswing_relay::RelayEvent],
+) {
     t.push(
         "relay_r_pu",
         Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.re)).collect()),
@@ -115,7 +130,7 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
         "relay_x_pu",
         Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect()),
     );
-    let states = states_at(&r.relay.events, &tr.t, &pre);
+    let states = states_at(events, times, pre);
     t.push(
         "relay_region",
         Column::Text(states.iter().map(|s| s.region_name().to_string()).collect()),
@@ -142,7 +157,6 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
                 .collect(),
         ),
     );
-    t
 }
 
 /// Write `table` as `<stem>.csv` and/or `<stem>.parquet` into `out`.
