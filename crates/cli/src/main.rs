@@ -632,17 +632,17 @@ fn run(cli: Cli) -> Result<(), Error> {
             if r.by_scheme.len() > 1 {
                 for (k, o) in &r.by_scheme {
                     say!(
-                        "  {:<11} PSB {}, OST {} ({}), zone trips [{}]",
-                        k.name(),
-                        o.psb,
-                        o.ost,
+                        "  {:<24} PSB {}, OST {} ({}), zone trips [{}]",
+                        k.label(),
+                        if o.psb { "yes" } else { "no" },
+                        if o.ost { "yes" } else { "no" },
                         o.ost_count,
                         zones(&o.zone_trips)
                     );
                 }
             }
             say!(
-                "wrote {}/{{events.csv, summary.json, rx.svg, rx.png}}",
+                "wrote {}/{{measurements.parquet, measurements.csv, events.csv, summary.json, rx.svg, rx.png}}",
                 out.display()
             );
             Ok(())

@@ -51,8 +51,15 @@ fn run_exports_and_replay_reads_back() {
         .unwrap();
     let text = ok(&out);
     assert!(text.contains("2013 ASCII record, 96001 samples"), "{text}");
-    assert!(text.contains("OST true"), "{text}");
-    for f in ["events.csv", "summary.json", "rx.svg", "rx.png"] {
+    assert!(text.contains("OST yes"), "{text}");
+    for f in [
+        "events.csv",
+        "summary.json",
+        "rx.svg",
+        "rx.png",
+        "measurements.parquet",
+        "measurements.csv",
+    ] {
         assert!(rep.join(f).exists(), "{f} missing");
     }
     let events = std::fs::read_to_string(rep.join("events.csv")).unwrap();

@@ -148,7 +148,7 @@ fn replay_with_schemes() {
         .output()
         .unwrap());
     assert!(
-        text.contains("  scv ") && text.contains("  three_step "),
+        text.contains("  swing-centre voltage ") && text.contains("  three-step blinders "),
         "{text}"
     );
     let s = json(&rep.join("summary.json"));

@@ -707,7 +707,13 @@ where
         Scale::Categories(cats) => {
             for (k, (name, color)) in cats.iter().enumerate() {
                 let n = count(&|c| *c == Cell::Category(k));
-                entry(y, *color, &format!("{name} ({n})"))?;
+                // Verdicts and ground truths as a person reads them ("missed OST"), the
+                // file's name otherwise.
+                let shown = gfmswing_relay::Verdict::parse(name)
+                    .map(|v| v.label())
+                    .or_else(|| gfmswing_relay::GroundTruth::parse(name).map(|g| g.label()))
+                    .unwrap_or(name);
+                entry(y, *color, &format!("{shown} ({n})"))?;
                 y += 26;
             }
         }

@@ -321,14 +321,14 @@ fn relay_section(rep: &Reproduction) -> Markup {
                 @for d in &rep.runs {
                     @match &d.result {
                         Ok(r) => tr {
-                            td { (d.case) } td { (d.fidelity.name()) } td { (r.truth.label()) }
+                            td { (d.case) } td { (d.fidelity.label()) } td { (r.truth.label()) }
                             td { (r.analysis.stable) } td { (r.analysis.pole_slips) }
                             td { (r.relay.entered_outer) "/" (r.relay.entered_middle) "/" (r.relay.entered_inner) }
                             td { (r.relay.psb) } td { (r.relay.ost) } td { (zones(&r.relay.zone_trips, ", ")) }
-                            td class=(verdict_class(r.verdict.is_good())) { (r.verdict.as_str()) }
+                            td class=(verdict_class(r.verdict.is_good())) { (r.verdict.label()) }
                         },
                         Err(e) => tr {
-                            td { (d.case) } td { (d.fidelity.name()) } td.bad colspan="8" { (e) }
+                            td { (d.case) } td { (d.fidelity.label()) } td.bad colspan="8" { (e) }
                         },
                     }
                 }
@@ -371,7 +371,7 @@ fn margins_section(rep: &Reproduction, fids: &[Fidelity]) -> Markup {
                 @for &f in fids {
                     @for s in STRATEGIES {
                         tr {
-                            td { (s.name()) } td { (f.label()) }
+                            td { (s.label()) } td { (f.label()) }
                             td { (cell(s, f, MarginKind::P0Step)) }
                             td { (cell(s, f, MarginKind::PhaseJump)) }
                             td { (cell(s, f, MarginKind::Cct)) }
@@ -401,7 +401,7 @@ fn maps_section(rep: &Reproduction, svgs: &[Result<String, String>]) -> Markup {
                 }
                 p { "Every power-swing scheme over the same points (correct or nothing to judge / points judged; map any of them with " code { "gfmswing sweep FILE --scheme all" } " then " code { "gfmswing map … --color verdict.<scheme>" } "):" }
                 table {
-                    tr { th { "sweep" } @for k in SchemeKind::ALL { th { (k.name()) } } }
+                    tr { th { "sweep" } @for k in SchemeKind::ALL { th { (k.label()) } } }
                     @for m in &rep.maps {
                         tr {
                             td { (m.name) }
@@ -441,17 +441,17 @@ fn schemes_section(rep: &Reproduction, fids: &[Fidelity], rx_limiters: &Figure) 
                 @if !rows.is_empty() {
                     h3 { (f.label()) }
                     table {
-                        tr { th { "case" } th { "limiter" } th { "ground truth" } @for k in schemes { th { (k.name()) } } }
+                        tr { th { "case" } th { "limiter" } th { "ground truth" } @for k in schemes { th { (k.label()) } } }
                         @for c in &rows {
                             tr {
-                                td { (c.case) } td { (c.limiter.name()) }
+                                td { (c.case) } td { (c.limiter.label()) }
                                 @match &c.result {
                                     Ok((truth, cells)) => {
                                         td { (truth.label()) }
                                         @for k in schemes {
                                             @match cells.iter().find(|x| x.scheme == k) {
                                                 Some(x) => td class=(verdict_class(x.verdict.is_good())) {
-                                                    (x.verdict.as_str()) br;
+                                                    (x.verdict.label()) br;
                                                     small {
                                                         (if x.psb { "PSB" } else { "·" }) " / "
                                                         (if x.ost { "OST" } else { "·" }) " / "
@@ -469,10 +469,10 @@ fn schemes_section(rep: &Reproduction, fids: &[Fidelity], rx_limiters: &Figure) 
                     }
                     p { "Correct (or nothing to judge) out of the cases run:" }
                     table {
-                        tr { th { "limiter" } @for k in schemes { th { (k.name()) } } }
+                        tr { th { "limiter" } @for k in schemes { th { (k.label()) } } }
                         @for lim in limiters_of(&rows) {
                             tr {
-                                td { (lim.name()) }
+                                td { (lim.label()) }
                                 @for k in schemes {
                                     @let (good, n) = tally(&rows, lim, k);
                                     td class=(verdict_class(good == n)) { (good) "/" (n) }

@@ -1535,8 +1535,8 @@ pub fn describe(r: &ReplayResult) -> String {
         r.samples,
         s["duration_s"].as_f64().unwrap_or(0.0),
         mapped.join(" "),
-        r.relay.psb,
-        r.relay.ost,
+        if r.relay.psb { "yes" } else { "no" },
+        if r.relay.ost { "yes" } else { "no" },
         r.relay.ost_count,
         if r.relay.ost_count == 1 { "" } else { "s" },
         r.relay
@@ -1659,13 +1659,13 @@ pub fn measurements_table(r: &ReplayResult) -> Table {
     let z: Vec<Option<Complex64>> = r.relay.estimated.iter().map(|(_, z)| Some(*z)).collect();
     let mut t = Table::default();
     t.push("t_s", Column::F64(times.clone()));
-    crate::run_files::push_relay_columns(&mut t, &times, &[], &z, &r.relay.events);
+    crate::relay_columns::push_relay_columns(&mut t, &times, &[], &z, &r.relay.events);
     t
 }
 
 pub fn write_replay_data(r: &ReplayResult, out: &Path) -> Result<(), StoreError> {
     ensure_dir(out)?;
-    crate::run_files::write_table(out, "measurements", &measurements_table(r), true, true)?;
+    crate::table::write_table(out, "measurements", &measurements_table(r), true, true)?;
     atomic_write(
         &out.join("events.csv"),
         events_csv(&r.relay.events).as_bytes(),

@@ -15,6 +15,7 @@ pub mod channels;
 pub mod comtrade_io;
 pub mod events;
 pub mod folder;
+pub mod relay_columns;
 pub mod reproduction;
 pub mod run_files;
 pub mod saved_run;

@@ -7,10 +7,7 @@
 
 use std::path::Path;
 
-use gfmswing_relay::state::join_names;
-use gfmswing_relay::{
-    events_csv, held_at, impedance, phasors_to_samples, states_at, Element, ZoneId,
-};
+use gfmswing_relay::{events_csv, held_at, impedance, phasors_to_samples};
 use gfmswing_sim::Trace;
 use gfmswing_study::run::{nominal_frame, RunResult};
 use gfmswing_study::scenario::Scenario;
@@ -18,7 +15,9 @@ use gfmswing_study::table::{Column, Table};
 use gfmswing_study::Fidelity;
 
 use crate::events::write_scheme_events;
-use crate::{atomic_write, ensure_dir, write_json, StoreError, TableIo};
+pub use crate::relay_columns::push_relay_columns;
+pub use crate::table::write_table;
+use crate::{atomic_write, ensure_dir, write_json, StoreError};
 
 /// Three-phase waveforms at `samples_per_cycle`, rebuilt from the trace (linear interpolation
 /// of the nominal-frame phasors between rows), as a table.
@@ -109,73 +108,6 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
     };
     push_relay_columns(&mut t, &tr.t, &pre, &z, &r.relay.events);
     t
-}
-
-/// Append the relay columns (`relay_r_pu`, `relay_x_pu`, `relay_region`, `relay_psb`,
-/// `relay_pickup`, `relay_trips`) for the instants `t` (`pre`: the row before a switching),
-/// the measured impedances `z` and the relay's event log. Shared by the run trace and the
-/// replay's `measurements` table.
-pub fn push_relay_columns(
-    t: &mut Table,
-    times: &[f64],
-    pre: &[bool],
-    z: &[Option<num_complex::Complex64>],
-    events: &[gfmswing_relay::RelayEvent],
-) {
-    t.push(
-        "relay_r_pu",
-        Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.re)).collect()),
-    );
-    t.push(
-        "relay_x_pu",
-        Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect()),
-    );
-    let states = states_at(events, times, pre);
-    t.push(
-        "relay_region",
-        Column::Text(states.iter().map(|s| s.region_name().to_string()).collect()),
-    );
-    t.push(
-        "relay_psb",
-        Column::Bool(states.iter().map(|s| Some(s.psb)).collect()),
-    );
-    t.push(
-        "relay_pickup",
-        Column::Text(
-            states
-                .iter()
-                .map(|s| join_names(&s.picked_up, ZoneId::name))
-                .collect(),
-        ),
-    );
-    t.push(
-        "relay_trips",
-        Column::Text(
-            states
-                .iter()
-                .map(|s| join_names(&s.tripped, Element::name))
-                .collect(),
-        ),
-    );
-}
-
-/// Write `table` as `<stem>.csv` and/or `<stem>.parquet` into `out`.
-pub fn write_table(
-    out: &Path,
-    stem: &str,
-    table: &Table,
-    csv: bool,
-    parquet: bool,
-) -> Result<(), StoreError> {
-    if csv {
-        atomic_write(&out.join(format!("{stem}.csv")), table.to_csv().as_bytes())?;
-    }
-    if parquet {
-        let p = out.join(format!("{stem}.parquet"));
-        let bytes = table.to_parquet().map_err(|e| StoreError::parquet(&p, e))?;
-        atomic_write(&p, &bytes)?;
-    }
-    Ok(())
 }
 
 /// Write a run's tables, waveforms, event logs and (if asked) COMTRADE record into `out`.

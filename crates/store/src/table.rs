@@ -234,6 +234,27 @@ impl TableIo for Table {
     }
 }
 
+/// Write `table` as `<stem>.csv` and/or `<stem>.parquet` into `out`.
+pub fn write_table(
+    out: &std::path::Path,
+    stem: &str,
+    table: &Table,
+    csv: bool,
+    parquet: bool,
+) -> Result<(), crate::StoreError> {
+    if csv {
+        crate::atomic_write(&out.join(format!("{stem}.csv")), table.to_csv().as_bytes())?;
+    }
+    if parquet {
+        let p = out.join(format!("{stem}.parquet"));
+        let bytes = table
+            .to_parquet()
+            .map_err(|e| crate::StoreError::parquet(&p, e))?;
+        crate::atomic_write(&p, &bytes)?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
