@@ -266,18 +266,22 @@ pub(crate) fn check_delta_step(
     })
 }
 
-/// Run the phasor engine from the exact pre-event equilibrium.
-///
-/// At an event time two rows are recorded: the state reached by the step that ends there
-/// (old conditions) and the state just after switching (new conditions, δ jumped).
-pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Trace, SimError> {
+/// What both phasor engines start from: the exact pre-event equilibrium state, the output
+/// grid, an empty trace with room for it, and the initial conditions.
+struct Start {
+    x: [f64; 4],
+    grid: Vec<f64>,
+    tr: Trace,
+    c0: Conditions,
+}
+
+fn start(sys: &System, events: &[Event], solver: &Solver) -> Result<Start, SimError> {
     check_step(solver.step_s, solver.t_end_s)?;
     let c0 = sys.initial_conditions();
     let (d0, x0) = sys
         .equilibrium(&c0)
         .ok_or(SimError::NoEquilibrium { p0_pu: c0.p0_pu })?;
     let (q0, _) = sys.solve(d0, &c0, x0);
-    let mut x = [d0, 0.0, q0.p(), x0];
     let grid = time_grid(solver.step_s, solver.t_end_s, events);
     let mut tr = Trace {
         omega0: sys.apcl.omega0_pu,
@@ -295,6 +299,25 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
     tr.dv.reserve(cap);
     tr.theta_g.reserve(cap);
     tr.faulted.reserve(cap);
+    Ok(Start {
+        x: [d0, 0.0, q0.p(), x0],
+        grid,
+        tr,
+        c0,
+    })
+}
+
+/// Run the phasor engine from the exact pre-event equilibrium.
+///
+/// At an event time two rows are recorded: the state reached by the step that ends there
+/// (old conditions) and the state just after switching (new conditions, δ jumped).
+pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Trace, SimError> {
+    let Start {
+        mut x,
+        grid,
+        mut tr,
+        c0,
+    } = start(sys, events, solver)?;
     let mut breaks: Vec<f64> = events.iter().flat_map(|e| e.breakpoints()).collect();
     breaks.sort_by(f64::total_cmp);
     let b = bounds(sys);
@@ -348,18 +371,12 @@ pub fn run_phasor_adaptive(
     solver: &Solver,
     tol: &crate::adaptive::Tolerances,
 ) -> Result<Trace, SimError> {
-    check_step(solver.step_s, solver.t_end_s)?;
-    let c0 = sys.initial_conditions();
-    let (d0, x0) = sys
-        .equilibrium(&c0)
-        .ok_or(SimError::NoEquilibrium { p0_pu: c0.p0_pu })?;
-    let (q0, _) = sys.solve(d0, &c0, x0);
-    let mut x = [d0, 0.0, q0.p(), x0];
-    let grid = time_grid(solver.step_s, solver.t_end_s, events);
-    let mut tr = Trace {
-        omega0: sys.apcl.omega0_pu,
-        ..Trace::default()
-    };
+    let Start {
+        mut x,
+        grid,
+        mut tr,
+        c0,
+    } = start(sys, events, solver)?;
     let mut breaks: Vec<f64> = events
         .iter()
         .flat_map(|e| e.breakpoints())
