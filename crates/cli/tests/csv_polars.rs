@@ -190,8 +190,18 @@ for c in ["stable", "settled", "pole_slips", "max_delta_deg", "psb", "ost", "zon
 assert len(bad["error"][0]) > 0
 assert good["error"].null_count() == 2
 assert df["max_delta_deg"].dtype == pl.Float64 and df["stable"].dtype == pl.Boolean
+# The Parquet twin: the same nulls, text columns included.
+pq = pl.read_parquet(sys.argv[2])
+pbad = pq.filter(pl.col("controls.p0_pu") == 1.5)
+for c in ["stable", "max_delta_deg", "ground_truth", "verdict", "verdict.concentric"]:
+    assert pbad[c].null_count() == 1, c
+    assert pq[c].null_count() == 1, c
+assert pq["error"].null_count() == 2 and len(pbad["error"][0]) > 0
 "#,
-        &[&root.join("sweep/results.csv")],
+        &[
+            &root.join("sweep/results.csv"),
+            &root.join("sweep/results.parquet"),
+        ],
     );
 
     // The trace: `side` marks the two rows of each switching instant; without the `pre`

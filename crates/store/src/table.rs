@@ -121,12 +121,14 @@ impl TableIo for Table {
             .columns
             .iter()
             .map(|(n, c)| {
-                // Floats and booleans are nullable: NaN (a missing value, as in the CSV) is
-                // written as null and read back as NaN.
+                // Every column is nullable: NaN (a missing value, as in the CSV) is written as
+                // null and read back as NaN; an empty text value (no value: a failed sweep
+                // point's verdict, a row outside a switching's `side`) as null and read
+                // back as empty, as the CSV's empty cell reads.
                 let (t, nullable) = match c {
                     Column::F64(_) => (DataType::Float64, true),
                     Column::Bool(_) => (DataType::Boolean, true),
-                    Column::Text(_) => (DataType::Utf8, false),
+                    Column::Text(_) => (DataType::Utf8, true),
                     Column::I64(_) => (DataType::Int64, true),
                 };
                 Field::new(n, t, nullable)
@@ -143,7 +145,11 @@ impl TableIo for Table {
                             .collect::<Vec<_>>(),
                     )),
                     Column::Bool(v) => Arc::new(BooleanArray::from(v.clone())),
-                    Column::Text(v) => Arc::new(StringArray::from(v.clone())),
+                    Column::Text(v) => Arc::new(StringArray::from(
+                        v.iter()
+                            .map(|s| (!s.is_empty()).then_some(s.as_str()))
+                            .collect::<Vec<Option<&str>>>(),
+                    )),
                     Column::I64(v) => Arc::new(Int64Array::from(v.clone())),
                 }
             })
@@ -203,7 +209,17 @@ impl TableIo for Table {
                             .as_any()
                             .downcast_ref::<StringArray>()
                             .ok_or_else(|| bad("text"))?;
-                        Column::Text((0..s.len()).map(|k| s.value(k).to_string()).collect())
+                        Column::Text(
+                            (0..s.len())
+                                .map(|k| {
+                                    if s.is_null(k) {
+                                        String::new()
+                                    } else {
+                                        s.value(k).to_string()
+                                    }
+                                })
+                                .collect(),
+                        )
                     }
                     DataType::Int64 => {
                         let x = a
