@@ -307,6 +307,15 @@ fn start(sys: &System, events: &[Event], solver: &Solver) -> Result<Start, SimEr
     })
 }
 
+/// The δ jumps of the events that start at `t` (a grid phase jump moves δ and θ_g
+/// oppositely), applied between steps.
+fn apply_jumps(events: &[Event], t: f64, x: &mut [f64; 4], theta_g: &mut f64) {
+    for e in events.iter().filter(|e| e.t_s() == t) {
+        x[0] += e.delta_jump();
+        *theta_g -= e.delta_jump();
+    }
+}
+
 /// Run the phasor engine from the exact pre-event equilibrium.
 ///
 /// At an event time two rows are recorded: the state reached by the step that ends there
@@ -326,10 +335,7 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
     let mut cond = conditions_at(events, 0.0, p0, vg);
     let mut net = sys.prepare(&cond);
     // Events at t = 0 act before the first step.
-    for e in events.iter().filter(|e| e.t_s() == 0.0) {
-        x[0] += e.delta_jump();
-        theta_g -= e.delta_jump();
-    }
+    apply_jumps(events, 0.0, &mut x, &mut theta_g);
     record(&mut tr, sys, &net, &cond, 0.0, &x, theta_g);
     for w in grid.windows(2) {
         let (t0, t1) = (w[0], w[1]);
@@ -347,10 +353,7 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
         let is_break = breaks.binary_search_by(|v| v.total_cmp(&t1)).is_ok();
         record(&mut tr, sys, &net, &cond, t1, &x, theta_g);
         if is_break {
-            for e in events.iter().filter(|e| e.t_s() == t1) {
-                x[0] += e.delta_jump();
-                theta_g -= e.delta_jump();
-            }
+            apply_jumps(events, t1, &mut x, &mut theta_g);
             cond = conditions_at(events, t1, p0, vg);
             net = sys.prepare(&cond);
             record(&mut tr, sys, &net, &cond, t1, &x, theta_g);
@@ -389,10 +392,7 @@ pub fn run_phasor_adaptive(
     let (p0, vg) = (c0.p0_pu, c0.v_grid_pu);
     let mut cond = conditions_at(events, 0.0, p0, vg);
     let mut net = sys.prepare(&cond);
-    for e in events.iter().filter(|e| e.t_s() == 0.0) {
-        x[0] += e.delta_jump();
-        theta_g -= e.delta_jump();
-    }
+    apply_jumps(events, 0.0, &mut x, &mut theta_g);
     record(&mut tr, sys, &net, &cond, 0.0, &x, theta_g);
     let mut t = 0.0;
     let mut gi = 1;
@@ -440,12 +440,7 @@ pub fn run_phasor_adaptive(
         x = xe;
         t = te;
         if te < solver.t_end_s {
-            for e in events.iter().filter(|e| e.breakpoints().contains(&te)) {
-                if e.t_s() == te {
-                    x[0] += e.delta_jump();
-                    theta_g -= e.delta_jump();
-                }
-            }
+            apply_jumps(events, te, &mut x, &mut theta_g);
             cond = conditions_at(events, te, p0, vg);
             net = sys.prepare(&cond);
             record(&mut tr, sys, &net, &cond, te, &x, theta_g);
