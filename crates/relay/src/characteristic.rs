@@ -98,6 +98,33 @@ impl Characteristic {
         }
     }
 
+    /// A lower bound on the distance from `z` to the boundary (exact for a mho: the
+    /// distance to its circle; for a quadrilateral the distance to the nearest of the four
+    /// lines its sides lie on). A point that moves less than this cannot change
+    /// [`Characteristic::contains`] (the event-driven relay's certificate, docs/relay.md §2.5).
+    pub fn boundary_distance(&self, z: Complex64) -> f64 {
+        match *self {
+            Characteristic::Mho { reach } => ((z - reach / 2.0).norm() - reach.norm() / 2.0).abs(),
+            Characteristic::Quad {
+                r_right,
+                r_left,
+                x_fwd,
+                x_rev,
+                angle_rad,
+                reading,
+            } => {
+                // r_b = R − X·cot θ: a line r_b = c lies |r_b − c|·sin θ from z.
+                let rb = blinder_resistance(z, angle_rad);
+                let s = reach_coordinate(z, angle_rad, reading);
+                let sin = angle_rad.sin().abs();
+                let d_r = (rb - r_left).abs().min((rb - r_right).abs()) * sin;
+                // The reach coordinate is X (lines X = c) or the projection on the angle.
+                let d_s = (s - x_rev).abs().min((s - x_fwd).abs());
+                d_r.min(d_s)
+            }
+        }
+    }
+
     /// Points along the boundary, closed (first point repeated), for plotting.
     pub fn outline(&self, n: usize) -> Vec<Complex64> {
         match *self {

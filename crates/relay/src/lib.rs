@@ -15,6 +15,9 @@
 //! * [`event`] — the typed event log ([`Element`], [`EventKind`], [`RelayEvent`]).
 //! * [`mod@relay`] — [`Relay`] steps scheme and zones and logs [`RelayEvent`]s;
 //!   [`run_phasors`] and [`run_samples`] drive it over a record.
+//! * [`clock`] — the relay as a device with its own clock ([`ClockedRelay`]): it looks at
+//!   `k·relay.processing_interval_s`, fed by a continuous signal (the phasor engine's dense
+//!   output), and skips the instants at which nothing can change (event-driven).
 //! * [`mod@verdict`] — judge a [`RelayOutcome`] against the simulation's [`GroundTruth`].
 //!
 //! ```
@@ -33,6 +36,7 @@
 //! ```
 
 pub mod characteristic;
+pub mod clock;
 pub mod event;
 pub mod frontend;
 pub mod relay;
@@ -43,6 +47,7 @@ pub mod verdict;
 mod zones;
 
 pub use characteristic::{blinder_resistance, Characteristic, ReachReading};
+pub use clock::{ClockedRelay, Evaluation};
 pub use event::{events_csv, Element, EventKind, Level, RelayEvent, ZoneId};
 pub use frontend::{
     impedance, phasors_to_samples, positive_sequence, FrontEnd, Measurement, PhasorEstimator,

@@ -124,6 +124,26 @@ impl Relay {
         }
     }
 
+    /// The earliest time at which a step could change the relay's state while no
+    /// membership changes (a scheme timer or a zone delay running out; `+∞`: none, `−∞`: the
+    /// scheme reads every sample). Used by the event-driven clock ([`crate::clock`]).
+    pub fn next_deadline(&self) -> f64 {
+        self.zones
+            .iter()
+            .map(Zone::deadline)
+            .fold(self.scheme.deadline(), f64::min)
+    }
+
+    /// A lower bound on the distance from `z` to every boundary the relay tests (blinder
+    /// quadrilaterals, the blinder axis, the zones' circles): a measurement that stays within
+    /// it of `z` changes no membership and no side.
+    pub fn margin(&self, z: Complex64) -> f64 {
+        self.zones
+            .iter()
+            .map(|zone| zone.margin(z))
+            .fold(self.regions.margin(z), f64::min)
+    }
+
     /// Is PSB asserted after the last step?
     pub fn psb(&self) -> bool {
         self.psb

@@ -6,10 +6,12 @@
 //!    transitions are logged `pickup` / `dropout`. No measurement is outside.
 //! 2. **Timer.** The delay timer starts at pickup.
 //! 3. **Blocking.** While PSB is asserted and the zone is `blocked_by_psb`, the zone cannot
-//!    trip and its timer is *held reset*: it restarts from zero when the block drops (if the
-//!    zone is still picked up). So a zone that sat picked up under the block for longer than
-//!    its delay does not trip instantly at PSB reset; it must see the impedance for its full
-//!    delay unblocked.
+//!    trip and its timer is *held reset*: it restarts from zero at the first step at which
+//!    the block has dropped (if the zone is still picked up). So a zone that sat picked up
+//!    under the block for longer than its delay does not trip instantly at PSB reset; it must
+//!    see the impedance for its full delay unblocked. (The state changes only when the
+//!    pickup or the block changes, so steps at which neither changes may be skipped:
+//!    docs/relay.md §2.5.)
 //! 4. **Trip.** When picked up, not blocked, and the timer has reached `delay_s` (1 ns
 //!    tolerance), the zone trips. The trip is latched: logged once, at the first trip time;
 //!    pickups and dropouts continue to be logged afterwards.
@@ -31,6 +33,8 @@ pub(crate) struct Zone {
     blocked_by_psb: bool,
     picked_up: bool,
     timer_from: f64,
+    /// The timer is held reset by PSB (restarts when the block drops).
+    held: bool,
     tripped_at: Option<f64>,
 }
 
@@ -44,6 +48,7 @@ impl Zone {
             blocked_by_psb: s.blocked_by_psb,
             picked_up: false,
             timer_from: 0.0,
+            held: false,
             tripped_at: None,
         })
     }
@@ -66,6 +71,7 @@ impl Zone {
             self.picked_up = inside;
             if inside {
                 self.timer_from = t;
+                self.held = false;
                 log(events, t, self.element, EventKind::Pickup);
             } else {
                 log(events, t, self.element, EventKind::Dropout);
@@ -75,13 +81,33 @@ impl Zone {
             return;
         }
         if psb && self.blocked_by_psb {
-            self.timer_from = t;
+            self.held = true;
             return;
+        }
+        if self.held {
+            self.held = false;
+            self.timer_from = t;
         }
         if self.tripped_at.is_none() && t - self.timer_from >= self.delay_s - TIME_EPS_S {
             self.tripped_at = Some(t);
             log(events, t, self.element, EventKind::Trip);
         }
+    }
+}
+
+impl Zone {
+    /// When the delay timer runs out (`+∞` unless picked up, not tripped and not held).
+    pub(crate) fn deadline(&self) -> f64 {
+        if self.picked_up && !self.held && self.tripped_at.is_none() {
+            self.timer_from + self.delay_s
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Distance from `z` to the zone's boundary.
+    pub(crate) fn margin(&self, z: Complex64) -> f64 {
+        self.mho.boundary_distance(z)
     }
 }
 
@@ -153,8 +179,9 @@ mod tests {
             // Inside from 0.1 s; blocked until 1.0 s.
             z.step(t, (k >= 100).then_some(INSIDE), k < 1000, &mut ev);
         }
+        // Unblocked from the step at 1.0 s: the full 0.5-s delay from there.
         let t = z.tripped_at().expect("trips after unblock");
-        assert!((t - 1.5).abs() < 0.001 + 1e-12, "{t}");
+        assert!((t - 1.5).abs() < 1e-9, "{t}");
         // Never trips while the block persists.
         let mut z = z2();
         for k in 0..3000 {

@@ -76,6 +76,23 @@ impl Concentric {
         }
     }
 
+    /// The timers that run between membership changes: the PSB reset delay, the unblock
+    /// timer inside the inner characteristic, the slip counter's reset outside the outer.
+    pub(crate) fn deadline(&self) -> f64 {
+        let unblock = match self.inner_since {
+            Some(t0) if self.blocking.on && self.unblock_s > 0.0 => t0 + self.unblock_s,
+            _ => f64::INFINITY,
+        };
+        let count = match self.outside_since {
+            Some(t0) if self.slips > 0 => t0 + self.count_reset_s,
+            _ => f64::INFINITY,
+        };
+        self.blocking
+            .deadline(self.reset_delay_s)
+            .min(unblock)
+            .min(count)
+    }
+
     pub(crate) fn step(&mut self, o: &Obs, events: &mut Vec<RelayEvent>) -> SchemeOutput {
         let t = o.t;
         let (a, b) = (self.outer, self.inner);

@@ -163,6 +163,26 @@ impl Regions {
         (rb, m)
     }
 
+    /// A lower bound on the distance from `z` to every boundary the regions test: the four
+    /// lines of each quadrilateral (eq. R4) and the blinder axis `r_b = 0` that decides the
+    /// side (R2). A measurement that stays closer to `z` than this keeps every membership and
+    /// the side (docs/relay.md §2.5).
+    pub fn margin(&self, z: Complex64) -> f64 {
+        let rb = z.re - z.im * self.cot;
+        let s = match self.reading {
+            ReachReading::Reactance => z.im,
+            ReachReading::AlongAngle => (z * self.unrotate).re,
+        };
+        // The line r_b = c lies |r_b − c|·sin θ_b from z; sin θ_b = 1/√(1 + cot²θ_b).
+        let sin = 1.0 / (1.0 + self.cot * self.cot).sqrt();
+        self.levels.iter().fold(rb.abs() * sin, |d, l| {
+            d.min((rb - l.left).abs() * sin)
+                .min((rb - l.right).abs() * sin)
+                .min((s - l.rev).abs())
+                .min((s - l.fwd).abs())
+        })
+    }
+
     /// Classify a measurement, log region changes (`left` innermost first, `entered`
     /// outermost first) and return the observation.
     pub fn observe(
@@ -233,6 +253,18 @@ impl SwingScheme {
             SwingScheme::Concentric(s) => s.step(o, events),
             SwingScheme::Continuous(s) => s.step(o, events),
             SwingScheme::ScvRate(s) => s.step(o, events),
+        }
+    }
+
+    /// The earliest time at which a step could change the scheme's state although no
+    /// membership and no side changes (a running timer's expiry; `+∞`: none). The schemes
+    /// that estimate rates from every sample (continuous, SCV) return `−∞`: they must see
+    /// every processing instant (docs/relay.md §2.5).
+    pub fn deadline(&self) -> f64 {
+        match self {
+            SwingScheme::ThreeStepBlinder(s) => s.deadline(),
+            SwingScheme::Concentric(s) => s.deadline(),
+            SwingScheme::Continuous(_) | SwingScheme::ScvRate(_) => f64::NEG_INFINITY,
         }
     }
 }
@@ -322,6 +354,13 @@ impl Blocking {
             self.on = false;
             self.out_since = None;
             log(events, t, Element::Psb, EventKind::Off);
+        }
+    }
+    /// When the reset delay runs out (`+∞` unless PSB is on and the trajectory is outside).
+    pub(crate) fn deadline(&self, delay: f64) -> f64 {
+        match (self.on, self.out_since) {
+            (true, Some(from)) => from + delay,
+            _ => f64::INFINITY,
         }
     }
     /// PSB stays asserted while `inside`; from the first step outside it drops once `delay`

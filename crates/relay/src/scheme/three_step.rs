@@ -72,6 +72,11 @@ impl ThreeStepBlinder {
         self.blocking.on
     }
 
+    /// Only the PSB reset delay runs between membership changes.
+    pub(crate) fn deadline(&self) -> f64 {
+        self.blocking.deadline(self.reset_delay_s)
+    }
+
     pub(crate) fn step(&mut self, o: &Obs, events: &mut Vec<RelayEvent>) -> SchemeOutput {
         let (t, now, was) = (o.t, o.now, o.was);
         // 2–3. Band dwell timer; swing or fault on entering MID from the band.

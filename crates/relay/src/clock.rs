@@ -1,0 +1,398 @@
+//! The relay as a device with its own clock (docs/relay.md §2.5).
+//!
+//! A numerical relay runs its logic at fixed processing instants `t_k = k·Δ`
+//! (`relay.processing_interval_s`), whatever produced the signal. [`ClockedRelay`] is fed a
+//! continuous measurement — a closure giving the bus voltage and line current phasors at any
+//! time, e.g. the phasor engine's dense output — and looks at the instants of each span it is
+//! advanced over.
+//!
+//! **Event-driven evaluation.** Between processing instants the relay's state changes only
+//! when a membership changes (a blinder quadrilateral, the blinder axis that decides the
+//! side, a zone's circle) or a timer runs out ([`Relay::next_deadline`]). So a run of
+//! instants may be skipped when
+//!
+//! 1. no timer runs out before its last instant, and
+//! 2. the measurement provably keeps every membership: at five probes spread over the run
+//!    (its first and last instant and three between), `max|z_p − z_ref| + g < m(z_ref)`,
+//!    with `z_ref` the measurement at the last evaluated instant, `g` the largest distance
+//!    between consecutive probes (how far the path may stray between them) and `m` the
+//!    relay's distance to its nearest boundary ([`Relay::margin`], exact for circles and
+//!    lines). No measurement (`None`) at `z_ref` and at every probe keeps everything too.
+//!
+//! Runs are tried at a length that doubles after a success and halves after a failure
+//! (at least [`MIN_RUN`] instants); after a failure the next [`MIN_RUN`] instants are
+//! evaluated one by one. An instant that is evaluated is processed exactly as
+//! [`Evaluation::EveryInstant`] would, so the event log equals the one of evaluating every
+//! instant (tested on random trajectories). The schemes that estimate rates from every
+//! sample (continuous, SCV) see every instant (their deadline is `−∞`).
+//!
+//! **Where an instant falls.** `advance(t_end, closed, ..)` processes the instants not yet
+//! processed with `t_k < t_end` (`t_k ≤ t_end` when `closed`); an instant within `1e-9·Δ`
+//! of `t_end` counts as at it. The phasor engine advances over each dense step and leaves an
+//! instant at an event time to the step after the switching, so the relay sees the
+//! post-event conditions there.
+
+use num_complex::Complex64;
+
+use crate::frontend::impedance;
+use crate::relay::{Relay, RelayOutcome};
+use crate::scheme::TIME_EPS_S;
+use crate::settings::RelaySettings;
+
+/// Which processing instants the relay evaluates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Evaluation {
+    /// Every instant (the reference).
+    EveryInstant,
+    /// Only the instants at which something can change (module docs).
+    EventDriven,
+}
+
+/// The shortest run of instants the event-driven relay tries to skip.
+pub const MIN_RUN: u64 = 8;
+/// The longest run tried at once.
+const MAX_RUN: u64 = 1 << 20;
+
+/// How many instants the clocked relay evaluated, skipped, and probed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ClockStats {
+    pub evaluated: u64,
+    pub skipped: u64,
+    pub probes: u64,
+}
+
+/// A [`Relay`] on its own processing clock (module docs).
+#[derive(Debug, Clone)]
+pub struct ClockedRelay {
+    relay: Relay,
+    interval: f64,
+    mode: Evaluation,
+    next: u64,
+    /// The measurement at the last evaluated instant (`None`: nothing evaluated yet).
+    z_ref: Option<Option<Complex64>>,
+    run: u64,
+    one_by_one: u64,
+    stats: ClockStats,
+}
+
+impl ClockedRelay {
+    /// A relay looking at `k·interval_s`, k = 0, 1, … (`interval_s` must be positive and
+    /// finite; the scenario checks it).
+    pub fn new(settings: &RelaySettings, interval_s: f64, mode: Evaluation) -> ClockedRelay {
+        ClockedRelay {
+            relay: Relay::new(settings),
+            interval: interval_s,
+            mode,
+            next: 0,
+            z_ref: None,
+            run: MIN_RUN,
+            one_by_one: 0,
+            stats: ClockStats::default(),
+        }
+    }
+
+    /// The processing instant `k`.
+    #[inline]
+    pub fn time(&self, k: u64) -> f64 {
+        k as f64 * self.interval
+    }
+
+    /// The last instant to process when advancing to `t_end`.
+    fn last_index(&self, t_end: f64, closed: bool) -> Option<u64> {
+        if !(t_end.is_finite() && t_end >= 0.0) {
+            return None;
+        }
+        let eps = 1e-9 * self.interval;
+        let mut k = (t_end / self.interval).floor() as u64 + 1;
+        // Down to the last instant inside the span (the division may be off by one).
+        loop {
+            let t = self.time(k);
+            let inside = if closed {
+                t <= t_end + eps
+            } else {
+                t < t_end - eps
+            };
+            if inside {
+                return Some(k);
+            }
+            if k == 0 {
+                return None;
+            }
+            k -= 1;
+        }
+    }
+
+    /// The first instant at which a deadline `dl` fires (`t_k ≥ dl − 1 ns`).
+    fn first_at_or_after(&self, dl: f64) -> u64 {
+        if dl == f64::INFINITY {
+            return u64::MAX;
+        }
+        let target = dl - TIME_EPS_S;
+        if target.is_nan() || target <= self.time(self.next) {
+            return self.next;
+        }
+        let mut k = ((target / self.interval).ceil() as u64).max(self.next);
+        while k > self.next && self.time(k - 1) >= target {
+            k -= 1;
+        }
+        while self.time(k) < target {
+            k += 1;
+        }
+        k
+    }
+
+    /// Process the instants up to `t_end` (module docs), measuring `(V, I)` with `measure`.
+    pub fn advance(
+        &mut self,
+        t_end: f64,
+        closed: bool,
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) {
+        let Some(last) = self.last_index(t_end, closed) else {
+            return;
+        };
+        while self.next <= last {
+            if self.mode == Evaluation::EventDriven && self.z_ref.is_some() && self.one_by_one == 0
+            {
+                let fire = self.first_at_or_after(self.relay.next_deadline());
+                // Candidates to skip: next ..= stop, all before the deadline.
+                if fire > self.next {
+                    let stop = last.min(fire - 1);
+                    if stop + 1 - self.next >= MIN_RUN {
+                        let b = stop.min(self.next + self.run - 1);
+                        if self.keeps_memberships(self.next, b, measure) {
+                            self.stats.skipped += b + 1 - self.next;
+                            self.next = b + 1;
+                            self.run = (self.run * 2).min(MAX_RUN);
+                            continue;
+                        }
+                        self.run = (self.run / 2).max(MIN_RUN);
+                        self.one_by_one = MIN_RUN;
+                    }
+                }
+            }
+            self.evaluate(measure);
+        }
+    }
+
+    /// Evaluate the relay at instant `next`.
+    fn evaluate(&mut self, measure: &mut impl FnMut(f64) -> (Complex64, Complex64)) {
+        let t = self.time(self.next);
+        let (v, i) = measure(t);
+        self.relay.step_vi(t, v, i);
+        self.z_ref = Some(impedance(v, i));
+        self.stats.evaluated += 1;
+        self.one_by_one = self.one_by_one.saturating_sub(1);
+        self.next += 1;
+    }
+
+    /// The certificate of the module docs over instants `a..=b`.
+    fn keeps_memberships(
+        &mut self,
+        a: u64,
+        b: u64,
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) -> bool {
+        let Some(z_ref) = self.z_ref else {
+            return false;
+        };
+        let n = b - a;
+        let probes = [a, a + n / 4, a + n / 2, a + 3 * n / 4, b];
+        let mut zs = [None; 5];
+        for (z, &k) in zs.iter_mut().zip(&probes) {
+            let (v, i) = measure(self.time(k));
+            *z = impedance(v, i);
+        }
+        self.stats.probes += 5;
+        let Some(zr) = z_ref else {
+            return zs.iter().all(Option::is_none);
+        };
+        let mut far = 0.0_f64;
+        let mut gap = 0.0_f64;
+        let mut prev = zr;
+        for z in zs {
+            let Some(z) = z else {
+                return false;
+            };
+            far = far.max((z - zr).norm());
+            gap = gap.max((z - prev).norm());
+            prev = z;
+        }
+        far + gap < self.relay.margin(zr)
+    }
+
+    /// The relay so far.
+    pub fn relay(&self) -> &Relay {
+        &self.relay
+    }
+
+    /// The counts of evaluated, skipped and probed instants.
+    pub fn stats(&self) -> ClockStats {
+        self.stats
+    }
+
+    /// The relay's outcome.
+    pub fn finish(self) -> RelayOutcome {
+        self.relay.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::SchemeKind;
+    use proptest::prelude::*;
+    use std::f64::consts::PI;
+
+    /// A smooth impedance path as (V, I) with I = 1: a centre, a drift and two rotating
+    /// components, optionally a jump (a fault) at `t_jump`.
+    #[derive(Debug, Clone)]
+    struct Path {
+        c: Complex64,
+        drift: Complex64,
+        a: [(f64, f64, f64); 2],
+        jump: Option<(f64, Complex64)>,
+    }
+
+    impl Path {
+        fn at(&self, t: f64) -> (Complex64, Complex64) {
+            let mut z = self.c + self.drift * t;
+            for (amp, w, ph) in self.a {
+                z += Complex64::from_polar(amp, w * t + ph);
+            }
+            if let Some((tj, dz)) = self.jump {
+                if t >= tj {
+                    z += dz;
+                }
+            }
+            (z, Complex64::new(1.0, 0.0))
+        }
+    }
+
+    fn run(
+        settings: &RelaySettings,
+        path: &Path,
+        ends: &[f64],
+        mode: Evaluation,
+    ) -> (RelayOutcome, ClockStats) {
+        let mut r = ClockedRelay::new(settings, 0.001, mode);
+        let n = ends.len();
+        for (j, &te) in ends.iter().enumerate() {
+            r.advance(te, j + 1 == n, &mut |t| path.at(t));
+        }
+        let st = r.stats();
+        (r.finish(), st)
+    }
+
+    fn settings(scheme: SchemeKind) -> RelaySettings {
+        RelaySettings {
+            scheme,
+            ..RelaySettings::default()
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        /// Event-driven evaluation gives the event log of evaluating every instant, for
+        /// every scheme, on random smooth paths through the blinders and zones (swings that
+        /// slip, swings that turn back, paths that stop near a boundary, jumps), advanced
+        /// over random spans (the engine's dense steps).
+        #[test]
+        fn event_driven_equals_every_instant(
+            cr in -1.0f64..2.5, cx in -0.2f64..1.2,
+            dr in -0.6f64..0.6, dx in -0.1f64..0.1,
+            a1 in 0.0f64..1.5, w1 in 0.1f64..8.0, p1 in 0.0f64..(2.0 * PI),
+            a2 in 0.0f64..0.3, w2 in 1.0f64..30.0, p2 in 0.0f64..(2.0 * PI),
+            jump in proptest::option::of((0.2f64..2.5, -0.8f64..0.8, -0.8f64..0.8)),
+            cuts in proptest::collection::vec(0.0005f64..0.4, 1..40),
+            scheme in 0usize..4,
+        ) {
+            let path = Path {
+                c: Complex64::new(cr, cx),
+                drift: Complex64::new(dr, dx),
+                a: [(a1, w1, p1), (a2, w2, p2)],
+                jump: jump.map(|(t, r, x)| (t, Complex64::new(r, x))),
+            };
+            let mut ends = Vec::new();
+            let mut t = 0.0;
+            for c in cuts {
+                t += c;
+                ends.push(t);
+            }
+            ends.push(t + 1.0);
+            let s = settings([SchemeKind::ThreeStep, SchemeKind::Concentric,
+                SchemeKind::Continuous, SchemeKind::Scv][scheme]);
+            let (every, _) = run(&s, &path, &ends, Evaluation::EveryInstant);
+            let (driven, _) = run(&s, &path, &ends, Evaluation::EventDriven);
+            prop_assert_eq!(&driven.events, &every.events);
+        }
+    }
+
+    #[test]
+    fn a_standing_measurement_is_looked_at_rarely() {
+        // 20 s of a load point far from every boundary: a handful of evaluations.
+        let path = Path {
+            c: Complex64::new(2.2, 0.4),
+            drift: Complex64::new(0.0, 0.0),
+            a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
+            jump: None,
+        };
+        let ends: Vec<f64> = (1..=20).map(f64::from).collect();
+        let s = settings(SchemeKind::ThreeStep);
+        let (every, all) = run(&s, &path, &ends, Evaluation::EveryInstant);
+        let (driven, st) = run(&s, &path, &ends, Evaluation::EventDriven);
+        assert_eq!(all.evaluated, 20_001);
+        assert_eq!(driven.events, every.events);
+        assert!(
+            st.evaluated + st.probes < 500,
+            "evaluated {} probed {}",
+            st.evaluated,
+            st.probes
+        );
+        assert_eq!(st.evaluated + st.skipped, 20_001);
+    }
+
+    #[test]
+    fn a_zone_timer_fires_at_its_instant_inside_a_skipped_run() {
+        // Standing inside Z2 (not Z1) from 0.3 s: Z2 trips at 0.3 + 0.5 s exactly as when
+        // every instant is evaluated, although nothing moves.
+        let s = settings(SchemeKind::ThreeStep);
+        let z2 = s.zones[1].characteristic();
+        let z1 = s.zones[0].characteristic();
+        let inside = Complex64::from_polar(0.6, 84.29f64.to_radians());
+        assert!(z2.contains(inside) && !z1.contains(inside));
+        let path = Path {
+            c: Complex64::new(2.5, 0.3),
+            drift: Complex64::new(0.0, 0.0),
+            a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
+            jump: Some((0.3, inside - Complex64::new(2.5, 0.3))),
+        };
+        let ends = [0.1, 0.3, 5.0];
+        let (every, _) = run(&s, &path, &ends, Evaluation::EveryInstant);
+        let (driven, st) = run(&s, &path, &ends, Evaluation::EventDriven);
+        assert_eq!(driven.events, every.events);
+        let trip = driven.first_trip_s.expect("Z2 trips");
+        assert!((trip - 0.8).abs() < 1e-9, "{trip}");
+        assert!(st.skipped > 4000, "{st:?}");
+    }
+
+    #[test]
+    fn instants_at_a_span_end_belong_to_the_next_span() {
+        let s = RelaySettings::default();
+        let mut r = ClockedRelay::new(&s, 0.001, Evaluation::EveryInstant);
+        let mut seen = Vec::new();
+        r.advance(0.003, false, &mut |t| {
+            seen.push(t);
+            (Complex64::new(2.0, 0.0), Complex64::new(1.0, 0.0))
+        });
+        assert_eq!(seen.len(), 3, "0, 1, 2 ms: {seen:?}");
+        r.advance(0.003, true, &mut |t| {
+            seen.push(t);
+            (Complex64::new(2.0, 0.0), Complex64::new(1.0, 0.0))
+        });
+        assert_eq!(seen.len(), 4);
+        assert!((seen[3] - 0.003).abs() < 1e-15);
+        // Nothing is processed twice.
+        r.advance(0.003, true, &mut |_| panic!("already processed"));
+    }
+}
