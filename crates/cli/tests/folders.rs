@@ -306,7 +306,10 @@ fn an_unstable_run_keeps_its_partial_trace_and_no_summary() {
     let rows = inc["rows"].as_u64().unwrap();
     assert!(rows > 0 && out.join("trace.parquet").exists(), "{inc}");
     // The CLI refuses the same input before the first step (exit 2), leaving the folder.
-    let o = short_run(&out, &["--set", "controls.h_s=0.0001"]);
+    let o = short_run(
+        &out,
+        &["--set", "controls.h_s=0.0001", "--set", "solver.method=rk4"],
+    );
     assert_eq!(
         o.status.code(),
         Some(2),

@@ -61,9 +61,21 @@ fn an_oversized_trace_is_refused_under_a_memory_cap_instead_of_aborting() {
             && err.contains("GFMSWING_MAX_TRACE_MB"),
         "{err}"
     );
-    let err = fails_with_2(capped_run(&d.path().join("fine"), &["solver.step_s=1e-6"]));
+    let err = fails_with_2(capped_run(
+        &d.path().join("fine"),
+        &["solver.method=rk4", "solver.step_s=1e-6"],
+    ));
     assert!(
         err.contains("solver.step_s") && err.contains("2460 MB"),
+        "{err}"
+    );
+    // The adaptive engine allocates its rows: the trace interval is what counts.
+    let err = fails_with_2(capped_run(
+        &d.path().join("rows"),
+        &["outputs.trace_interval_s=1e-6"],
+    ));
+    assert!(
+        err.contains("outputs.trace_interval_s") && err.contains("MB"),
         "{err}"
     );
     assert!(!d.path().join("long").exists() && !d.path().join("fine").exists());
@@ -108,6 +120,7 @@ fn an_rk4_unstable_swing_step_is_refused() {
                 .arg("--out")
                 .arg(d.path().join("x"))
                 .args(["--set", set, "--set", "solver.t_end_s=12"])
+                .args(["--set", "solver.method=rk4"])
                 .output()
                 .unwrap(),
         );
@@ -131,7 +144,7 @@ fn a_sweep_with_refused_points_completes_with_error_rows() {
         &file,
         format!(
             "base = {:?}\n\
-             set = [\"events.0.t_s=1\", \"solver.step_s=0.004\", \"solver.settle_window_s=1\"]\n\
+             set = [\"events.0.t_s=1\", \"solver.method=rk4\", \"solver.step_s=0.004\", \"solver.settle_window_s=1\"]\n\
              combine = \"zip\"\n\
              [[axes]]\nkind = \"list\"\nfield = \"solver.t_end_s\"\nvalues = [4.0, 100000.0, 4.0]\n\
              [[axes]]\nkind = \"list\"\nfield = \"controls.h_s\"\nvalues = [7.0, 7.0, 0.0001]\n",

@@ -126,7 +126,7 @@ impl Relay {
 
     /// The earliest time at which a step could change the relay's state while no
     /// membership changes (a scheme timer or a zone delay running out; `+∞`: none, `−∞`: the
-    /// scheme reads every sample). Used by the event-driven clock ([`crate::clock`]).
+    /// scheme reads every sample). Used by the event-driven clock (`ClockedRelay`).
     pub fn next_deadline(&self) -> f64 {
         self.zones
             .iter()

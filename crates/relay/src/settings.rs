@@ -423,6 +423,9 @@ pub struct RelaySettings {
     pub filter: PhasorFilter,
     /// The logic runs every this many samples (sampled path).
     pub processing_interval_samples: u32,
+    /// The phasor path's clock: the relay looks at `k·processing_interval_s`, fed the
+    /// engine's dense output (docs/relay.md §2.5).
+    pub processing_interval_s: f64,
 }
 
 // The relay's own fields (the zones, blinder levels and schemes have their own tables). Their
@@ -431,6 +434,7 @@ pub struct RelaySettings {
 gfmswing_params::declare! {
     RelaySettings at {
         f_nominal_hz: Kind::float(10.0, 1000.0), "Hz", "nominal frequency: sets the cycle for ΔT_PSB and the DFT window";
+        processing_interval_s: Kind::Float { min: 1e-5, max: 0.02, min_exclusive: false, max_exclusive: false }, "s", "phasor path: the relay's own clock, it looks at k·processing_interval_s whatever the integrator's steps (default 1 ms = 1/20 cycle at 50 Hz: the paper's relay rate and the sampled path's default; numerical relays process every 1/4–1/20 cycle; docs/relay.md §2.5)";
         blinder_angle_deg = "blinders.angle_deg": Kind::Float { min: 1.0, max: 179.0, min_exclusive: false, max_exclusive: false }, "deg", "δ_BLD: angle of the right and left blinders";
         reach_reading = "blinders.reach_reading": Kind::Choice(ReachReading::NAMES), "-", "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle";
         scheme = "psb.scheme": Kind::Choice(SchemeKind::NAMES), "-", "power-swing scheme: three_step (the paper's), concentric, continuous, scv (docs/relay.md §4)";
@@ -523,6 +527,7 @@ impl Default for RelaySettings {
             samples_per_cycle: 20,
             filter: PhasorFilter::Dft,
             processing_interval_samples: 1,
+            processing_interval_s: 0.001,
         }
     }
 }
@@ -744,7 +749,7 @@ impl RelaySettings {
     }
 
     /// The sampled path's processing interval in seconds.
-    pub fn processing_interval_s(&self) -> f64 {
+    pub fn sampled_interval_s(&self) -> f64 {
         f64::from(self.processing_interval_samples)
             / (self.f_nominal_hz * f64::from(self.samples_per_cycle))
     }

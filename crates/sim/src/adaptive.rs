@@ -1,7 +1,7 @@
 //! An adaptive embedded Runge–Kutta integrator for state vectors of any size: Dormand–Prince
 //! 5(4) (DOPRI5, Hairer–Nørsett–Wanner's coefficients) with error control, FSAL, Hairer's
 //! continuous extension for dense output, and limited states whose saturation is located on
-//! the dense output (issue 17; foundation — the engines still use fixed-step RK4).
+//! the dense output; the phasor engine's `solver.method = "dopri5"` (docs/equations.md §8.5).
 //!
 //! Why DOPRI5: the swing dynamics are smooth between switching instants and tolerances of
 //! 1e-6…1e-9 are wanted for relay timing; a fifth-order pair takes far fewer steps there
@@ -165,13 +165,15 @@ fn error_norm<const N: usize>(
 }
 
 /// What [`integrate`] did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stats {
     pub accepted: usize,
     pub rejected: usize,
     pub evaluations: usize,
     /// Bound reached or left (located on the dense output).
     pub events: usize,
+    /// The step observer stopped the integration here.
+    pub stopped_at: Option<f64>,
 }
 
 /// `f(y)` with the held states' rates set to zero.
@@ -226,7 +228,9 @@ fn first_event(mut event: impl FnMut(f64) -> bool) -> Option<f64> {
 }
 
 /// Integrate `dx/dt = f(x)` from `t0` to `t1` with error control, calling `on_step` with
-/// the dense output of every accepted step.
+/// the dense output of every accepted step; `on_step` returning `false` stops the
+/// integration at the end of that step (the state there is returned, `Stats::stopped_at`
+/// says when).
 ///
 /// States with bounds `b` (±∞ for free ones) are limited integrators, handled as a hybrid
 /// system whose mode changes only at located instants: a state on its bound with `f`
@@ -243,7 +247,7 @@ pub fn integrate<const N: usize>(
     tol: &Tolerances,
     h_init: f64,
     f: &mut impl FnMut(&[f64; N]) -> [f64; N],
-    on_step: &mut impl FnMut(&DenseStep<N>),
+    on_step: &mut impl FnMut(&DenseStep<N>) -> bool,
 ) -> ([f64; N], Stats) {
     let mut st = Stats::default();
     let mut x = *x0;
@@ -354,7 +358,7 @@ pub fn integrate<const N: usize>(
                 let hc = hh * th;
                 let (mut yc, _, kc) = dopri5_step(&x, &k1, hc, &mut |y| held_rates(f, &held, y));
                 st.evaluations += 6;
-                on_step(&DenseStep::new(t, hc, &x, &yc, &kc));
+                let go_on = on_step(&DenseStep::new(t, hc, &x, &yc, &kc));
                 let mut reached = [false; N];
                 for (i, (v, (lo, hi))) in yc.iter_mut().zip(b).enumerate() {
                     reached[i] = !held[i] && (*v >= *hi || *v <= *lo);
@@ -364,6 +368,10 @@ pub fn integrate<const N: usize>(
                 st.events += 1;
                 t += hc;
                 x = yc;
+                if !go_on {
+                    st.stopped_at = Some(t);
+                    return (x, st);
+                }
                 // Held from here: the states that reached their bound (pushed outward) and
                 // those still held; the released ones are free.
                 let fx = f(&x);
@@ -382,10 +390,14 @@ pub fn integrate<const N: usize>(
                 h = hh;
             }
             _ => {
-                on_step(&dense);
+                let go_on = on_step(&dense);
                 st.accepted += 1;
                 t = if last { t1 } else { t + hh };
                 x = y1;
+                if !go_on {
+                    st.stopped_at = Some(t);
+                    return (x, st);
+                }
                 k1 = k[6];
                 if event.is_some() || x.iter().zip(b).any(|(v, (lo, hi))| v < lo || v > hi) {
                     for (v, (lo, hi)) in x.iter_mut().zip(b) {
@@ -475,7 +487,7 @@ mod tests {
                 &tol,
                 1e-3,
                 &mut osc,
-                &mut |_| {},
+                &mut |_| true,
             );
             ((x[0] - 1.0).hypot(x[1]), st)
         };
@@ -507,7 +519,8 @@ mod tests {
         };
         let mut ends = vec![];
         let (x, _) = integrate(&[-0.37, 0.0], (0.0, 1.0), &b, &tol, 0.1, &mut f, &mut |d| {
-            ends.push(d.t0 + d.h)
+            ends.push(d.t0 + d.h);
+            true
         });
         let exact = 0.87_f64.powi(2) / 2.0 - 0.37 * 0.87 + 0.5 * 0.13;
         assert_eq!(x[0], 0.5);
@@ -542,7 +555,7 @@ mod tests {
             &tol,
             0.05,
             &mut f,
-            &mut |_| {},
+            &mut |_| true,
         );
         let tc = 1.0 - 0.8_f64.sqrt();
         let y = 0.4 * tc + tc * tc / 2.0 - tc.powi(3) / 6.0 + 0.5 * (1.0 - tc) + 1.0 / 3.0;

@@ -16,7 +16,9 @@ pub mod trace;
 pub use analysis::{analyse, Analysis, SettleCriteria};
 pub use emt::{run_emt, EmtSolver};
 pub use integrate::rk4_step;
-pub use phasor::{run_phasor, run_phasor_adaptive, Integration, Method, Solver};
+pub use phasor::{
+    run_phasor, run_phasor_adaptive, AdaptiveRun, EarlyExit, Integration, Method, Solver, StepView,
+};
 pub use stability::{emt_step_check, phasor_step_check, UnstableStep};
 pub use trace::Trace;
 

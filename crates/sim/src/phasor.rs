@@ -8,6 +8,9 @@ use gfmswing_model::{
     conditions_at, Conditions, CurrentLimiter, Event, Prepared, Source, SwingState, System,
 };
 
+use num_complex::Complex64;
+
+use crate::adaptive::DenseStep;
 use crate::integrate::rk4_located;
 use crate::trace::Trace;
 use crate::SimError;
@@ -67,23 +70,27 @@ pub struct Integration {
     pub method: Method,
     pub rtol: f64,
     pub atol: f64,
+    /// The longest adaptive step.
+    pub h_max_s: f64,
 }
 
 impl Default for Integration {
     fn default() -> Self {
         Integration {
-            method: Method::Rk4,
-            rtol: 1e-8,
-            atol: 1e-10,
+            method: Method::Dopri5,
+            rtol: 1e-7,
+            atol: 1e-9,
+            h_max_s: 1.0,
         }
     }
 }
 
 gfmswing_params::declare! {
     Integration in "solver" {
-        method: gfmswing_params::Kind::Choice(<Method as gfmswing_params::Choice>::NAMES), "-", "phasor engine: rk4 (fixed step_s) or dopri5 (adaptive, error-controlled; the trace keeps the step_s grid, read off the dense output; limits located on it)";
+        method: gfmswing_params::Kind::Choice(<Method as gfmswing_params::Choice>::NAMES), "-", "phasor engine: dopri5 (adaptive Dormand–Prince 5(4), error-controlled, limits and events located on its dense output; rows at outputs.trace_interval_s) or rk4 (fixed step_s, the cross-check; docs/equations.md §8.5)";
         rtol: gfmswing_params::Kind::Float { min: 1e-13, max: 1e-2, min_exclusive: false, max_exclusive: false }, "-", "dopri5: relative tolerance of the scaled RMS error per step";
         atol: gfmswing_params::Kind::Float { min: 1e-15, max: 1e-2, min_exclusive: false, max_exclusive: false }, "-", "dopri5: absolute tolerance (state units: rad, pu)";
+        h_max_s: gfmswing_params::Kind::Float { min: 1e-5, max: 10.0, min_exclusive: false, max_exclusive: false }, "s", "dopri5: the longest step (a limit reached and left again within h_max_s/16 could be missed: each step's dense output is probed at 16 points)";
     }
 }
 
@@ -244,25 +251,17 @@ pub(crate) fn check_delta_step(
     let Some(max) = max_delta_step(sys, t1 - t0) else {
         return Ok(());
     };
-    let moved = (d1 - d0).abs();
-    if moved <= max {
+    if (d1 - d0).abs() <= max {
         return Ok(());
     }
-    Err(SimError::Unstable {
-        t_s: t1,
-        what: format!(
-            "δ moved {:.4}° in one step of {:e} s, but |ω − ω0| ≤ Δω_max = {} pu allows at most {:.4}° \
-             (ω_n·Δω_max·h with margin {DELTA_STEP_MARGIN})",
-            moved.to_degrees(),
-            t1 - t0,
-            match sys.source {
-                Source::Gfm { apcl, .. } => apcl.dw_max_pu,
-                Source::Sg(_) => f64::INFINITY,
-            },
-            max.to_degrees()
-        ),
-        t_last_s: tr.t.last().copied().unwrap_or(t0),
-        partial: Box::new(std::mem::take(tr)),
+    Err(match unstable_step(sys, (t0, t1), (d0, d1), max) {
+        SimError::Unstable { t_s, what, .. } => SimError::Unstable {
+            t_s,
+            what,
+            t_last_s: tr.t.last().copied().unwrap_or(t0),
+            partial: Box::new(std::mem::take(tr)),
+        },
+        other => other,
     })
 }
 
@@ -362,31 +361,116 @@ pub fn run_phasor(sys: &System, events: &[Event], solver: &Solver) -> Result<Tra
     Ok(tr)
 }
 
+/// One accepted step of the adaptive phasor engine, as an observer sees it: the dense
+/// output over `[t0, t1]` under fixed conditions, and the network solved at any time in it.
+pub struct StepView<'a> {
+    pub t0: f64,
+    pub t1: f64,
+    /// The step ends at an event instant (the next step starts after the switching) …
+    pub ends_segment: bool,
+    /// … or at the end of the run (`t1 = t_end`, or the engine stops here early).
+    pub is_last: bool,
+    held: Option<[f64; 4]>,
+    dense: Option<&'a DenseStep<4>>,
+    net: &'a Prepared,
+}
+
+impl StepView<'_> {
+    /// The state `[δ, Δω, P_m, x_PI]` at `t` (clamped into the step).
+    #[inline]
+    pub fn state(&self, t: f64) -> [f64; 4] {
+        match (self.dense, self.held) {
+            (Some(d), _) => d.at(t),
+            (None, Some(x)) => x,
+            (None, None) => [f64::NAN; 4],
+        }
+    }
+
+    /// Bus-B voltage and line current phasors at `t` (what the relay measures).
+    #[inline]
+    pub fn phasors(&self, t: f64) -> (Complex64, Complex64) {
+        let x = self.state(t);
+        let (_, v_b, i_line) = self.net.solve(x[0], x[3]);
+        (v_b, i_line)
+    }
+}
+
+/// When the adaptive engine may stop before `t_end` (issue 17 item 7; docs/equations.md
+/// §8.6). Off by default: a run always covers `t_end`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EarlyExit {
+    /// Stop at the end of the step in which δ first passes 180° + k·360° (the run is
+    /// unstable whatever follows).
+    pub at_first_slip: bool,
+    /// Stop once, after the last event, δ and Δω have stayed within the settling criteria
+    /// over a whole settling window (the rest of the run is taken as that steady state:
+    /// observers see the final state held to `t_end`).
+    pub when_settled: bool,
+}
+
+/// What the adaptive engine returns.
+#[derive(Debug, Clone)]
+pub struct AdaptiveRun {
+    pub trace: Trace,
+    /// Built on the dense output ([`crate::analysis::Online`]), not on the trace rows.
+    pub analysis: crate::analysis::Analysis,
+    pub stats: crate::adaptive::Stats,
+    /// Where the integration stopped early ([`EarlyExit`]), if it did.
+    pub stopped_at: Option<f64>,
+}
+
+/// The row times of an adaptive run: `k·interval` and `t_end` (none between with `None`),
+/// plus every event instant.
+fn row_grid(interval: Option<f64>, t_end: f64, events: &[Event]) -> Vec<f64> {
+    time_grid(interval.unwrap_or(t_end), t_end, events)
+}
+
 /// The phasor engine with the adaptive DOPRI5 integrator ([`crate::adaptive::integrate`]):
 /// each interval between event breakpoints is integrated with error control (the limited
-/// states held on their bounds, reaching and leaving them located on the dense output), and
-/// the trace has the rows [`run_phasor`] records — the `solver.step_s` grid with two rows at
-/// every event instant — read off the dense output. The per-step δ invariant holds between
-/// consecutive rows.
+/// states held on their bounds, reaching and leaving them located on the dense output).
+///
+/// * **Rows** at `k·rows_s` (`outputs.trace_interval_s`; `None`: only t = 0, `t_end` and
+///   the events), two at every event instant (before and after switching), read off the
+///   dense output — independent of the steps.
+/// * **Observers**: `on_step` sees every accepted step ([`StepView`]); returning `false`
+///   stops the run there.
+/// * **Analysis** on the dense output: pole slips, extremes of δ (located where Δω = 0
+///   inside a step), the settling window (docs/equations.md §8.5).
+/// * The per-step δ invariant (§8.3) holds across every accepted step.
 pub fn run_phasor_adaptive(
     sys: &System,
     events: &[Event],
     solver: &Solver,
     tol: &crate::adaptive::Tolerances,
-) -> Result<Trace, SimError> {
+    rows_s: Option<f64>,
+    settle: &crate::analysis::SettleCriteria,
+    exit: EarlyExit,
+    on_step: &mut dyn FnMut(&StepView) -> bool,
+) -> Result<AdaptiveRun, SimError> {
+    let t_end = solver.t_end_s;
+    let grid = row_grid(rows_s, t_end, events);
+    let rows_solver = Solver {
+        step_s: rows_s.unwrap_or(t_end).min(t_end),
+        t_end_s: t_end,
+    };
+    check_step(solver.step_s, t_end)?;
     let Start {
-        mut x,
-        grid,
-        mut tr,
-        c0,
-    } = start(sys, events, solver)?;
+        mut x, mut tr, c0, ..
+    } = start(sys, events, &rows_solver)?;
     let mut breaks: Vec<f64> = events
         .iter()
         .flat_map(|e| e.breakpoints())
-        .filter(|t| *t > 0.0 && *t < solver.t_end_s)
+        .filter(|t| *t > 0.0 && *t < t_end)
         .collect();
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
+    let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
+    let t_quiet = breaks
+        .last()
+        .copied()
+        .unwrap_or(0.0)
+        .max(t_first.min(t_end));
+    let mut online = crate::analysis::Online::new(settle, t_first, t_end);
     let b = bounds(sys);
     let mut theta_g = 0.0;
     let (p0, vg) = (c0.p0_pu, c0.v_grid_pu);
@@ -394,14 +478,23 @@ pub fn run_phasor_adaptive(
     let mut net = sys.prepare(&cond);
     apply_jumps(events, 0.0, &mut x, &mut theta_g);
     record(&mut tr, sys, &net, &cond, 0.0, &x, theta_g);
+    online.point(0.0, x[0], x[1], tr.i.last().map(|i| i.norm()));
     let mut t = 0.0;
     let mut gi = 1;
     let mut h = solver.step_s;
-    let ends: Vec<f64> = breaks.iter().copied().chain([solver.t_end_s]).collect();
-    for te in ends {
+    let mut stats = crate::adaptive::Stats::default();
+    let mut stopped_at = None;
+    let max_step = |h: f64| max_delta_step(sys, h);
+    // Early exit on settling: since when δ and Δω have stayed within the criteria.
+    let mut calm: Option<(f64, f64)> = None;
+    let window_start = online.window_start();
+    let ends: Vec<f64> = breaks.iter().copied().chain([t_end]).collect();
+    for (si, &te) in ends.iter().enumerate() {
         let (c, n) = (cond, net);
-        let mut rows: Vec<(f64, [f64; 4])> = Vec::new();
-        let (xe, stats) = crate::adaptive::integrate(
+        let last_segment = si + 1 == ends.len();
+        let mut failure: Option<SimError> = None;
+        let mut stop = false;
+        let (xe, st) = crate::adaptive::integrate(
             &x,
             (t, te),
             &b,
@@ -409,44 +502,207 @@ pub fn run_phasor_adaptive(
             h,
             &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
             &mut |d| {
-                while gi < grid.len() && grid[gi] < te - 1e-12 && grid[gi] <= d.t0 + d.h + 1e-12 {
-                    rows.push((grid[gi], d.at(grid[gi])));
+                let (t0, t1) = (d.t0, d.t0 + d.h);
+                let (x0, x1) = (d.at(t0), d.at(t1));
+                if let Some(max) = max_step(d.h) {
+                    if (x1[0] - x0[0]).abs() > max {
+                        failure = Some(unstable_step(sys, (t0, t1), (x0[0], x1[0]), max));
+                        return false;
+                    }
+                }
+                if x1.iter().any(|v| !v.is_finite()) {
+                    failure = Some(SimError::Diverged {
+                        t_s: t1,
+                        state: x1.to_vec(),
+                    });
+                    return false;
+                }
+                // Rows inside the step (an event instant's rows come after the segment).
+                while gi < grid.len() && grid[gi] < te - 1e-12 && grid[gi] <= t1 + 1e-12 {
+                    let xr = d.at(grid[gi]);
+                    let from = tr.t.last().copied().unwrap_or(t0).max(t0);
+                    extremum_points(&mut online, d, from, grid[gi]);
+                    record(&mut tr, sys, &n, &c, grid[gi], &xr, theta_g);
+                    online.point(grid[gi], xr[0], xr[1], tr.i.last().map(|i| i.norm()));
                     gi += 1;
                 }
+                let mut from = tr.t.last().copied().unwrap_or(t0).max(t0);
+                if window_start > from && window_start < t1 {
+                    extremum_points(&mut online, d, from, window_start);
+                    let xw = d.at(window_start);
+                    online.point(window_start, xw[0], xw[1], None);
+                    from = window_start;
+                }
+                extremum_points(&mut online, d, from, t1);
+                let (q1, _, _) = n.solve(x1[0], x1[3]);
+                if t1 < te - 1e-12 {
+                    online.point(t1, x1[0], x1[1], Some(q1.i.norm()));
+                }
+                let is_last = last_segment && t1 >= te - 1e-12;
+                let go_on = on_step(&StepView {
+                    t0,
+                    t1,
+                    ends_segment: t1 >= te - 1e-12 && !last_segment,
+                    is_last,
+                    held: None,
+                    dense: Some(d),
+                    net: &n,
+                });
+                if !go_on {
+                    stop = true;
+                    return false;
+                }
+                if exit.at_first_slip && online_slipped(&online) {
+                    stop = true;
+                    return false;
+                }
+                if exit.when_settled && t1 > t_quiet {
+                    let settled_now = (x1[1].abs() < settle.dw_tol_pu) as u8;
+                    match calm {
+                        Some((since, d_since))
+                            if settled_now == 1
+                                && (x1[0] - d_since).abs().to_degrees() < settle.delta_tol_deg =>
+                        {
+                            if t1 - since >= settle.window_s {
+                                stop = true;
+                                return false;
+                            }
+                        }
+                        _ => calm = (settled_now == 1).then_some((t1, x1[0])),
+                    }
+                }
+                true
             },
         );
+        stats.accepted += st.accepted;
+        stats.rejected += st.rejected;
+        stats.evaluations += st.evaluations;
+        stats.events += st.events;
+        if let Some(e) = failure {
+            let partial = std::mem::take(&mut tr);
+            return Err(match e {
+                SimError::Unstable { t_s, what, .. } => SimError::Unstable {
+                    t_s,
+                    what,
+                    t_last_s: partial.t.last().copied().unwrap_or(0.0),
+                    partial: Box::new(partial),
+                },
+                other => other,
+            });
+        }
         if xe.iter().any(|v| !v.is_finite()) {
             return Err(SimError::Diverged {
                 t_s: te,
                 state: xe.to_vec(),
             });
         }
-        // The next segment starts from a step like the last ones.
-        h = ((te - t) / stats.accepted.max(1) as f64).max(solver.step_s * 1e-3);
-        rows.push((te, xe));
+        if stop {
+            let ts = st.stopped_at.unwrap_or(te);
+            stopped_at = Some(ts);
+            record(&mut tr, sys, &net, &cond, ts, &xe, theta_g);
+            online.point(ts, xe[0], xe[1], tr.i.last().map(|i| i.norm()));
+            if exit.when_settled && !online_slipped(&online) && ts < t_end {
+                // The steady state held to the end: observers see it, the analysis ends there.
+                if window_start > ts {
+                    online.point(window_start, xe[0], xe[1], None);
+                }
+                online.point(t_end, xe[0], xe[1], None);
+                on_step(&StepView {
+                    t0: ts,
+                    t1: t_end,
+                    ends_segment: false,
+                    is_last: true,
+                    held: Some(xe),
+                    dense: None,
+                    net: &net,
+                });
+            }
+            break;
+        }
+        // After a switching the next segment starts from the fixed step: the event
+        // excites fast transients that a step like the last ones would only be rejected on.
+        h = solver.step_s;
+        while gi < grid.len() && grid[gi] < te - 1e-12 {
+            gi += 1;
+        }
+        record(&mut tr, sys, &net, &cond, te, &xe, theta_g);
+        online.point(te, xe[0], xe[1], tr.i.last().map(|i| i.norm()));
         while gi < grid.len() && grid[gi] <= te + 1e-12 {
             gi += 1;
         }
-        for (tk, xk) in rows {
-            let (t_prev, d_prev) = (
-                tr.t.last().copied().unwrap_or(0.0),
-                tr.delta.last().copied().unwrap_or(xk[0]),
-            );
-            if tk > t_prev {
-                check_delta_step(sys, (t_prev, tk), (d_prev, xk[0]), &mut tr)?;
-            }
-            record(&mut tr, sys, &net, &cond, tk, &xk, theta_g);
-        }
         x = xe;
         t = te;
-        if te < solver.t_end_s {
+        if te < t_end {
             apply_jumps(events, te, &mut x, &mut theta_g);
             cond = conditions_at(events, te, p0, vg);
             net = sys.prepare(&cond);
             record(&mut tr, sys, &net, &cond, te, &x, theta_g);
+            online.point(te, x[0], x[1], tr.i.last().map(|i| i.norm()));
         }
     }
-    Ok(tr)
+    Ok(AdaptiveRun {
+        trace: tr,
+        analysis: online.finish(),
+        stats,
+        stopped_at,
+    })
+}
+
+fn online_slipped(o: &crate::analysis::Online) -> bool {
+    o.finish().pole_slips > 0
+}
+
+/// The extrema of δ in `(from, to)` on a step's dense output (where Δω changes sign), added
+/// as analysis points so that δ is monotone between points.
+fn extremum_points(online: &mut crate::analysis::Online, d: &DenseStep<4>, from: f64, to: f64) {
+    if to <= from {
+        return;
+    }
+    // Δω at a few probes; a sign change brackets an extremum of δ (dδ/dt = ω_n·Δω).
+    const PROBES: usize = 4;
+    let mut tp = from;
+    let mut wp = d.at(from)[1];
+    for j in 1..=PROBES {
+        let tq = from + (to - from) * j as f64 / PROBES as f64;
+        let wq = d.at(tq)[1];
+        if wp * wq < 0.0 {
+            let (mut lo, mut hi) = (tp, tq);
+            for _ in 0..50 {
+                let m = 0.5 * (lo + hi);
+                if d.at(m)[1] * wp > 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+                if hi - lo < 1e-12 {
+                    break;
+                }
+            }
+            let xm = d.at(0.5 * (lo + hi));
+            online.point(0.5 * (lo + hi), xm[0], xm[1], None);
+        }
+        tp = tq;
+        wp = wq;
+    }
+}
+
+fn unstable_step(sys: &System, (t0, t1): (f64, f64), (d0, d1): (f64, f64), max: f64) -> SimError {
+    SimError::Unstable {
+        t_s: t1,
+        what: format!(
+            "δ moved {:.4}° in one step of {:e} s, but |ω − ω0| ≤ Δω_max = {} pu allows at most {:.4}° \
+             (ω_n·Δω_max·h with margin {DELTA_STEP_MARGIN})",
+            (d1 - d0).abs().to_degrees(),
+            t1 - t0,
+            match sys.source {
+                Source::Gfm { apcl, .. } => apcl.dw_max_pu,
+                Source::Sg(_) => f64::INFINITY,
+            },
+            max.to_degrees()
+        ),
+        t_last_s: t0,
+        partial: Box::default(),
+    }
 }
 
 #[cfg(test)]

@@ -1427,7 +1427,7 @@ pub fn replay_record_with(
     } else {
         schemes.to_vec()
     };
-    let step = settings.processing_interval_s();
+    let step = settings.sampled_interval_s();
     for &k in &kinds {
         if let Err((path, msg, allowed)) = settings.check_step(k, step) {
             return Err(ReplayError::Step {

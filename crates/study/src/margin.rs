@@ -29,7 +29,7 @@ use std::path::Path;
 use gfmswing_params::{ConfigError, Kind, Origin, RawValue};
 use serde_json::{json, Value as Json};
 
-use crate::run::run;
+use crate::run::{run_with, Detail};
 use crate::scenario::{field_param, Scenario};
 use crate::StudyError;
 
@@ -281,7 +281,12 @@ fn stable_at(base: &Scenario, field: &str, x: f64, c: Criterion) -> Result<bool,
     let mut r = base.resolved.clone();
     r.set_checked(field, RawValue::Float(x), Origin::Override)?;
     let sc = Scenario::from_resolved(r, Path::new(&base.file).parent())?;
-    Ok(c.holds(&run(&sc)?.analysis))
+    // Both criteria fail at the first pole slip: the run may stop there (issue 17 item 7).
+    let exit = gfmswing_sim::EarlyExit {
+        at_first_slip: true,
+        when_settled: false,
+    };
+    Ok(c.holds(&run_with(&sc, Detail::Lean(exit))?.analysis))
 }
 
 /// [`margin`] without the input checks (the caller has validated field and bounds).

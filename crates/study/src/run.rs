@@ -4,13 +4,13 @@
 use gfmswing_model::Event;
 use gfmswing_params::Origin;
 use gfmswing_relay::{
-    run_phasors, run_samples, verdict, GroundTruth, RelayOutcome, SampledRecord, SchemeKind,
-    Verdict,
+    run_samples, verdict, ClockedRelay, Evaluation, GroundTruth, RelayOutcome, RelaySettings,
+    SampledRecord, SchemeKind, Verdict,
 };
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
     analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, run_phasor_adaptive, Analysis,
-    EmtSolver, Method, SimError, Trace,
+    EarlyExit, EmtSolver, Method, SimError, Trace,
 };
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
@@ -86,21 +86,12 @@ fn fault_window(events: &[Event]) -> Option<(f64, f64)> {
 
 /// Ground truth from the simulation (docs/relay.md §5 uses it): a pole slip if δ passed
 /// 180° + k·360°; otherwise a stable swing if δ moved more than [`SWING_THRESHOLD_DEG`]
-/// after the first event; otherwise a fault (if there was one) or no swing.
-pub fn ground_truth(tr: &Trace, a: &Analysis, events: &[Event]) -> GroundTruth {
+/// after the first event (`Analysis::max_swing_deg`); otherwise a fault (if there was one)
+/// or no swing.
+pub fn ground_truth(a: &Analysis, events: &[Event]) -> GroundTruth {
     if a.pole_slips > 0 {
-        return GroundTruth::PoleSlip;
-    }
-    let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
-    let d0 = tr.delta.first().copied().unwrap_or(0.0);
-    let excursion =
-        tr.t.iter()
-            .zip(&tr.delta)
-            .filter(|(t, _)| **t >= t_first)
-            .map(|(_, d)| (d - d0).abs())
-            .fold(0.0, f64::max)
-            .to_degrees();
-    if excursion > SWING_THRESHOLD_DEG {
+        GroundTruth::PoleSlip
+    } else if a.max_swing_deg > SWING_THRESHOLD_DEG {
         GroundTruth::StableSwing
     } else if fault_window(events).is_some() {
         GroundTruth::Fault
@@ -109,14 +100,19 @@ pub fn ground_truth(tr: &Trace, a: &Analysis, events: &[Event]) -> GroundTruth {
     }
 }
 
+/// The first event's time (`+∞` without events).
+fn first_event_s(events: &[Event]) -> f64 {
+    events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min)
+}
+
 /// Every scheme to judge must be able to run on the relay's steps: the phasor path steps at
 /// the solver step, the sampled path at its processing interval (exit 2 otherwise).
 pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
     let emt = sc.fidelity == Fidelity::Emt;
     let step = if emt {
-        sc.relay.processing_interval_s()
+        sc.relay.sampled_interval_s()
     } else {
-        sc.solver.step_s
+        sc.relay.processing_interval_s
     };
     for k in sc.scheme_list() {
         if let Err((path, msg, allowed)) = sc.relay.check_step(k, step) {
@@ -126,7 +122,7 @@ pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
                     "relay.front_end.processing_interval_samples",
                 )
             } else {
-                (path.to_string(), "solver.step_s")
+                (path.to_string(), "relay.processing_interval_s")
             };
             return Err(StudyError::Config(sc.resolved.invalid(
                 &format!("relay.{field}"),
@@ -207,51 +203,148 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
     )))
 }
 
+/// How much a run produces beyond its analysis and verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// The trace at `outputs.trace_interval_s` and the summary: what `gfmswing run` writes.
+    Full,
+    /// Analysis, relay outcomes and verdicts only (sweeps, margins): no trace rows but at
+    /// the events, no summary; the adaptive engine may stop early ([`EarlyExit`]).
+    Lean(EarlyExit),
+}
+
 /// Simulate and judge (no files).
 pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
+    run_with(sc, Detail::Full)
+}
+
+/// The phasor path's relays: one per scheme, each on its own clock
+/// (`relay.processing_interval_s`).
+fn clocked_relays(sc: &Scenario, mode: Evaluation) -> Vec<(SchemeKind, ClockedRelay)> {
+    sc.scheme_list()
+        .into_iter()
+        .map(|k| {
+            let s = sc.relay.with_scheme(k);
+            (
+                k,
+                ClockedRelay::new(&s, sc.relay.processing_interval_s, mode),
+            )
+        })
+        .collect()
+}
+
+/// A relay on its own clock fed by a trace (the fixed-step engine's rows): at each
+/// processing instant the voltage and current are interpolated linearly between the rows
+/// around it (at an event instant, the row after switching; instants on rows, as when the
+/// interval is a multiple of the step, read the rows themselves).
+pub fn relay_on_trace(settings: &RelaySettings, interval_s: f64, tr: &Trace) -> RelayOutcome {
+    let mut relay = ClockedRelay::new(settings, interval_s, Evaluation::EveryInstant);
+    let Some(&t_end) = tr.t.last() else {
+        return relay.finish();
+    };
+    let mut j = 0;
+    relay.advance(t_end, true, &mut |t| {
+        // The last row at or before t (rows are in time order; repeated times: the later).
+        while j + 1 < tr.len() && tr.t[j + 1] <= t + 1e-12 {
+            j += 1;
+        }
+        let k = j + 1;
+        if k < tr.len() && tr.t[k] > tr.t[j] && t > tr.t[j] + 1e-12 {
+            let f = (t - tr.t[j]) / (tr.t[k] - tr.t[j]);
+            (
+                tr.v_b[j] + (tr.v_b[k] - tr.v_b[j]) * f,
+                tr.i_line[j] + (tr.i_line[k] - tr.i_line[j]) * f,
+            )
+        } else {
+            (tr.v_b[j], tr.i_line[j])
+        }
+    });
+    relay.finish()
+}
+
+/// Simulate and judge with the given [`Detail`].
+pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> {
     check_schemes(sc)?;
     check_fixed_step(sc)?;
     let emt = sc.fidelity == Fidelity::Emt;
-    let trace = if emt {
+    let t_first = first_event_s(&sc.events);
+    let mut relays = Vec::new();
+    let (trace, analysis) = if emt {
         let solver = EmtSolver {
             step_s: sc.emt_step_s(),
             t_end_s: sc.solver.t_end_s,
             record_every: sc.emt_substeps,
         };
-        run_emt(&sc.system, &sc.emt, &sc.events, &solver)
+        let tr = run_emt(&sc.system, &sc.emt, &sc.events, &solver).map_err(|e| sim_error(sc, e))?;
+        let a = analyse(&tr, &sc.settle, t_first);
+        (tr, a)
     } else if sc.integration.method == Method::Dopri5 {
         let tol = Tolerances {
             rtol: sc.integration.rtol,
             atol: sc.integration.atol,
-            // Limit visits are probed at 16 points a step: at most every step_s.
-            h_max: 16.0 * sc.solver.step_s,
+            h_max: sc.integration.h_max_s,
         };
-        run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &tol)
+        let (rows, exit) = match detail {
+            Detail::Full => (Some(sc.outputs.trace_interval_s), EarlyExit::default()),
+            Detail::Lean(exit) => (None, exit),
+        };
+        let mut clocked = clocked_relays(sc, Evaluation::EventDriven);
+        let out = run_phasor_adaptive(
+            &sc.system,
+            &sc.events,
+            &sc.solver,
+            &tol,
+            rows,
+            &sc.settle,
+            exit,
+            &mut |v| {
+                for (_, r) in &mut clocked {
+                    r.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+                }
+                true
+            },
+        )
+        .map_err(|e| sim_error(sc, e))?;
+        relays = clocked.into_iter().map(|(k, r)| (k, r.finish())).collect();
+        (out.trace, out.analysis)
     } else {
-        run_phasor(&sc.system, &sc.events, &sc.solver)
-    }
-    .map_err(|e| sim_error(sc, e))?;
-    let analysis = analyse(&trace, &sc.settle);
-    let truth = ground_truth(&trace, &analysis, &sc.events);
-    // Quasi-static runs feed the relay phasors; EMT runs feed it sampled waveforms through its
-    // DFT front end, whose one-cycle window also widens the fault window by a cycle.
-    let rec =
-        emt.then(|| sampled_from_trace(&trace, sc.relay.f_nominal_hz, sc.relay.samples_per_cycle));
+        let full = run_phasor(&sc.system, &sc.events, &sc.solver).map_err(|e| sim_error(sc, e))?;
+        let a = analyse(&full, &sc.settle, t_first);
+        let interval = sc.relay.processing_interval_s;
+        relays = sc
+            .scheme_list()
+            .into_iter()
+            .map(|k| (k, relay_on_trace(&sc.relay.with_scheme(k), interval, &full)))
+            .collect();
+        let tr = match detail {
+            Detail::Full if sc.outputs.trace_interval_s > sc.solver.step_s * (1.0 + 1e-9) => {
+                full.select(&full.decimated_rows(sc.outputs.trace_interval_s))
+            }
+            _ => full,
+        };
+        (tr, a)
+    };
+    let truth = ground_truth(&analysis, &sc.events);
+    // Quasi-static runs feed the relay phasors on its own clock; EMT runs feed it sampled
+    // waveforms through its DFT front end, whose one-cycle window also widens the fault
+    // window by a cycle.
     let window = if emt {
         let cycle = 1.0 / sc.relay.f_nominal_hz;
         fault_window(&sc.events).map(|(a, b)| (a, b + cycle))
     } else {
         fault_window(&sc.events)
     };
-    let schemes: Vec<SchemeRun> = sc
-        .scheme_list()
+    if emt {
+        let rec = sampled_from_trace(&trace, sc.relay.f_nominal_hz, sc.relay.samples_per_cycle);
+        relays = sc
+            .scheme_list()
+            .into_iter()
+            .map(|k| (k, run_samples(&sc.relay.with_scheme(k), &rec)))
+            .collect();
+    }
+    let schemes: Vec<SchemeRun> = relays
         .into_iter()
-        .map(|scheme| {
-            let settings = sc.relay.with_scheme(scheme);
-            let relay = match &rec {
-                Some(rec) => run_samples(&settings, rec),
-                None => run_phasors(&settings, &trace.t, &trace.v_b, &trace.i_line),
-            };
+        .map(|(scheme, relay)| {
             let verdict = verdict(truth, &relay, window);
             SchemeRun {
                 scheme,
@@ -261,7 +354,10 @@ pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
         })
         .collect();
     let (relay, verdict) = (schemes[0].relay.clone(), schemes[0].verdict);
-    let summary = summary(sc, &trace, &analysis, truth, &schemes);
+    let summary = match detail {
+        Detail::Full => summary(sc, &trace, &analysis, truth, &schemes),
+        Detail::Lean(_) => Value::Null,
+    };
     Ok(RunResult {
         trace,
         analysis,

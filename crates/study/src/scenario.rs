@@ -129,7 +129,7 @@ gfmswing_params::declare! {
 }
 
 /// What a run writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Outputs {
     pub csv: bool,
     pub parquet: bool,
@@ -137,6 +137,8 @@ pub struct Outputs {
     pub waveforms: bool,
     pub waveforms_csv: bool,
     pub waveform_samples_per_cycle: u32,
+    /// Rows of the trace every this many seconds (plus both rows of every event instant).
+    pub trace_interval_s: f64,
 }
 
 impl Default for Outputs {
@@ -148,6 +150,7 @@ impl Default for Outputs {
             waveforms: true,
             waveforms_csv: false,
             waveform_samples_per_cycle: 40,
+            trace_interval_s: 0.001,
         }
     }
 }
@@ -160,6 +163,7 @@ gfmswing_params::declare! {
         waveforms: Kind::Bool, "-", "write waveforms.parquet: three-phase instantaneous V_B and I_B (pu) rebuilt from the trace";
         waveforms_csv: Kind::Bool, "-", "also write waveforms.csv";
         waveform_samples_per_cycle: Kind::Int { min: 4, max: 1000 }, "-", "sampling rate of the waveform files, samples per nominal cycle";
+        trace_interval_s: Kind::Float { min: 1e-5, max: 10.0, min_exclusive: false, max_exclusive: false }, "s", "rows of trace.csv/.parquet every this many seconds, read off the dense output (dopri5) or kept from the step grid (rk4, when longer than solver.step_s), plus both rows of every event instant; independent of the integrator's steps";
     }
 }
 
@@ -310,6 +314,13 @@ impl Scenario {
         let emt_substeps = EmtStep::from_resolved(&r).substeps_per_sample as usize;
         let breakpoints = events.iter().map(|e| e.breakpoints().len()).sum();
         let (step, every) = match fidelity {
+            // The adaptive engine allocates its rows, not a step grid.
+            Fidelity::Phasor
+                if gfmswing_sim::Integration::from_resolved(&r).method
+                    == gfmswing_sim::Method::Dopri5 =>
+            {
+                (Outputs::from_resolved(&r).trace_interval_s, 1)
+            }
             Fidelity::Phasor => (solver.step_s, 1),
             Fidelity::Emt => (
                 1.0 / (relay.f_nominal_hz * relay.samples_per_cycle as f64 * emt_substeps as f64),
@@ -459,13 +470,19 @@ fn check_memory(
     if mb <= limit_mb {
         return Ok(());
     }
-    let field = ["solver.step_s", "emt.substeps_per_sample"]
-        .iter()
-        .find(|f| matches!(r.origin(f), Origin::Override))
-        .copied()
-        .unwrap_or("solver.t_end_s");
+    let field = [
+        "solver.step_s",
+        "outputs.trace_interval_s",
+        "emt.substeps_per_sample",
+    ]
+    .iter()
+    .find(|f| matches!(r.origin(f), Origin::Override))
+    .copied()
+    .unwrap_or("solver.t_end_s");
     let step = match fidelity {
-        Fidelity::Phasor => format!("solver.step_s = {step_s} s"),
+        Fidelity::Phasor => format!(
+            "a row every {step_s} s (solver.step_s, or outputs.trace_interval_s with dopri5)"
+        ),
         Fidelity::Emt => format!(
             "the EMT step {step_s:e} s (relay sampling / emt.substeps_per_sample), a row every {record_every} steps"
         ),

@@ -28,7 +28,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value as Json};
 
 use crate::margin::{self, MarginResult};
-use crate::run::run;
+use crate::run::{run_with, Detail};
 use crate::scenario::{self, field_param, Scenario};
 use crate::table::{Column, Table};
 use crate::{read_text, Progress, StudyError};
@@ -41,6 +41,7 @@ mod keys {
     pub const CRITERION: &str = "criterion";
     pub const DESCRIPTION: &str = "description";
     pub const DISTRIBUTION: &str = "distribution";
+    pub const EARLY_EXIT: &str = "early_exit";
     pub const FIELD: &str = "field";
     pub const GROUP: &str = "group";
     pub const HI: &str = "hi";
@@ -61,6 +62,8 @@ pub const FORMAT: &str = "gfmswing-sweep/1";
 pub const MAX_POINTS: usize = 10_000_000;
 /// Ways to combine axes.
 pub const COMBINE: &[&str] = &["cartesian", "zip"];
+/// When a point's run may stop early (docs/sweeps.md "Early exit").
+pub const EARLY_EXITS: &[&str] = &["none", "first_slip", "first_slip_or_settled"];
 /// Distributions of a random axis.
 pub const DISTRIBUTIONS: &[&str] = &["uniform", "log_uniform"];
 
@@ -91,6 +94,13 @@ pub fn schema() -> Schema {
             D::Text("cartesian"),
             "-",
             "cartesian: every combination (axes sharing a `group` move together); zip: the k-th values of all axes form point k",
+        ),
+        Param::new(
+            keys::EARLY_EXIT,
+            Kind::Choice(EARLY_EXITS),
+            D::Text("none"),
+            "-",
+            "stop each point's run (adaptive engine) at its first pole slip, or also once settled after the last event: for stability maps — the relay columns then describe the run up to the stop (docs/sweeps.md)",
         ),
         Param::new(
             keys::SEED,
@@ -352,6 +362,8 @@ pub struct Sweep {
     /// columns `verdict.<scheme>`, `psb.<scheme>`, `ost.<scheme>`, `zone_trip.<scheme>`.
     /// Empty: only the base relay's scheme (the `verdict` column).
     pub schemes: Vec<SchemeKind>,
+    /// `early_exit`: when each point's run may stop.
+    pub early_exit: gfmswing_sim::EarlyExit,
     len: usize,
 }
 
@@ -499,6 +511,11 @@ impl Sweep {
             }
             axes.push(axis);
         }
+        let early = r.text(keys::EARLY_EXIT);
+        let early_exit = gfmswing_sim::EarlyExit {
+            at_first_slip: early != "none",
+            when_settled: early == "first_slip_or_settled",
+        };
         let combine = r.text(keys::COMBINE).to_string();
         let groups = group_axes(&r, &axes, &combine)?;
         let mut len: usize = 1;
@@ -560,6 +577,7 @@ impl Sweep {
             margins,
             chunk_size: r.int(keys::CHUNK_SIZE) as usize,
             schemes: Vec::new(),
+            early_exit,
             seed,
             len,
         })
@@ -616,7 +634,7 @@ impl Sweep {
     pub fn evaluate(&self, index: usize) -> PointResult {
         let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             let sc = self.scenario_at(index).map_err(|e| e.to_string())?;
-            let r = run(&sc).map_err(|e| e.to_string())?;
+            let r = run_with(&sc, Detail::Lean(self.early_exit)).map_err(|e| e.to_string())?;
             let margins = self
                 .margins
                 .iter()
@@ -688,6 +706,9 @@ impl Sweep {
         h.text(&self.base.to_json().to_string());
         h.text(&format!("{:?}", self.base_scenario.relay));
         h.text(&self.combine);
+        if self.early_exit != gfmswing_sim::EarlyExit::default() {
+            h.text(&format!("{:?}", self.early_exit));
+        }
         for k in &self.schemes {
             h.text(k.name());
         }

@@ -46,6 +46,7 @@ fn small_inertia_droop_or_filter_is_refused_not_a_result() {
         let o = [
             (field.to_string(), value.to_string()),
             ("solver.t_end_s".to_string(), "12".to_string()),
+            ("solver.method".to_string(), "rk4".to_string()),
         ];
         let mut sc = Scenario::load(&paper("case-a-none.toml"), &o).unwrap();
         sc.fidelity = fidelity;
@@ -55,6 +56,39 @@ fn small_inertia_droop_or_filter_is_refused_not_a_result() {
         assert!(
             msg.contains("RK4") && msg.contains(&format!("`{field}`")),
             "{set}: {msg}"
+        );
+    }
+}
+
+/// Issue 17 item 6: the adaptive engine (the default) runs the inputs fixed-step RK4 must
+/// refuse, with small steps chosen by its error control, and gets the answer of RK4 at a
+/// step small enough to be stable (a tenth of its largest stable step): the same pole slips,
+/// max δ within 0.01°.
+#[test]
+fn the_adaptive_engine_runs_small_inertia_and_droop_correctly() {
+    for (set, step) in [
+        ("controls.h_s=0.0001", "2e-5"),
+        ("controls.d_p=1e-6", "2e-5"),
+        ("controls.h_s=0.0025", "2e-4"),
+    ] {
+        let (field, value) = set.split_once('=').unwrap();
+        let load = |extra: &[(&str, &str)]| {
+            let mut o = vec![
+                (field.to_string(), value.to_string()),
+                ("solver.t_end_s".to_string(), "10".to_string()),
+            ];
+            o.extend(extra.iter().map(|(a, b)| (a.to_string(), b.to_string())));
+            Scenario::load(&paper("case-a-none.toml"), &o).unwrap()
+        };
+        let ad = run(&load(&[])).unwrap_or_else(|e| panic!("{set}: {e}"));
+        let fine = run(&load(&[("solver.method", "rk4"), ("solver.step_s", step)]))
+            .unwrap_or_else(|e| panic!("{set} at {step}: {e}"));
+        assert_eq!(ad.analysis.pole_slips, fine.analysis.pole_slips, "{set}");
+        assert!(
+            (ad.analysis.max_delta_deg - fine.analysis.max_delta_deg).abs() < 0.01,
+            "{set}: max δ {} vs {}",
+            ad.analysis.max_delta_deg,
+            fine.analysis.max_delta_deg
         );
     }
 }

@@ -153,6 +153,8 @@ fn agree(a: &Answer, b: &Answer) -> bool {
 
 fn outcome(file: &Path, sets: &[(String, String)], h: f64) -> Result<Outcome, String> {
     let mut sets = sets.to_vec();
+    // The fixed-step engine's exact step check is what this samples.
+    sets.push(("solver.method".into(), "rk4".into()));
     sets.push(("solver.step_s".into(), format!("{h:e}")));
     let r = catch_unwind(AssertUnwindSafe(|| {
         Scenario::load(file, &sets).and_then(|sc| gfmswing_study::run::run(&sc))
