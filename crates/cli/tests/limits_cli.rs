@@ -72,7 +72,7 @@ fn an_oversized_trace_is_refused_under_a_memory_cap_instead_of_aborting() {
     // The adaptive engine allocates its rows: the trace interval is what counts.
     let err = fails_with_2(capped_run(
         &d.path().join("rows"),
-        &["outputs.trace_interval_s=1e-6"],
+        &["outputs.trace_interval_s=1e-5", "solver.t_end_s=1000"],
     ));
     assert!(
         err.contains("outputs.trace_interval_s") && err.contains("MB"),
