@@ -14,11 +14,15 @@
 /// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`. `h_max` caps the step:
 /// events (a bound reached or left) are found by probing each step's dense output at 16
 /// points, so a limit visit or departure shorter than `h_max/16` could be missed.
+/// `h_held_max` caps it while a state is held on its bound: the held mode is not the
+/// physical trajectory once the rate turns inward, and a window in which it points inward
+/// shorter than `h_held_max/16` would be stepped over (the state held too long).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
     pub rtol: f64,
     pub atol: f64,
     pub h_max: f64,
+    pub h_held_max: f64,
 }
 
 // Nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1): unused, the systems are autonomous within a step.
@@ -272,6 +276,9 @@ pub fn integrate<const N: usize>(
     };
     while t < t1 {
         h = h.min(tol.h_max);
+        if held.iter().any(|h| *h) {
+            h = h.min(tol.h_held_max);
+        }
         let last = t + h >= t1;
         let hh = if last { t1 - t } else { h };
         let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
@@ -479,6 +486,7 @@ mod tests {
                 rtol,
                 atol: rtol * 1e-3,
                 h_max: f64::INFINITY,
+                h_held_max: f64::INFINITY,
             };
             let (x, st) = integrate(
                 &[1.0, 0.0],
@@ -516,6 +524,7 @@ mod tests {
             rtol: 1e-10,
             atol: 1e-12,
             h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
         };
         let mut ends = vec![];
         let (x, _) = integrate(&[-0.37, 0.0], (0.0, 1.0), &b, &tol, 0.1, &mut f, &mut |d| {
@@ -547,6 +556,7 @@ mod tests {
             rtol: 1e-11,
             atol: 1e-13,
             h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
         };
         let (x, st) = integrate(
             &[0.4, 0.0, 0.0],

@@ -78,8 +78,8 @@ impl Default for Integration {
     fn default() -> Self {
         Integration {
             method: Method::Dopri5,
-            rtol: 1e-7,
-            atol: 1e-9,
+            rtol: 1e-8,
+            atol: 1e-10,
             h_max_s: 1.0,
         }
     }

@@ -262,6 +262,18 @@ pub fn relay_on_trace(settings: &RelaySettings, interval_s: f64, tr: &Trace) -> 
     relay.finish()
 }
 
+/// The adaptive engine's tolerances: `solver.rtol`, `solver.atol`, `solver.h_max_s`, and
+/// while a limited state is held on its bound steps of at most 16·`solver.step_s` (its
+/// release is then probed every `step_s`, the fixed-step engine's resolution).
+pub fn tolerances(sc: &Scenario) -> Tolerances {
+    Tolerances {
+        rtol: sc.integration.rtol,
+        atol: sc.integration.atol,
+        h_max: sc.integration.h_max_s,
+        h_held_max: 16.0 * sc.solver.step_s,
+    }
+}
+
 /// Simulate and judge with the given [`Detail`].
 pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> {
     check_schemes(sc)?;
@@ -279,11 +291,7 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
         let a = analyse(&tr, &sc.settle, t_first);
         (tr, a)
     } else if sc.integration.method == Method::Dopri5 {
-        let tol = Tolerances {
-            rtol: sc.integration.rtol,
-            atol: sc.integration.atol,
-            h_max: sc.integration.h_max_s,
-        };
+        let tol = tolerances(sc);
         let (rows, exit) = match detail {
             Detail::Full => (Some(sc.outputs.trace_interval_s), EarlyExit::default()),
             Detail::Lean(exit) => (None, exit),

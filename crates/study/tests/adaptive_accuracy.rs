@@ -10,7 +10,6 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_relay::{ClockedRelay, Evaluation, SchemeKind};
-use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{run_phasor_adaptive, EarlyExit};
 use gfmswing_study::run::run;
 use gfmswing_study::scenario::Scenario;
@@ -153,11 +152,7 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
     for f in paper_cases() {
         let name = f.file_stem().unwrap().to_string_lossy().into_owned();
         let sc = load(&f, &[("fidelity", "phasor")]);
-        let tol = Tolerances {
-            rtol: sc.integration.rtol,
-            atol: sc.integration.atol,
-            h_max: sc.integration.h_max_s,
-        };
+        let tol = gfmswing_study::run::tolerances(&sc);
         let dt = sc.relay.processing_interval_s;
         let mut pairs: Vec<(ClockedRelay, ClockedRelay)> = SCHEMES
             .iter()
