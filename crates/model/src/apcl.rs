@@ -71,11 +71,29 @@ impl Apcl {
     /// `dw_grid` the grid's own frequency offset (pu).
     #[inline]
     pub fn rates(&self, s: &SwingState, p: f64, p0: f64, omega_n: f64, dw_grid: f64) -> SwingRates {
+        let r = self.rates_unlimited(s, p, p0, omega_n, dw_grid);
+        SwingRates {
+            dw: limited_integrator(s.dw, r.dw, -self.dw_max_pu, self.dw_max_pu),
+            ..r
+        }
+    }
+
+    /// [`Apcl::rates`] with the Δω limit left to the integrator: `dω/dt` is the raw
+    /// acceleration also on the bound (an integrator that holds limited states itself needs
+    /// to see when it turns inward).
+    #[inline]
+    pub fn rates_unlimited(
+        &self,
+        s: &SwingState,
+        p: f64,
+        p0: f64,
+        omega_n: f64,
+        dw_grid: f64,
+    ) -> SwingRates {
         let (pm, dpm) = low_pass(s.p_meas, p, self.p_filter_s);
-        let acc = (p0 - pm - s.dw / self.d_p) / (2.0 * self.h_s);
         SwingRates {
             delta: omega_n * (s.dw - dw_grid),
-            dw: limited_integrator(s.dw, acc, -self.dw_max_pu, self.dw_max_pu),
+            dw: (p0 - pm - s.dw / self.d_p) / (2.0 * self.h_s),
             p_meas: dpm,
         }
     }

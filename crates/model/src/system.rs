@@ -159,32 +159,48 @@ impl System {
     pub fn equilibrium(&self, c: &Conditions) -> Option<(f64, f64)> {
         let lim = self.active_limiter();
         let p_of = |d: f64| lim.settled(self.e_ref(), self.thevenin_at(d, c)).p();
-        let n = 3600;
-        let grid: Vec<f64> = (0..=n)
-            .map(|k| -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / n as f64)
-            .collect();
-        let mut best: Option<(f64, f64)> = None;
-        for w in grid.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let (fa, fb) = (p_of(a) - c.p0_pu, p_of(b) - c.p0_pu);
-            if fa <= 0.0 && fb > 0.0 {
-                let (mut lo, mut hi) = (a, b);
-                for _ in 0..200 {
-                    let m = 0.5 * (lo + hi);
-                    if p_of(m) - c.p0_pu <= 0.0 {
-                        lo = m;
-                    } else {
-                        hi = m;
-                    }
-                    if hi - lo < 1e-15 {
-                        break;
-                    }
+        // The grid −π + 2πk/n (0.1°), searched outward from δ = 0 (k = n/2): the first level
+        // m whose interval on either side brackets a rising crossing holds the root nearest
+        // zero (a root one level further out is at least as far from zero).
+        let n = 3600_usize;
+        let at =
+            |k: usize| -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+        let f = |k: usize| p_of(at(k)) - c.p0_pu;
+        let bisect = |(a, b): (f64, f64)| {
+            let (mut lo, mut hi) = (a, b);
+            for _ in 0..200 {
+                let m = 0.5 * (lo + hi);
+                if p_of(m) - c.p0_pu <= 0.0 {
+                    lo = m;
+                } else {
+                    hi = m;
                 }
-                let d = 0.5 * (lo + hi);
-                if best.is_none_or(|(bd, _)| d.abs() < bd.abs()) {
+                if hi - lo < 1e-15 {
+                    break;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let mid = n / 2;
+        let (mut right, mut left) = (f(mid), f(mid));
+        let mut best: Option<(f64, f64)> = None;
+        for m in 0..mid {
+            // Left interval [k−1, k] with k = mid − m, then right [k, k+1] with k = mid + m.
+            let l_next = f(mid - m - 1);
+            if l_next <= 0.0 && left > 0.0 {
+                best = Some((bisect((at(mid - m - 1), at(mid - m))), 0.0));
+            }
+            let r_next = f(mid + m + 1);
+            if right <= 0.0 && r_next > 0.0 {
+                let d = bisect((at(mid + m), at(mid + m + 1)));
+                if best.is_none_or(|(bd, _): (f64, f64)| d.abs() < bd.abs()) {
                     best = Some((d, 0.0));
                 }
             }
+            if best.is_some() {
+                break;
+            }
+            (left, right) = (l_next, r_next);
         }
         let (d, _) = best?;
         let q = lim.settled(self.e_ref(), self.thevenin_at(d, c));

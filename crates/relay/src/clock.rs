@@ -49,7 +49,7 @@ pub enum Evaluation {
 }
 
 /// The shortest run of instants the event-driven relay tries to skip.
-pub const MIN_RUN: u64 = 8;
+pub const MIN_RUN: u64 = 16;
 /// The longest run tried at once.
 const MAX_RUN: u64 = 1 << 20;
 
@@ -160,14 +160,21 @@ impl ClockedRelay {
                     let stop = last.min(fire - 1);
                     if stop + 1 - self.next >= MIN_RUN {
                         let b = stop.min(self.next + self.run - 1);
-                        if self.keeps_memberships(self.next, b, measure) {
-                            self.stats.skipped += b + 1 - self.next;
-                            self.next = b + 1;
-                            self.run = (self.run * 2).min(MAX_RUN);
-                            continue;
+                        match self.keeps_memberships(self.next, b, measure) {
+                            Ok(()) => {
+                                self.stats.skipped += b + 1 - self.next;
+                                self.next = b + 1;
+                                self.run = (self.run * 2).min(MAX_RUN);
+                                continue;
+                            }
+                            Err(first) => {
+                                self.run = (self.run / 2).max(MIN_RUN);
+                                self.one_by_one = MIN_RUN;
+                                // The first probe is this instant's measurement.
+                                self.evaluate_with(first);
+                                continue;
+                            }
                         }
-                        self.run = (self.run / 2).max(MIN_RUN);
-                        self.one_by_one = MIN_RUN;
                     }
                 }
             }
@@ -177,8 +184,13 @@ impl ClockedRelay {
 
     /// Evaluate the relay at instant `next`.
     fn evaluate(&mut self, measure: &mut impl FnMut(f64) -> (Complex64, Complex64)) {
+        let vi = measure(self.time(self.next));
+        self.evaluate_with(vi);
+    }
+
+    /// Evaluate the relay at instant `next` on its measurement `(v, i)`.
+    fn evaluate_with(&mut self, (v, i): (Complex64, Complex64)) {
         let t = self.time(self.next);
-        let (v, i) = measure(t);
         self.relay.step_vi(t, v, i);
         self.z_ref = Some(impedance(v, i));
         self.stats.evaluated += 1;
@@ -186,39 +198,48 @@ impl ClockedRelay {
         self.next += 1;
     }
 
-    /// The certificate of the module docs over instants `a..=b`.
+    /// The certificate of the module docs over instants `a..=b`; when it fails, the
+    /// measurement at `a` (the first probe).
     fn keeps_memberships(
         &mut self,
         a: u64,
         b: u64,
         measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
-    ) -> bool {
-        let Some(z_ref) = self.z_ref else {
-            return false;
-        };
+    ) -> Result<(), (Complex64, Complex64)> {
+        let z_ref = self.z_ref.unwrap_or(None);
         let n = b - a;
         let probes = [a, a + n / 4, a + n / 2, a + 3 * n / 4, b];
-        let mut zs = [None; 5];
-        for (z, &k) in zs.iter_mut().zip(&probes) {
+        let first = measure(self.time(a));
+        let mut zs = [impedance(first.0, first.1), None, None, None, None];
+        for (z, &k) in zs.iter_mut().zip(&probes).skip(1) {
             let (v, i) = measure(self.time(k));
             *z = impedance(v, i);
         }
         self.stats.probes += 5;
-        let Some(zr) = z_ref else {
-            return zs.iter().all(Option::is_none);
+        let ok = match z_ref {
+            None => zs.iter().all(Option::is_none),
+            Some(zr) => {
+                let mut far = 0.0_f64;
+                let mut gap = 0.0_f64;
+                let mut prev = zr;
+                let mut all = true;
+                for z in zs {
+                    let Some(z) = z else {
+                        all = false;
+                        break;
+                    };
+                    far = far.max((z - zr).norm());
+                    gap = gap.max((z - prev).norm());
+                    prev = z;
+                }
+                all && far + gap < self.relay.margin(zr)
+            }
         };
-        let mut far = 0.0_f64;
-        let mut gap = 0.0_f64;
-        let mut prev = zr;
-        for z in zs {
-            let Some(z) = z else {
-                return false;
-            };
-            far = far.max((z - zr).norm());
-            gap = gap.max((z - prev).norm());
-            prev = z;
+        if ok {
+            Ok(())
+        } else {
+            Err(first)
         }
-        far + gap < self.relay.margin(zr)
     }
 
     /// The relay so far.

@@ -14,9 +14,11 @@
 /// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`. `h_max` caps the step:
 /// events (a bound reached or left) are found by probing each step's dense output at 16
 /// points, so a limit visit or departure shorter than `h_max/16` could be missed.
-/// `h_held_max` caps it while a state is held on its bound: the held mode is not the
-/// physical trajectory once the rate turns inward, and a window in which it points inward
-/// shorter than `h_held_max/16` would be stepped over (the state held too long).
+/// While a state is held on its bound a step longer than `h_held_max` is taken only if no
+/// held rate can turn inward within it ([`held_rates_at_probes`]); otherwise it is retried
+/// shorter, down to `h_held_max`, where the 16 probes look every `h_held_max/16` (the held
+/// mode is not the physical trajectory once the rate turns inward, and a short window in
+/// which it points inward would otherwise be stepped over: the state held too long).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances {
     pub rtol: f64,
@@ -205,6 +207,52 @@ fn holding<const N: usize>(x: &[f64; N], fx: &[f64; N], b: &[(f64, f64); N]) -> 
     h
 }
 
+/// What the held states' rates do at the 16 probes of a step.
+enum Probed {
+    /// Some held rate points inward at probe `j` (θ = j/16), none before.
+    Turns(usize),
+    /// Outward at every probe; `certain`: every held state's outward rate `g` stays above
+    /// its largest change between neighbouring probes (`min g > max |g_{j+1} − g_j|`), so it
+    /// cannot turn inward between probes either.
+    Outward { certain: bool },
+}
+
+/// The held states' outward rates `g` (f on an upper bound, −f on a lower one) at
+/// θ = j/16, j = 0…16.
+fn held_rates_at_probes<const N: usize>(
+    dense: &DenseStep<N>,
+    t: f64,
+    hh: f64,
+    held: &[bool; N],
+    b: &[(f64, f64); N],
+    f: &mut dyn FnMut(&[f64; N]) -> [f64; N],
+) -> Probed {
+    let mut lo = [f64::INFINITY; N];
+    let mut jump = [0.0_f64; N];
+    let mut prev = [f64::NAN; N];
+    for j in 0..=16 {
+        let y = dense.at(t + hh * j as f64 / 16.0);
+        let d = f(&y);
+        for i in 0..N {
+            if !held[i] {
+                continue;
+            }
+            let g = if y[i] >= b[i].1 { d[i] } else { -d[i] };
+            if g < 0.0 {
+                return Probed::Turns(j);
+            }
+            lo[i] = lo[i].min(g);
+            if prev[i].is_finite() {
+                jump[i] = jump[i].max((g - prev[i]).abs());
+            }
+            prev[i] = g;
+        }
+    }
+    Probed::Outward {
+        certain: (0..N).all(|i| !held[i] || lo[i] > 2.0 * jump[i]),
+    }
+}
+
 /// The earliest θ ∈ (0, 1] at which `event(θ)` holds, if it holds at some of 16 probes:
 /// the first probe where it does, refined by bisection to 1e-13.
 fn first_event(mut event: impl FnMut(f64) -> bool) -> Option<f64> {
@@ -242,7 +290,10 @@ fn first_event(mut event: impl FnMut(f64) -> bool) -> Option<f64> {
 /// switch); a free state that leaves its bound on the step's dense output, or a held one
 /// whose `f` turns inward, is an event, located by bisection on the dense output (to 1e-13
 /// of the step); the step is then recomputed to end exactly there, the state is set on its
-/// bound (or released), and integration continues. `f` itself needs no clamp logic.
+/// bound (or released), and integration continues. `f` itself needs no clamp logic; if it
+/// has some (a limited integrator's rate zero on its bound while pushing outward), `raw`
+/// gives the rates without it, which the check for a held state's release needs
+/// ([`held_rates_at_probes`]: how far a held rate is from turning inward).
 /// Returns the state at `t1` and the counts.
 pub fn integrate<const N: usize>(
     x0: &[f64; N],
@@ -251,6 +302,7 @@ pub fn integrate<const N: usize>(
     tol: &Tolerances,
     h_init: f64,
     f: &mut impl FnMut(&[f64; N]) -> [f64; N],
+    mut raw: Option<&mut dyn FnMut(&[f64; N]) -> [f64; N]>,
     on_step: &mut impl FnMut(&DenseStep<N>) -> bool,
 ) -> ([f64; N], Stats) {
     let mut st = Stats::default();
@@ -276,9 +328,6 @@ pub fn integrate<const N: usize>(
     };
     while t < t1 {
         h = h.min(tol.h_max);
-        if held.iter().any(|h| *h) {
-            h = h.min(tol.h_held_max);
-        }
         let last = t + h >= t1;
         let hh = if last { t1 - t } else { h };
         let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
@@ -325,7 +374,40 @@ pub fn integrate<const N: usize>(
             r
         };
         let release = if held.iter().any(|h| *h) {
-            first_event(|th| releasing(th, f).iter().any(|r| *r))
+            // The held states' outward rates at the 16 probes: a release between two probes
+            // that both point outward needs the rate to fall by more than it is; when some
+            // rate is not clearly larger than its change between probes, the step is
+            // retried shorter (docs/equations.md §8.5), down to `h_held_max`.
+            let probed = match raw.as_deref_mut() {
+                Some(g) => held_rates_at_probes(&dense, t, hh, &held, b, g),
+                None => held_rates_at_probes(&dense, t, hh, &held, b, f),
+            };
+            match probed {
+                Probed::Turns(j) => {
+                    // Inward at probe j, outward at j − 1: bisect between them.
+                    let lo0 = (j - 1) as f64 / 16.0;
+                    let (mut lo, mut hi) = (lo0, j as f64 / 16.0);
+                    if j == 0 {
+                        Some(0.0)
+                    } else {
+                        while hi - lo > 1e-13 {
+                            let m = 0.5 * (lo + hi);
+                            if releasing(m, f).iter().any(|r| *r) {
+                                hi = m;
+                            } else {
+                                lo = m;
+                            }
+                        }
+                        Some(hi)
+                    }
+                }
+                Probed::Outward { certain } if certain || hh <= tol.h_held_max => None,
+                Probed::Outward { .. } => {
+                    st.rejected += 1;
+                    h = (0.25 * hh).max(tol.h_held_max);
+                    continue;
+                }
+            }
         } else {
             None
         };
@@ -394,7 +476,11 @@ pub fn integrate<const N: usize>(
                     }
                 }
                 st.evaluations += 1;
-                h = hh;
+                // After a mode change the next step starts short: a state just released
+                // from its bound has a rate near zero that grows, and a long first step
+                // whose stages sit on the bound (where a clamping `f` reports zero) would
+                // see a plateau that is not there.
+                h = hh.min(tol.h_held_max);
             }
             _ => {
                 let go_on = on_step(&dense);
@@ -426,6 +512,10 @@ pub fn integrate<const N: usize>(
                     } else {
                         5.0
                     };
+                if event.is_some() {
+                    // A mode change at the step's end: start short (as above).
+                    h = h.min(tol.h_held_max);
+                }
             }
         }
     }
@@ -495,6 +585,7 @@ mod tests {
                 &tol,
                 1e-3,
                 &mut osc,
+                None,
                 &mut |_| true,
             );
             ((x[0] - 1.0).hypot(x[1]), st)
@@ -527,10 +618,19 @@ mod tests {
             h_held_max: f64::INFINITY,
         };
         let mut ends = vec![];
-        let (x, _) = integrate(&[-0.37, 0.0], (0.0, 1.0), &b, &tol, 0.1, &mut f, &mut |d| {
-            ends.push(d.t0 + d.h);
-            true
-        });
+        let (x, _) = integrate(
+            &[-0.37, 0.0],
+            (0.0, 1.0),
+            &b,
+            &tol,
+            0.1,
+            &mut f,
+            None,
+            &mut |d| {
+                ends.push(d.t0 + d.h);
+                true
+            },
+        );
         let exact = 0.87_f64.powi(2) / 2.0 - 0.37 * 0.87 + 0.5 * 0.13;
         assert_eq!(x[0], 0.5);
         assert!((x[1] - exact).abs() < 1e-10, "y(1) = {} vs {exact}", x[1]);
@@ -565,6 +665,7 @@ mod tests {
             &tol,
             0.05,
             &mut f,
+            None,
             &mut |_| true,
         );
         let tc = 1.0 - 0.8_f64.sqrt();

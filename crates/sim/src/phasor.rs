@@ -153,9 +153,24 @@ fn step_located(
     rk4_located(x0, h, b, &mut |s: &[f64; 4]| rates(sys, net, c, s))
 }
 
-/// Right-hand side of the phasor model at fixed conditions.
+/// Right-hand side of the phasor model at fixed conditions, the limited integrators (Δω,
+/// the adaptive PI) clamped on their bounds (M6, M7): the fixed-step engine's.
 #[inline]
 pub(crate) fn rates(sys: &System, net: &Prepared, c: &Conditions, x: &[f64; 4]) -> [f64; 4] {
+    rates_with(sys, net, c, x, true)
+}
+
+/// The right-hand side with (`limited`) or without the limited integrators' clamps: the
+/// adaptive engine integrates the clamped one and reads a held state's distance from
+/// release off the raw one.
+#[inline]
+fn rates_with(
+    sys: &System,
+    net: &Prepared,
+    c: &Conditions,
+    x: &[f64; 4],
+    limited: bool,
+) -> [f64; 4] {
     let (q, _, _) = net.solve(x[0], x[3]);
     let p = q.p();
     let s = SwingState {
@@ -165,10 +180,14 @@ pub(crate) fn rates(sys: &System, net: &Prepared, c: &Conditions, x: &[f64; 4]) 
     };
     let omega_n = sys.omega_n();
     let r = match sys.source {
-        Source::Gfm { apcl, .. } => apcl.rates(&s, p, c.p0_pu, omega_n, 0.0),
+        Source::Gfm { apcl, .. } if limited => apcl.rates(&s, p, c.p0_pu, omega_n, 0.0),
+        Source::Gfm { apcl, .. } => apcl.rates_unlimited(&s, p, c.p0_pu, omega_n, 0.0),
         Source::Sg(sg) => sg.rates(&s, p, c.p0_pu, omega_n, 0.0),
     };
     let dx_pi = match sys.active_limiter() {
+        CurrentLimiter::AdaptiveVi { i_max, pi, .. } if !limited => {
+            pi.ki * (gfmswing_model::limiter::mag(q.i) - i_max)
+        }
         CurrentLimiter::AdaptiveVi { i_max, pi, .. } => {
             pi_clamped(
                 x[3],
@@ -501,6 +520,7 @@ pub fn run_phasor_adaptive(
             tol,
             h,
             &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
+            Some(&mut |s: &[f64; 4]| rates_with(sys, &n, &c, s, false)),
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
                 let (x0, x1) = (d.at(t0), d.at(t1));
