@@ -200,3 +200,83 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
     // characteristics all the time, the others stand still most of the run).
     assert!(evaluated * 2 < instants, "{evaluated} of {instants}");
 }
+
+/// Issue 17 item 4 on a representative subset of the report's six sweeps (every 60th of
+/// the 1 908 points, 32 points over H × D_p and Z_l × Z_g for the three strategies): the
+/// adaptive engine's verdict, ground truth and pole slips equal those of RK4 at 0.05 ms with
+/// the same relay clock, max δ within 0.01° where no slip, the first trip at the same
+/// instant or one processing instant apart. (The whole table: docs/sweeps.md.)
+#[test]
+fn report_sweep_points_match_the_fine_reference() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+    let mut bad = Vec::new();
+    let mut n = 0;
+    let mut k = 0usize;
+    for name in [
+        "case-a-h-dp-none",
+        "case-a-h-dp-variable",
+        "case-a-h-dp-adaptive",
+        "case-d-zl-zg-none",
+        "case-d-zl-zg-variable",
+        "case-d-zl-zg-adaptive",
+    ] {
+        let sw = gfmswing_study::sweep::Sweep::load(&dir.join(format!("{name}.toml"))).unwrap();
+        let fine_sw = gfmswing_study::sweep::Sweep::load_with(
+            &dir.join(format!("{name}.toml")),
+            &[
+                ("solver.method".into(), "rk4".into()),
+                ("solver.step_s".into(), "5e-5".into()),
+            ],
+        )
+        .unwrap();
+        for i in 0..sw.len() {
+            k += 1;
+            if k % 60 != 0 {
+                continue;
+            }
+            let at = format!("{name} point {i}");
+            let (a, r) = match (
+                run(&sw.scenario_at(i).unwrap()),
+                run(&fine_sw.scenario_at(i).unwrap()),
+            ) {
+                (Ok(a), Ok(r)) => (a, r),
+                // Both refuse the point (e.g. no equilibrium): the same error row.
+                (Err(x), Err(y)) if x.to_string() == y.to_string() => continue,
+                (x, y) => {
+                    bad.push(format!("{at}: {:?} vs {:?}", x.err(), y.err()));
+                    continue;
+                }
+            };
+            n += 1;
+            if (a.verdict, a.truth, a.analysis.pole_slips)
+                != (r.verdict, r.truth, r.analysis.pole_slips)
+            {
+                bad.push(format!(
+                    "{at}: {:?}/{:?}/{} vs {:?}/{:?}/{}",
+                    a.verdict,
+                    a.truth,
+                    a.analysis.pole_slips,
+                    r.verdict,
+                    r.truth,
+                    r.analysis.pole_slips
+                ));
+            }
+            if a.analysis.pole_slips == 0
+                && (a.analysis.max_delta_deg - r.analysis.max_delta_deg).abs() >= 0.01
+            {
+                bad.push(format!(
+                    "{at}: max δ {} vs {}",
+                    a.analysis.max_delta_deg, r.analysis.max_delta_deg
+                ));
+            }
+            let dt = sw.scenario_at(i).unwrap().relay.processing_interval_s;
+            match (a.relay.first_trip_s, r.relay.first_trip_s) {
+                (None, None) => {}
+                (Some(x), Some(y)) if (x - y).abs() <= dt * (1.0 + 1e-6) => {}
+                (x, y) => bad.push(format!("{at}: first trip {x:?} vs {y:?}")),
+            }
+        }
+    }
+    assert!(n >= 24, "{n} points");
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
