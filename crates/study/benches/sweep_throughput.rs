@@ -1,8 +1,9 @@
 //! Quasi-static sweep throughput: 20-s Case A scenarios (no limitation, phase jump at 8 s)
 //! per second through the whole sweep path (point → scenario → phasor run → analysis →
-//! relay → verdict → row), on a local rayon pool of 1 or 2 threads, at the paper's 1 ms
-//! step and at coarser steps a sweep may choose (`set = ["solver.step_s=0.005"]`). Files
-//! are not written (a chunk of 64 rows costs well under a millisecond).
+//! relay → verdict → row), on a local rayon pool of 1 or 2 threads: the adaptive engine
+//! (the default, `dopri5`, with and without early exit) and fixed-step RK4 at the paper's
+//! 1 ms step and coarser ones. Files are not written (a chunk of 64 rows costs well under a
+//! millisecond).
 //! Run: `cargo bench -p gfmswing-study --bench sweep_throughput`.
 
 use std::path::Path;
@@ -17,19 +18,41 @@ fn main() {
 
 const POINTS: usize = 32;
 
-fn sweep(step_s: f64) -> Sweep {
+fn sweep_with(set: &str, early_exit: &str) -> Sweep {
     let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/paper/case-a-none.toml");
     let text = format!(
-        "base = {:?}\nset = [\"solver.step_s={step_s}\"]\n\
+        "base = {:?}\nset = [{set}]\nearly_exit = \"{early_exit}\"\n\
          [[axes]]\nkind = \"linear\"\nfield = \"controls.h_s\"\nstart = 1\nstop = 16\nn = {POINTS}\n",
         base.display().to_string()
     );
     Sweep::from_text("bench.toml", &text, None).expect("valid sweep")
 }
 
+fn sweep(step_s: f64) -> Sweep {
+    sweep_with(
+        &format!("\"solver.method=rk4\", \"solver.step_s={step_s}\""),
+        "none",
+    )
+}
+
 #[divan::bench(args = [0.001, 0.002, 0.005, 0.01], consts = [1, 2], sample_count = 10, sample_size = 1)]
 fn case_a_20s_points<const THREADS: usize>(bencher: Bencher, step_s: f64) {
     let s = sweep(step_s);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(THREADS)
+        .build()
+        .expect("pool");
+    let indices: Vec<usize> = (0..POINTS).collect();
+    bencher
+        .counter(ItemsCount::new(POINTS))
+        .bench(|| run_points_in(&s, &indices, &pool, gfmswing_study::NO_PROGRESS));
+}
+
+/// The adaptive engine (the default) with the event-driven relay: without early exit, and
+/// stopping at the first slip or once settled (`early_exit`).
+#[divan::bench(args = ["none", "first_slip_or_settled"], consts = [1, 2], sample_count = 10, sample_size = 1)]
+fn case_a_20s_points_dopri5<const THREADS: usize>(bencher: Bencher, early_exit: &str) {
+    let s = sweep_with("", early_exit);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(THREADS)
         .build()
@@ -59,7 +82,7 @@ fn one_point_1ms(bencher: Bencher, what: &str) {
         "evaluate" => bencher.bench(|| s.evaluate(divan::black_box(7))),
         _ => bencher.bench(|| {
             let tr = gfmswing_sim::run_phasor(&sc.system, &sc.events, &sc.solver).expect("runs");
-            gfmswing_relay::run_phasors(&sc.relay, &tr.t, &tr.v_b, &tr.i_line)
+            gfmswing_study::run::relay_on_trace(&sc.relay, sc.relay.processing_interval_s, &tr)
         }),
     }
 }
