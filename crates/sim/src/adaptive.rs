@@ -170,6 +170,23 @@ fn error_norm<const N: usize>(
     (s / N as f64).sqrt()
 }
 
+/// A right-hand side without the clamps of limited integrators ([`Limits::raw`]).
+pub type RawRates<'a, const N: usize> = &'a mut dyn FnMut(&[f64; N]) -> [f64; N];
+
+/// The limited states of [`integrate`]: the bounds of every state (±∞ for a free one) and,
+/// when `f` clamps a limited integrator's rate on its bound, the rates without the clamp.
+pub struct Limits<'a, const N: usize> {
+    pub bounds: &'a [(f64, f64); N],
+    pub raw: Option<RawRates<'a, N>>,
+}
+
+impl<'a, const N: usize> Limits<'a, N> {
+    /// Bounds for an `f` without clamp logic.
+    pub fn new(bounds: &'a [(f64, f64); N]) -> Limits<'a, N> {
+        Limits { bounds, raw: None }
+    }
+}
+
 /// What [`integrate`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Stats {
@@ -298,13 +315,14 @@ fn first_event(mut event: impl FnMut(f64) -> bool) -> Option<f64> {
 pub fn integrate<const N: usize>(
     x0: &[f64; N],
     (t0, t1): (f64, f64),
-    b: &[(f64, f64); N],
+    lim: Limits<'_, N>,
     tol: &Tolerances,
     h_init: f64,
     f: &mut impl FnMut(&[f64; N]) -> [f64; N],
-    mut raw: Option<&mut dyn FnMut(&[f64; N]) -> [f64; N]>,
     on_step: &mut impl FnMut(&DenseStep<N>) -> bool,
 ) -> ([f64; N], Stats) {
+    let b = lim.bounds;
+    let mut raw = lim.raw;
     let mut st = Stats::default();
     let mut x = *x0;
     let mut t = t0;
@@ -581,11 +599,10 @@ mod tests {
             let (x, st) = integrate(
                 &[1.0, 0.0],
                 (0.0, 20.0 * std::f64::consts::PI),
-                &free,
+                Limits::new(&free),
                 &tol,
                 1e-3,
                 &mut osc,
-                None,
                 &mut |_| true,
             );
             ((x[0] - 1.0).hypot(x[1]), st)
@@ -621,11 +638,10 @@ mod tests {
         let (x, _) = integrate(
             &[-0.37, 0.0],
             (0.0, 1.0),
-            &b,
+            Limits::new(&b),
             &tol,
             0.1,
             &mut f,
-            None,
             &mut |d| {
                 ends.push(d.t0 + d.h);
                 true
@@ -661,11 +677,10 @@ mod tests {
         let (x, st) = integrate(
             &[0.4, 0.0, 0.0],
             (0.0, 2.0),
-            &b,
+            Limits::new(&b),
             &tol,
             0.05,
             &mut f,
-            None,
             &mut |_| true,
         );
         let tc = 1.0 - 0.8_f64.sqrt();

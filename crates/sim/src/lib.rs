@@ -17,7 +17,8 @@ pub use analysis::{analyse, Analysis, SettleCriteria};
 pub use emt::{run_emt, EmtSolver};
 pub use integrate::rk4_step;
 pub use phasor::{
-    run_phasor, run_phasor_adaptive, AdaptiveRun, EarlyExit, Integration, Method, Solver, StepView,
+    run_phasor, run_phasor_adaptive, AdaptiveOptions, AdaptiveRun, EarlyExit, Integration, Method,
+    Solver, StepView,
 };
 pub use stability::{emt_step_check, phasor_step_check, UnstableStep};
 pub use trace::Trace;

@@ -427,6 +427,16 @@ pub struct EarlyExit {
     pub when_settled: bool,
 }
 
+/// How the adaptive engine runs: tolerances, trace rows (`None`: only t = 0, `t_end` and
+/// the events), the settling criteria of its analysis, early exit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveOptions {
+    pub tol: crate::adaptive::Tolerances,
+    pub rows_s: Option<f64>,
+    pub settle: crate::analysis::SettleCriteria,
+    pub exit: EarlyExit,
+}
+
 /// What the adaptive engine returns.
 #[derive(Debug, Clone)]
 pub struct AdaptiveRun {
@@ -460,12 +470,15 @@ pub fn run_phasor_adaptive(
     sys: &System,
     events: &[Event],
     solver: &Solver,
-    tol: &crate::adaptive::Tolerances,
-    rows_s: Option<f64>,
-    settle: &crate::analysis::SettleCriteria,
-    exit: EarlyExit,
+    opts: &AdaptiveOptions,
     on_step: &mut dyn FnMut(&StepView) -> bool,
 ) -> Result<AdaptiveRun, SimError> {
+    let AdaptiveOptions {
+        ref tol,
+        rows_s,
+        ref settle,
+        exit,
+    } = *opts;
     let t_end = solver.t_end_s;
     let grid = row_grid(rows_s, t_end, events);
     let rows_solver = Solver {
@@ -513,14 +526,18 @@ pub fn run_phasor_adaptive(
         let last_segment = si + 1 == ends.len();
         let mut failure: Option<SimError> = None;
         let mut stop = false;
+        let mut raw = |s: &[f64; 4]| rates_with(sys, &n, &c, s, false);
+        let lim = crate::adaptive::Limits {
+            bounds: &b,
+            raw: Some(&mut raw),
+        };
         let (xe, st) = crate::adaptive::integrate(
             &x,
             (t, te),
-            &b,
+            lim,
             tol,
             h,
             &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
-            Some(&mut |s: &[f64; 4]| rates_with(sys, &n, &c, s, false)),
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
                 let (x0, x1) = (d.at(t0), d.at(t1));

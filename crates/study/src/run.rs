@@ -9,8 +9,8 @@ use gfmswing_relay::{
 };
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
-    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, run_phasor_adaptive, Analysis,
-    EarlyExit, EmtSolver, Method, SimError, Trace,
+    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, run_phasor_adaptive,
+    AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, SimError, Trace,
 };
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
@@ -297,21 +297,18 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             Detail::Lean(exit) => (None, exit),
         };
         let mut clocked = clocked_relays(sc, Evaluation::EventDriven);
-        let out = run_phasor_adaptive(
-            &sc.system,
-            &sc.events,
-            &sc.solver,
-            &tol,
-            rows,
-            &sc.settle,
+        let opts = AdaptiveOptions {
+            tol,
+            rows_s: rows,
+            settle: sc.settle,
             exit,
-            &mut |v| {
-                for (_, r) in &mut clocked {
-                    r.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
-                }
-                true
-            },
-        )
+        };
+        let out = run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
+            for (_, r) in &mut clocked {
+                r.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+            }
+            true
+        })
         .map_err(|e| sim_error(sc, e))?;
         relays = clocked.into_iter().map(|(k, r)| (k, r.finish())).collect();
         (out.trace, out.analysis)

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_relay::{ClockedRelay, Evaluation, SchemeKind};
-use gfmswing_sim::{run_phasor_adaptive, EarlyExit};
+use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit};
 use gfmswing_study::run::run;
 use gfmswing_study::scenario::Scenario;
 
@@ -164,22 +164,19 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
                 )
             })
             .collect();
-        run_phasor_adaptive(
-            &sc.system,
-            &sc.events,
-            &sc.solver,
-            &tol,
-            None,
-            &sc.settle,
-            EarlyExit::default(),
-            &mut |v| {
-                for (a, b) in &mut pairs {
-                    a.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
-                    b.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
-                }
-                true
-            },
-        )
+        let opts = AdaptiveOptions {
+            tol,
+            rows_s: None,
+            settle: sc.settle,
+            exit: EarlyExit::default(),
+        };
+        run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
+            for (a, b) in &mut pairs {
+                a.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+                b.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+            }
+            true
+        })
         .unwrap();
         for ((a, b), k) in pairs.into_iter().zip(SCHEMES) {
             let (sa, sb) = (a.stats(), b.stats());
@@ -231,7 +228,7 @@ fn report_sweep_points_match_the_fine_reference() {
         .unwrap();
         for i in 0..sw.len() {
             k += 1;
-            if k % 60 != 0 {
+            if !k.is_multiple_of(60) {
                 continue;
             }
             let at = format!("{name} point {i}");
