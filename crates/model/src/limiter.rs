@@ -287,6 +287,23 @@ impl CurrentLimiter {
             _ => None,
         }
     }
+    /// The unlimited current magnitude `|E_ref − V_th|/|Z_th|` at which the limiter starts
+    /// to act — `I_th` for the VIs and the hybrid's VI, `I_max` for circular saturation —
+    /// where the network solution has a kink (the adaptive engine locates its crossing).
+    /// `None` without a limiter and for the d/q-priority saturations, whose kinks depend on
+    /// the current's angle (left to the error control).
+    pub fn activation_current(&self) -> Option<f64> {
+        match *self {
+            CurrentLimiter::VariableVi { i_th, .. }
+            | CurrentLimiter::AdaptiveVi { i_th, .. }
+            | CurrentLimiter::Hybrid { i_th, .. } => Some(i_th),
+            CurrentLimiter::SatCircular { i_max } => Some(i_max),
+            CurrentLimiter::None | CurrentLimiter::SatD { .. } | CurrentLimiter::SatQ { .. } => {
+                None
+            }
+        }
+    }
+
     /// `(I_th, I_max)` when limited. A pure saturation acts exactly where it limits:
     /// `(I_max, I_max)`.
     pub fn thresholds(&self) -> Option<(f64, f64)> {

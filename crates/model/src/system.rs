@@ -239,6 +239,17 @@ impl Prepared {
     /// Operating point, bus-B voltage and the current through bus B at δ with the adaptive
     /// PI at `x_pi`. Away from a PCC fault the bus-B current is the source current.
     #[inline]
+    /// `|E_ref − V_th(δ)|/|Z_th|` minus the limiter's activation current
+    /// ([`CurrentLimiter::activation_current`]): its sign says whether the limiter acts.
+    /// `None` where there is no such threshold.
+    pub fn activation_margin(&self, delta: f64) -> Option<f64> {
+        let i_act = self.limiter.activation_current()?;
+        let (s, c) = delta.sin_cos();
+        let de = self.e_ref - self.k_v * Complex64::new(c, -s);
+        let z = self.z_th.norm();
+        (z > 0.0).then(|| de.norm() / z - i_act)
+    }
+
     pub fn solve(&self, delta: f64, x_pi: f64) -> (QsPoint, Complex64, Complex64) {
         let (s, c) = delta.sin_cos();
         let rot = Complex64::new(c, -s);
@@ -565,6 +576,50 @@ pub fn limiter_settings(r: &Resolved) -> Result<LimiterSettings, ConfigError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `Prepared::activation_margin` changes sign exactly where the limiter starts to act:
+    /// below it the solution is the unlimited one (no VI, |I| = |ΔE|/|Z|), above it the VI
+    /// is in force or the circular saturation holds |I| at I_max (checked over δ, healthy
+    /// and faulted networks).
+    #[test]
+    fn the_activation_margin_marks_where_the_limiter_acts() {
+        for kind in ["variable", "adaptive", "hybrid", "sat_circular"] {
+            let text = format!("[limiter]\nkind = '{kind}'\n");
+            let r = Resolved::from_toml(&schema(), "sys.toml", &text).unwrap();
+            let sys = System::from_resolved(&r).unwrap();
+            let mut c = sys.initial_conditions();
+            for fault in [false, true] {
+                if fault {
+                    c.fault = Some(Fault {
+                        site: FaultSite::Line { m: 0.5 },
+                        r_f_pu: 0.05,
+                    });
+                }
+                let net = sys.prepare(&c);
+                let (mut below, mut above) = (0, 0);
+                for k in 0..720 {
+                    let d = -std::f64::consts::PI + k as f64 * std::f64::consts::PI / 360.0;
+                    let m = net.activation_margin(d).unwrap();
+                    if m.abs() < 1e-6 {
+                        continue;
+                    }
+                    let (q, _, _) = net.solve(d, 0.5);
+                    let th = sys.thevenin_at(d, &c);
+                    let i_u = ((sys.e_ref() - th.v) / th.z).norm();
+                    let acts = q.z_vi.norm() > 0.0 || q.i.norm() < i_u - 1e-9;
+                    assert_eq!(acts, m > 0.0, "{kind} fault {fault} δ {d}: margin {m}");
+                    if m > 0.0 {
+                        above += 1;
+                    } else {
+                        below += 1;
+                    }
+                }
+                // On the healthy network both sides occur (a fault makes the current large
+                // at every δ).
+                assert!(fault || (above > 0 && below > 0), "{kind}: {above} {below}");
+            }
+        }
+    }
 
     #[test]
     fn i_max_must_exceed_i_th() {

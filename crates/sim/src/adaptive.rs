@@ -175,15 +175,38 @@ pub type RawRates<'a, const N: usize> = &'a mut dyn FnMut(&[f64; N]) -> [f64; N]
 
 /// The limited states of [`integrate`]: the bounds of every state (±∞ for a free one) and,
 /// when `f` clamps a limited integrator's rate on its bound, the rates without the clamp.
+///
+/// `switch`: a function of the state whose sign change marks a kink of `f` (a limiter that
+/// starts or stops acting): a step across it is recomputed to end at the crossing, located
+/// by bisection on the dense output, so no step straddles the kink.
 pub struct Limits<'a, const N: usize> {
     pub bounds: &'a [(f64, f64); N],
     pub raw: Option<RawRates<'a, N>>,
+    pub switch: Option<Switch<'a, N>>,
 }
 
+/// A switching function ([`Limits::switch`]).
+pub type Switch<'a, const N: usize> = &'a mut dyn FnMut(&[f64; N]) -> f64;
+
 impl<'a, const N: usize> Limits<'a, N> {
-    /// Bounds for an `f` without clamp logic.
+    /// Bounds for an `f` without clamp logic and without kinks.
     pub fn new(bounds: &'a [(f64, f64); N]) -> Limits<'a, N> {
-        Limits { bounds, raw: None }
+        Limits {
+            bounds,
+            raw: None,
+            switch: None,
+        }
+    }
+}
+
+/// −1, 0 or +1.
+fn sign(v: f64) -> i8 {
+    if v > 0.0 {
+        1
+    } else if v < 0.0 {
+        -1
+    } else {
+        0
     }
 }
 
@@ -323,6 +346,9 @@ pub fn integrate<const N: usize>(
 ) -> ([f64; N], Stats) {
     let b = lim.bounds;
     let mut raw = lim.raw;
+    let mut switch = lim.switch;
+    // The switching function's side at the current state (0: on it, not yet known).
+    let mut side = switch.as_deref_mut().map_or(0, |s| sign(s(x0)));
     let mut st = Stats::default();
     let mut x = *x0;
     let mut t = t0;
@@ -449,10 +475,33 @@ pub fn integrate<const N: usize>(
             }
             _ => {}
         }
-        let event = match (exit, release) {
-            (Some(a), Some(r)) => Some(a.min(r)),
-            (a, r) => a.or(r),
+        // A kink crossed: the switching function's sign at the step's end differs.
+        let mut end_side = side;
+        let crossing = match switch.as_deref_mut() {
+            Some(sw) => {
+                let s1 = sign(sw(&y1));
+                end_side = if s1 != 0 { s1 } else { side };
+                if side != 0 && s1 != 0 && s1 != side {
+                    let (mut lo, mut hi) = (0.0, 1.0);
+                    while hi - lo > 1e-12 {
+                        let m = 0.5 * (lo + hi);
+                        if sign(sw(&dense.at(t + hh * m))) == side {
+                            lo = m;
+                        } else {
+                            hi = m;
+                        }
+                    }
+                    (hi * hh > tiny).then_some(hi)
+                } else {
+                    None
+                }
+            }
+            None => None,
         };
+        let event = [exit, release, crossing]
+            .into_iter()
+            .flatten()
+            .min_by(f64::total_cmp);
         match event {
             // An exit at the very start of the step (a state just released grazing its
             // bound again) is taken at the step's end, clamped: no zero-length steps.
@@ -466,6 +515,14 @@ pub fn integrate<const N: usize>(
                 let (mut yc, _, kc) = dopri5_step(&x, &k1, hc, &mut |y| held_rates(f, &held, y));
                 st.evaluations += 6;
                 let go_on = on_step(&DenseStep::new(t, hc, &x, &yc, &kc));
+                if crossing == Some(th) {
+                    side = end_side;
+                } else if let Some(sw) = switch.as_deref_mut() {
+                    let s = sign(sw(&yc));
+                    if s != 0 {
+                        side = s;
+                    }
+                }
                 let mut reached = [false; N];
                 for (i, (v, (lo, hi))) in yc.iter_mut().zip(b).enumerate() {
                     reached[i] = !held[i] && (*v >= *hi || *v <= *lo);
@@ -502,6 +559,7 @@ pub fn integrate<const N: usize>(
             }
             _ => {
                 let go_on = on_step(&dense);
+                side = end_side;
                 st.accepted += 1;
                 t = if last { t1 } else { t + hh };
                 x = y1;
@@ -617,6 +675,49 @@ mod tests {
             "{growth} = {} / {}",
             s8.accepted,
             s6.accepted
+        );
+    }
+
+    /// A kink of `f` (y' = (x − 0.3)⁺ with x = t) marked by a switching function is a step
+    /// end, located on the dense output: each piece is a polynomial DOPRI5 integrates
+    /// exactly, so y(1) = 0.7²/2 to rounding even at a loose tolerance (without the switch
+    /// a step straddles the kink).
+    #[test]
+    fn a_kink_marked_by_a_switch_is_a_step_end() {
+        let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
+        let tol = Tolerances {
+            rtol: 1e-4,
+            atol: 1e-6,
+            h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
+        };
+        let mut f = |s: &[f64; 2]| [1.0, (s[0] - 0.3).max(0.0)];
+        let mut sw = |s: &[f64; 2]| s[0] - 0.3;
+        let mut ends = vec![];
+        let lim = Limits {
+            bounds: &free,
+            raw: None,
+            switch: Some(&mut sw),
+        };
+        let (x, _) = integrate(&[0.0, 0.0], (0.0, 1.0), lim, &tol, 0.5, &mut f, &mut |d| {
+            ends.push(d.t0 + d.h);
+            true
+        });
+        assert!((x[1] - 0.245).abs() < 1e-12, "{}", x[1]);
+        assert!(ends.iter().any(|t| (t - 0.3).abs() < 1e-11), "{ends:?}");
+        let (y, _) = integrate(
+            &[0.0, 0.0],
+            (0.0, 1.0),
+            Limits::new(&free),
+            &tol,
+            0.5,
+            &mut f,
+            &mut |_| true,
+        );
+        assert!(
+            (y[1] - 0.245).abs() > 1e-10,
+            "the kink costs accuracy without it: {}",
+            y[1]
         );
     }
 

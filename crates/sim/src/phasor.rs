@@ -527,9 +527,15 @@ pub fn run_phasor_adaptive(
         let mut failure: Option<SimError> = None;
         let mut stop = false;
         let mut raw = |s: &[f64; 4]| rates_with(sys, &n, &c, s, false);
+        // The limiter's activation (a kink of the network solution) is located.
+        let mut kink = |s: &[f64; 4]| n.activation_margin(s[0]).unwrap_or(f64::NAN);
         let lim = crate::adaptive::Limits {
             bounds: &b,
             raw: Some(&mut raw),
+            switch: n
+                .activation_margin(x[0])
+                .is_some()
+                .then_some(&mut kink as crate::adaptive::Switch<4>),
         };
         let (xe, st) = crate::adaptive::integrate(
             &x,

@@ -2,7 +2,8 @@
 //! tolerances) with the event-driven relay against a fine fixed-step reference (RK4 at
 //! 0.05 ms, the relay on the same 1-ms clock, every instant evaluated) on every paper case
 //! and every power-swing scheme: identical relay event logs (element, event and instant),
-//! verdicts and pole slips, max δ and δ on the 1-ms rows within 0.01° (issue 17 item 4).
+//! verdicts and pole slips, max δ and δ on the 1-ms rows within 0.01° (issue 17 item 4;
+//! measured: 1.1e-4° at worst, 4 287 events all at the same instants).
 //! And on the same dense output, the event-driven relay against evaluating every instant:
 //! identical event logs (item 2). Counts are printed
 //! (`cargo test -p gfmswing-study --test adaptive_accuracy -- --nocapture`).
@@ -47,7 +48,7 @@ fn dopri5_with_the_event_driven_relay_matches_a_fine_rk4_reference_on_every_pape
     let mut table = Vec::new();
     let mut bad: Vec<String> = Vec::new();
     let mut worst = 0.0_f64;
-    let (mut shifted, mut total_events) = (0usize, 0usize);
+    let mut total_events = 0usize;
     for f in paper_cases() {
         let name = f.file_stem().unwrap().to_string_lossy().into_owned();
         let ad = load(&f, &[("fidelity", "phasor")]);
@@ -103,27 +104,14 @@ fn dopri5_with_the_event_driven_relay_matches_a_fine_rk4_reference_on_every_pape
                     r.verdict.as_str()
                 ));
             }
-            // The same events in the same order at the same instants, or one processing
-            // instant apart: a boundary crossed within the integrators' difference of an
-            // instant (|Δδ| ~ 1e-3° at ~200°/s while slipping: ~10 µs) falls on either side.
-            let dt = ad.relay.processing_interval_s;
-            let same_kinds = a.relay.events.len() == r.relay.events.len()
-                && a.relay.events.iter().zip(&r.relay.events).all(|(x, y)| {
-                    (x.element, x.event) == (y.element, y.event)
-                        && (x.t_s - y.t_s).abs() <= dt * (1.0 + 1e-6)
-                });
-            if !same_kinds {
+            // The same events in the same order at the same instants.
+            if a.relay.events != r.relay.events {
                 bad.push(format!(
                     "{name} {}: event logs differ\n  dopri5 {:?}\n  rk4    {:?}",
                     a.scheme.name(),
                     a.relay.events,
                     r.relay.events
                 ));
-            }
-            for (x, y) in a.relay.events.iter().zip(&r.relay.events) {
-                if x.t_s != y.t_s {
-                    shifted += 1;
-                }
             }
             total_events += a.relay.events.len();
         }
@@ -142,7 +130,7 @@ fn dopri5_with_the_event_driven_relay_matches_a_fine_rk4_reference_on_every_pape
     }
     println!("{}", table.join("\n"));
     println!("worst |Δδ| on the rows: {worst:.2e}°");
-    println!("relay events one instant apart: {shifted} of {total_events}");
+    println!("relay events compared: {total_events}");
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
