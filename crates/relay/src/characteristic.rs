@@ -83,16 +83,8 @@ impl Characteristic {
     pub fn contains(&self, z: Complex64) -> bool {
         match *self {
             Characteristic::Mho { reach } => ((reach - z) * z.conj()).re >= 0.0,
-            Characteristic::Quad {
-                r_right,
-                r_left,
-                x_fwd,
-                x_rev,
-                angle_rad,
-                reading,
-            } => {
-                let rb = blinder_resistance(z, angle_rad);
-                let s = reach_coordinate(z, angle_rad, reading);
+            Characteristic::Quad { .. } => {
+                let (rb, s, [r_left, r_right, x_rev, x_fwd], _) = self.quad_reading(z);
                 rb >= r_left && rb <= r_right && s >= x_rev && s <= x_fwd
             }
         }
@@ -101,10 +93,25 @@ impl Characteristic {
     /// A lower bound on the distance from `z` to the boundary (exact for a mho: the
     /// distance to its circle; for a quadrilateral the distance to the nearest of the four
     /// lines its sides lie on). A point that moves less than this cannot change
-    /// [`Characteristic::contains`] (the event-driven relay's certificate, docs/relay.md §2.5).
+    /// [`Characteristic::contains`] (the event-driven relay's certificate, docs/relay.md §5.1).
     pub fn boundary_distance(&self, z: Complex64) -> f64 {
         match *self {
             Characteristic::Mho { reach } => ((z - reach / 2.0).norm() - reach.norm() / 2.0).abs(),
+            Characteristic::Quad { .. } => {
+                let (rb, s, [r_left, r_right, x_rev, x_fwd], angle_rad) = self.quad_reading(z);
+                // r_b = R − X·cot θ: a line r_b = c lies |r_b − c|·sin θ from z.
+                let d_r = (rb - r_left).abs().min((rb - r_right).abs()) * angle_rad.sin().abs();
+                // The reach coordinate is X (lines X = c) or the projection on the angle.
+                let d_s = (s - x_rev).abs().min((s - x_fwd).abs());
+                d_r.min(d_s)
+            }
+        }
+    }
+
+    /// A quadrilateral's reading of `z`: `(r_b, s, [r_left, r_right, x_rev, x_fwd], θ)`
+    /// (eq. R2–R4); for a mho, NaN coordinates.
+    fn quad_reading(&self, z: Complex64) -> (f64, f64, [f64; 4], f64) {
+        match *self {
             Characteristic::Quad {
                 r_right,
                 r_left,
@@ -112,16 +119,13 @@ impl Characteristic {
                 x_rev,
                 angle_rad,
                 reading,
-            } => {
-                // r_b = R − X·cot θ: a line r_b = c lies |r_b − c|·sin θ from z.
-                let rb = blinder_resistance(z, angle_rad);
-                let s = reach_coordinate(z, angle_rad, reading);
-                let sin = angle_rad.sin().abs();
-                let d_r = (rb - r_left).abs().min((rb - r_right).abs()) * sin;
-                // The reach coordinate is X (lines X = c) or the projection on the angle.
-                let d_s = (s - x_rev).abs().min((s - x_fwd).abs());
-                d_r.min(d_s)
-            }
+            } => (
+                blinder_resistance(z, angle_rad),
+                reach_coordinate(z, angle_rad, reading),
+                [r_left, r_right, x_rev, x_fwd],
+                angle_rad,
+            ),
+            Characteristic::Mho { .. } => (f64::NAN, f64::NAN, [f64::NAN; 4], f64::NAN),
         }
     }
 

@@ -37,30 +37,26 @@ fn sweep(step_s: f64) -> Sweep {
 
 #[divan::bench(args = [0.001, 0.002, 0.005, 0.01], consts = [1, 2], sample_count = 10, sample_size = 1)]
 fn case_a_20s_points<const THREADS: usize>(bencher: Bencher, step_s: f64) {
-    let s = sweep(step_s);
+    all_points(bencher, &sweep(step_s), THREADS);
+}
+
+/// Every point of `s` on a pool of `threads`.
+fn all_points(bencher: Bencher, s: &Sweep, threads: usize) {
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(THREADS)
+        .num_threads(threads)
         .build()
         .expect("pool");
     let indices: Vec<usize> = (0..POINTS).collect();
     bencher
         .counter(ItemsCount::new(POINTS))
-        .bench(|| run_points_in(&s, &indices, &pool, gfmswing_study::NO_PROGRESS));
+        .bench(|| run_points_in(s, &indices, &pool, gfmswing_study::NO_PROGRESS));
 }
 
 /// The adaptive engine (the default) with the event-driven relay: without early exit, and
 /// stopping at the first slip or once settled (`early_exit`).
 #[divan::bench(args = ["none", "first_slip_or_settled"], consts = [1, 2], sample_count = 10, sample_size = 1)]
 fn case_a_20s_points_dopri5<const THREADS: usize>(bencher: Bencher, early_exit: &str) {
-    let s = sweep_with("", early_exit);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(THREADS)
-        .build()
-        .expect("pool");
-    let indices: Vec<usize> = (0..POINTS).collect();
-    bencher
-        .counter(ItemsCount::new(POINTS))
-        .bench(|| run_points_in(&s, &indices, &pool, gfmswing_study::NO_PROGRESS));
+    all_points(bencher, &sweep_with("", early_exit), THREADS);
 }
 
 /// The sweep's own cost per point: building the scenario from the base and the point's
