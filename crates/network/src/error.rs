@@ -86,8 +86,8 @@ pub struct Warning {
 /// What a [`Warning`] is about.
 #[derive(Debug, Clone, PartialEq)]
 pub enum WarningKind {
-    /// A RAW section that is not read, and how many records it held.
-    SkippedSection { section: String, records: usize },
+    /// A RAW section that is not read, and how many lines it held.
+    SkippedSection { section: String, lines: usize },
     /// A MATPOWER field (`mpc.gencost`, `mpc.bus_name`...) that is not read.
     SkippedField { field: String },
     /// A value this program does not model, replaced or ignored (remote voltage control...).
@@ -98,10 +98,10 @@ impl fmt::Display for Warning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}:{}: ", self.file, self.line)?;
         match &self.kind {
-            WarningKind::SkippedSection { section, records } => write!(
+            WarningKind::SkippedSection { section, lines } => write!(
                 f,
-                "{section} data not read ({records} record{}): not modelled",
-                if *records == 1 { "" } else { "s" }
+                "{section} data not read ({lines} line{}): not modelled",
+                if *lines == 1 { "" } else { "s" }
             ),
             WarningKind::SkippedField { field } => write!(f, "{field} not read"),
             WarningKind::Ignored { record, message } => write!(f, "{record}: {message}"),
