@@ -18,8 +18,6 @@
 //! in the version's order. `Q` ends the data. Lines starting `@!` (v35 field headers) are
 //! comments; v35's system-wide data (after the case identification) is skipped.
 
-use std::collections::HashMap;
-
 use num_complex::Complex64;
 
 use crate::model::*;
@@ -343,6 +341,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         format!("three-winding transformer {i}-{j}-{k} '{ckt}'")
                     };
                     let lines = if k == 0 { 3 } else { 4 };
+                    let r1 = Rec { record: what.clone(), ..r1 };
                     let mut more: Vec<Rec> = Vec::new();
                     for n in 0..lines {
                         let Some((ln2, l2)) = cur.next() else {
@@ -360,7 +359,6 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                             f: tokens(l2).fields,
                         });
                     }
-                    let r1 = Rec { record: what, ..r1 };
                     if k == 0 {
                         let more: [Rec; 3] = more.try_into().unwrap_or_else(|_| unreachable!());
                         net.branches.push(two_winding(&r1, &more, &net, sbase)?);
@@ -764,13 +762,4 @@ fn three(r1: &Rec, more: &[Rec; 4], net: &mut Network, sbase: f64, star: u32) ->
         });
     }
     Ok(())
-}
-
-/// Number of records of a kind, for tests and callers who want a summary.
-pub fn count_by_bus<T>(items: &[T], bus: impl Fn(&T) -> u32) -> HashMap<u32, usize> {
-    let mut m = HashMap::new();
-    for it in items {
-        *m.entry(bus(it)).or_default() += 1;
-    }
-    m
 }
