@@ -210,6 +210,20 @@ fn dependencies_run_one_way() {
         ),
         ("params", &["gfmswing-model", "gfmswing-relay"]),
         (
+            "network",
+            &[
+                "gfmswing-model",
+                "gfmswing-theory",
+                "gfmswing-sim",
+                "gfmswing-comtrade",
+                "gfmswing-relay",
+                "gfmswing-study",
+                "gfmswing-store",
+                "gfmswing-report",
+                "gfmswing",
+            ],
+        ),
+        (
             "relay",
             &[
                 "gfmswing-model",
@@ -254,6 +268,13 @@ fn dependencies_run_one_way() {
             assert!(!deps.contains(*b), "crates/{krate} must not depend on {b}");
         }
     }
+    // The network crate stands on params alone (its ConfigError) and maintained crates.
+    let deps = dependencies("network");
+    assert!(
+        deps.iter()
+            .all(|d| !d.starts_with("gfmswing") || d == "gfmswing-params"),
+        "crates/network depends on gfmswing crates other than params: {deps:?}"
+    );
     // std only, but for encoding_rs (the cp1251 and GBK tables of names; feature
     // `encodings`).
     let deps = dependencies("comtrade");

@@ -11,7 +11,9 @@ fn main() {
 }
 
 fn load(name: &str) -> Network {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/networks")
+        .join(name);
     read_file(&path, matpower::parse).unwrap().network
 }
 

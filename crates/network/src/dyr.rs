@@ -44,7 +44,10 @@ impl Dyr {
                     "dynamic model {} is not supported (supported: GENCLS){}",
                     u.model,
                     if self.unsupported.len() > 1 {
-                        format!("; {} more unsupported records follow", self.unsupported.len() - 1)
+                        format!(
+                            "; {} more unsupported records follow",
+                            self.unsupported.len() - 1
+                        )
                     } else {
                         String::new()
                     }
@@ -115,13 +118,22 @@ impl ClassicalMachine {
     /// H·MBASE/SBASE, D·MBASE/SBASE, z·SBASE/MBASE.
     pub fn on_system_base(&self, sbase_mva: f64) -> (f64, f64, f64, f64) {
         let k = self.mbase_mva / sbase_mva;
-        (self.h_s * k, self.d_pu * k, self.r_a_pu / k, self.x_d_prime_pu / k)
+        (
+            self.h_s * k,
+            self.d_pu * k,
+            self.r_a_pu / k,
+            self.x_d_prime_pu / k,
+        )
     }
 }
 
 /// Read a DYR file from `text` (named `file` in messages).
 pub fn parse(text: &str, file: &str) -> Result<Dyr, NetworkError> {
-    let mut dyr = Dyr { file: file.into(), gencls: Vec::new(), unsupported: Vec::new() };
+    let mut dyr = Dyr {
+        file: file.into(),
+        gencls: Vec::new(),
+        unsupported: Vec::new(),
+    };
     let mut fields: Vec<Option<String>> = Vec::new();
     let mut start = 0;
     for (k, line) in text.lines().enumerate() {
@@ -154,31 +166,60 @@ pub fn parse(text: &str, file: &str) -> Result<Dyr, NetworkError> {
     Ok(dyr)
 }
 
-fn record(dyr: &mut Dyr, file: &str, line: usize, f: &[Option<String>]) -> Result<(), NetworkError> {
+fn record(
+    dyr: &mut Dyr,
+    file: &str,
+    line: usize,
+    f: &[Option<String>],
+) -> Result<(), NetworkError> {
     let get = |i: usize| f.get(i).and_then(|x| x.as_deref()).unwrap_or("").trim();
-    let err = |record: String, field: &str, value: &str, message: &str, allowed: &str| NetworkError::Record {
-        file: file.into(),
-        line,
-        record,
-        field: field.into(),
-        value: value.into(),
-        message: message.into(),
-        allowed: allowed.into(),
+    let err = |record: String, field: &str, value: &str, message: &str, allowed: &str| {
+        NetworkError::Record {
+            file: file.into(),
+            line,
+            record,
+            field: field.into(),
+            value: value.into(),
+            message: message.into(),
+            allowed: allowed.into(),
+        }
     };
     let bus: u32 = get(0)
         .parse::<i64>()
         .ok()
         .filter(|b| (1..=999_997).contains(b))
         .map(|b| b as u32)
-        .ok_or_else(|| err("dynamic record".into(), "IBUS", get(0), "not a bus number", "1 to 999997"))?;
+        .ok_or_else(|| {
+            err(
+                "dynamic record".into(),
+                "IBUS",
+                get(0),
+                "not a bus number",
+                "1 to 999997",
+            )
+        })?;
     let model = get(1).to_ascii_uppercase();
     if model.is_empty() {
-        return Err(err(format!("dynamic record at bus {bus}"), "model name", "", "missing", "a quoted model name"));
+        return Err(err(
+            format!("dynamic record at bus {bus}"),
+            "model name",
+            "",
+            "missing",
+            "a quoted model name",
+        ));
     }
-    let id = if get(2).is_empty() { "1".to_string() } else { get(2).to_string() };
+    let id = if get(2).is_empty() {
+        "1".to_string()
+    } else {
+        get(2).to_string()
+    };
     let machine = DeviceId { bus, id };
     if model != "GENCLS" {
-        dyr.unsupported.push(Unsupported { model, machine, line });
+        dyr.unsupported.push(Unsupported {
+            model,
+            machine,
+            line,
+        });
         return Ok(());
     }
     let record = format!("'GENCLS' record of machine {machine}");
@@ -194,12 +235,29 @@ fn record(dyr: &mut Dyr, file: &str, line: usize, f: &[Option<String>]) -> Resul
     };
     let h = num(3, "H")?;
     if h < 0.0 {
-        return Err(err(record, "H", &h.to_string(), "out of range", ">= 0 s (0: an infinite bus in PSS/E)"));
+        return Err(err(
+            record,
+            "H",
+            &h.to_string(),
+            "out of range",
+            ">= 0 s (0: an infinite bus in PSS/E)",
+        ));
     }
     let d = num(4, "D")?;
     if f.len() > 5 {
-        return Err(err(record, "", &format!("{} fields", f.len()), "too many parameters", "IBUS 'GENCLS' ID H D /"));
+        return Err(err(
+            record,
+            "",
+            &format!("{} fields", f.len()),
+            "too many parameters",
+            "IBUS 'GENCLS' ID H D /",
+        ));
     }
-    dyr.gencls.push(Gencls { machine, h_s: h, d_pu: d, line });
+    dyr.gencls.push(Gencls {
+        machine,
+        h_s: h,
+        d_pu: d,
+        line,
+    });
     Ok(())
 }

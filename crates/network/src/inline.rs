@@ -65,7 +65,15 @@ use crate::{NetworkError, Read};
 
 /// Keys of `[network]` that the scenario reads, not this reader.
 const SCENARIO_KEYS: &[&str] = &[
-    "raw", "dyr", "matpower", "load_model", "zip", "default_machine", "gfm", "sg", "infinite_bus",
+    "raw",
+    "dyr",
+    "matpower",
+    "load_model",
+    "zip",
+    "default_machine",
+    "gfm",
+    "sg",
+    "infinite_bus",
 ];
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
@@ -84,7 +92,11 @@ struct Ctx<'a> {
 impl Ctx<'_> {
     fn origin(&self, span: std::ops::Range<usize>) -> Origin {
         let (line, col) = line_col(self.text, span.start);
-        Origin::File { file: self.file.into(), line, col }
+        Origin::File {
+            file: self.file.into(),
+            line,
+            col,
+        }
     }
 }
 
@@ -114,7 +126,13 @@ impl Elem<'_, '_> {
         self.table.get(key).map(|v| (v.get_ref(), v.span()))
     }
 
-    fn wrong(&self, key: &str, span: std::ops::Range<usize>, expected: &str, found: &DeValue) -> ConfigError {
+    fn wrong(
+        &self,
+        key: &str,
+        span: std::ops::Range<usize>,
+        expected: &str,
+        found: &DeValue,
+    ) -> ConfigError {
         ConfigError::WrongType {
             origin: self.ctx.origin(span),
             field: format!("{}{key}", self.prefix),
@@ -123,13 +141,21 @@ impl Elem<'_, '_> {
         }
     }
 
-    fn float(&self, key: &str, default: f64, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<f64, ConfigError> {
+    fn float(
+        &self,
+        key: &str,
+        default: f64,
+        ok: impl Fn(f64) -> bool,
+        allowed: &str,
+    ) -> Result<f64, ConfigError> {
         let Some((v, span)) = self.value(key) else {
             return Ok(default);
         };
         let x = match v {
             DeValue::Float(f) => f.as_str().replace('_', "").parse::<f64>().ok(),
-            DeValue::Integer(i) => i64::from_str_radix(&i.as_str().replace('_', ""), i.radix()).ok().map(|i| i as f64),
+            DeValue::Integer(i) => i64::from_str_radix(&i.as_str().replace('_', ""), i.radix())
+                .ok()
+                .map(|i| i as f64),
             _ => None,
         }
         .ok_or_else(|| self.wrong(key, span.clone(), "a number", v))?;
@@ -202,7 +228,12 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let ctx = Ctx { file, text };
     let root = DeTable::parse(text).map_err(|e| {
         let (line, col) = e.span().map(|s| line_col(text, s.start)).unwrap_or((1, 1));
-        ConfigError::Syntax { file: file.into(), line, col, message: e.message().to_string() }
+        ConfigError::Syntax {
+            file: file.into(),
+            line,
+            col,
+            message: e.message().to_string(),
+        }
     })?;
     let root = root.get_ref();
     let Some(nw) = root.get("network") else {
@@ -222,8 +253,21 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         }
         .into());
     };
-    let top = Elem { ctx: &ctx, table: nt, prefix: "network.".into(), span: nw.span() };
-    let mut allowed: Vec<&str> = vec!["sbase_mva", "f_nominal_hz", "bus", "load", "shunt", "gen", "branch"];
+    let top = Elem {
+        ctx: &ctx,
+        table: nt,
+        prefix: "network.".into(),
+        span: nw.span(),
+    };
+    let mut allowed: Vec<&str> = vec![
+        "sbase_mva",
+        "f_nominal_hz",
+        "bus",
+        "load",
+        "shunt",
+        "gen",
+        "branch",
+    ];
     allowed.extend(SCENARIO_KEYS);
     top.check_keys(&allowed)?;
     let sbase = top.float("sbase_mva", 100.0, |x| x > 0.0, "> 0")?;
@@ -231,20 +275,34 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         None => None,
         Some(_) => Some(top.float("f_nominal_hz", 50.0, |x| x > 0.0, "> 0")?),
     };
-    let mut net = Network { sbase_mva: sbase, f_nominal_hz: f_nominal, ..Default::default() };
+    let mut net = Network {
+        sbase_mva: sbase,
+        f_nominal_hz: f_nominal,
+        ..Default::default()
+    };
 
     let elems = |key: &str| -> Result<Vec<Elem>, ConfigError> {
         let Some((v, span)) = top.value(key) else {
             return Ok(Vec::new());
         };
         let DeValue::Array(items) = v else {
-            return Err(top.wrong(key, span, &format!("an array of tables ([[network.{key}]])"), v));
+            return Err(top.wrong(
+                key,
+                span,
+                &format!("an array of tables ([[network.{key}]])"),
+                v,
+            ));
         };
         items
             .iter()
             .enumerate()
             .map(|(i, item)| match item.get_ref() {
-                DeValue::Table(t) => Ok(Elem { ctx: &ctx, table: t, prefix: format!("network.{key}.{i}."), span: item.span() }),
+                DeValue::Table(t) => Ok(Elem {
+                    ctx: &ctx,
+                    table: t,
+                    prefix: format!("network.{key}.{i}."),
+                    span: item.span(),
+                }),
                 other => Err(top.wrong(key, item.span(), "a table", other)),
             })
             .collect()
@@ -252,15 +310,19 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let any = |_: f64| true;
     let pos = |x: f64| x > 0.0;
     for e in elems("bus")? {
-        e.check_keys(&["number", "name", "type", "base_kv", "area", "vm_pu", "va_deg"])?;
+        e.check_keys(&[
+            "number", "name", "type", "base_kv", "area", "vm_pu", "va_deg",
+        ])?;
         let kind = match e.value("type") {
             None => BusKind::Pq,
-            Some((DeValue::String(s), span)) => BusKind::parse(s).ok_or_else(|| ConfigError::OutOfRange {
-                origin: ctx.origin(span),
-                field: format!("{}type", e.prefix),
-                value: format!("{s:?}"),
-                allowed: "\"slack\", \"pv\", \"pq\", \"isolated\"".into(),
-            })?,
+            Some((DeValue::String(s), span)) => {
+                BusKind::parse(s).ok_or_else(|| ConfigError::OutOfRange {
+                    origin: ctx.origin(span),
+                    field: format!("{}type", e.prefix),
+                    value: format!("{s:?}"),
+                    allowed: "\"slack\", \"pv\", \"pq\", \"isolated\"".into(),
+                })?
+            }
             Some((v, span)) => return Err(e.wrong("type", span, "a string", v).into()),
         };
         net.buses.push(Bus {
@@ -268,7 +330,12 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             name: e.text("name", "")?,
             kind,
             base_kv: e.float("base_kv", 0.0, |x| x >= 0.0, ">= 0")?,
-            area: e.float("area", 1.0, |x| x >= 0.0 && x.fract() == 0.0 && x < 1e9, "an integer >= 0")? as u32,
+            area: e.float(
+                "area",
+                1.0,
+                |x| x >= 0.0 && x.fract() == 0.0 && x < 1e9,
+                "an integer >= 0",
+            )? as u32,
             vm_pu: e.float("vm_pu", 1.0, pos, "> 0")?,
             va_rad: e.float("va_deg", 0.0, any, "finite")?.to_radians(),
         });
@@ -276,7 +343,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     for e in elems("load")? {
         e.check_keys(&["bus", "id", "p_mw", "q_mvar", "in_service"])?;
         net.loads.push(Load {
-            id: DeviceId { bus: e.bus("bus")?, id: e.text("id", "1")? },
+            id: DeviceId {
+                bus: e.bus("bus")?,
+                id: e.text("id", "1")?,
+            },
             in_service: e.flag("in_service", true)?,
             p_pu: e.float("p_mw", 0.0, any, "finite")? / sbase,
             q_pu: e.float("q_mvar", 0.0, any, "finite")? / sbase,
@@ -289,7 +359,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     for e in elems("shunt")? {
         e.check_keys(&["bus", "id", "g_mw", "b_mvar", "in_service"])?;
         net.shunts.push(Shunt {
-            id: DeviceId { bus: e.bus("bus")?, id: e.text("id", "1")? },
+            id: DeviceId {
+                bus: e.bus("bus")?,
+                id: e.text("id", "1")?,
+            },
             in_service: e.flag("in_service", true)?,
             g_pu: e.float("g_mw", 0.0, any, "finite")? / sbase,
             b_pu: e.float("b_mvar", 0.0, any, "finite")? / sbase,
@@ -297,11 +370,25 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     }
     for e in elems("gen")? {
         e.check_keys(&[
-            "bus", "id", "p_mw", "q_mvar", "v_set_pu", "q_max_mvar", "q_min_mvar", "mbase_mva", "r_source_pu",
-            "x_source_pu", "in_service",
+            "bus",
+            "id",
+            "p_mw",
+            "q_mvar",
+            "v_set_pu",
+            "q_max_mvar",
+            "q_min_mvar",
+            "mbase_mva",
+            "r_source_pu",
+            "x_source_pu",
+            "in_service",
         ])?;
         let q_max = e.float("q_max_mvar", 9999.0, any, "finite")?;
-        let q_min = e.float("q_min_mvar", -9999.0, |x| x <= q_max, &format!("<= q_max_mvar = {q_max}"))?;
+        let q_min = e.float(
+            "q_min_mvar",
+            -9999.0,
+            |x| x <= q_max,
+            &format!("<= q_max_mvar = {q_max}"),
+        )?;
         let zs = match (e.value("r_source_pu"), e.value("x_source_pu")) {
             (None, None) => None,
             _ => Some(Complex64::new(
@@ -310,7 +397,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             )),
         };
         net.generators.push(Generator {
-            id: DeviceId { bus: e.bus("bus")?, id: e.text("id", "1")? },
+            id: DeviceId {
+                bus: e.bus("bus")?,
+                id: e.text("id", "1")?,
+            },
             in_service: e.flag("in_service", true)?,
             p_pu: e.float("p_mw", 0.0, any, "finite")? / sbase,
             q_pu: e.float("q_mvar", 0.0, any, "finite")? / sbase,
@@ -322,16 +412,37 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         });
     }
     for e in elems("branch")? {
-        e.check_keys(&["from", "to", "ckt", "r_pu", "x_pu", "b_pu", "tap", "shift_deg", "in_service"])?;
+        e.check_keys(&[
+            "from",
+            "to",
+            "ckt",
+            "r_pu",
+            "x_pu",
+            "b_pu",
+            "tap",
+            "shift_deg",
+            "in_service",
+        ])?;
         let r = e.float("r_pu", 0.0, any, "finite")?;
-        let x = e.float("x_pu", 0.0, |x| x != 0.0 || r != 0.0, "r_pu and x_pu not both 0")?;
+        let x = e.float(
+            "x_pu",
+            0.0,
+            |x| x != 0.0 || r != 0.0,
+            "r_pu and x_pu not both 0",
+        )?;
         let tap = e.float("tap", 1.0, pos, "> 0")?;
         let shift = e.float("shift_deg", 0.0, any, "finite")?;
         let (from, to) = (e.bus("from")?, e.bus("to")?);
         net.branches.push(Branch {
-            id: BranchId { from, to, ckt: e.text("ckt", "1")? },
+            id: BranchId {
+                from,
+                to,
+                ckt: e.text("ckt", "1")?,
+            },
             kind: if tap != 1.0 || shift != 0.0 {
-                BranchKind::Transformer { three_winding: None }
+                BranchKind::Transformer {
+                    three_winding: None,
+                }
             } else {
                 BranchKind::Line
             },
@@ -349,5 +460,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         NetworkError::Topology(m) => NetworkError::Topology(format!("{file}: [network]: {m}")),
         e => e,
     })?;
-    Ok(Read { network: net, warnings: Vec::new() })
+    Ok(Read {
+        network: net,
+        warnings: Vec::new(),
+    })
 }

@@ -17,15 +17,35 @@ use crate::model::*;
 use crate::{NetworkError, Read, Warning, WarningKind};
 
 const BUS_COLS: [&str; 13] = [
-    "BUS_I", "BUS_TYPE", "PD", "QD", "GS", "BS", "BUS_AREA", "VM", "VA", "BASE_KV", "ZONE",
-    "VMAX", "VMIN",
+    "BUS_I", "BUS_TYPE", "PD", "QD", "GS", "BS", "BUS_AREA", "VM", "VA", "BASE_KV", "ZONE", "VMAX",
+    "VMIN",
 ];
 const GEN_COLS: [&str; 10] = [
-    "GEN_BUS", "PG", "QG", "QMAX", "QMIN", "VG", "MBASE", "GEN_STATUS", "PMAX", "PMIN",
+    "GEN_BUS",
+    "PG",
+    "QG",
+    "QMAX",
+    "QMIN",
+    "VG",
+    "MBASE",
+    "GEN_STATUS",
+    "PMAX",
+    "PMIN",
 ];
 const BRANCH_COLS: [&str; 13] = [
-    "F_BUS", "T_BUS", "BR_R", "BR_X", "BR_B", "RATE_A", "RATE_B", "RATE_C", "TAP", "SHIFT",
-    "BR_STATUS", "ANGMIN", "ANGMAX",
+    "F_BUS",
+    "T_BUS",
+    "BR_R",
+    "BR_X",
+    "BR_B",
+    "RATE_A",
+    "RATE_B",
+    "RATE_C",
+    "TAP",
+    "SHIFT",
+    "BR_STATUS",
+    "ANGMIN",
+    "ANGMAX",
 ];
 
 /// A matrix of the file: rows with the line each starts on.
@@ -58,8 +78,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut row: Vec<String> = Vec::new();
     let mut row_line = 0;
     let mut skipping_cell: Option<usize> = None;
-    let err = |line: usize, record: &str, field: &str, value: &str, message: &str| {
-        NetworkError::Record {
+    let err =
+        |line: usize, record: &str, field: &str, value: &str, message: &str| NetworkError::Record {
             file: file.to_string(),
             line,
             record: record.to_string(),
@@ -67,14 +87,14 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             value: value.to_string(),
             message: message.to_string(),
             allowed: String::new(),
-        }
-    };
+        };
     for (k, raw_line) in text.lines().enumerate() {
         let ln = k + 1;
         let mut line = strip(raw_line).trim().to_string();
         if let Some(depth) = skipping_cell {
             // Inside a cell array `{ ... }`: skip to its closing brace.
-            let d = depth as i64 + line.matches('{').count() as i64 - line.matches('}').count() as i64;
+            let d =
+                depth as i64 + line.matches('{').count() as i64 - line.matches('}').count() as i64;
             skipping_cell = if d > 0 { Some(d as usize) } else { None };
             continue;
         }
@@ -88,7 +108,13 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             let name = name.trim().to_string();
             let rhs = rhs.trim();
             if let Some(body) = rhs.strip_prefix('[') {
-                open = Some((name, Matrix { line: ln, rows: Vec::new() }));
+                open = Some((
+                    name,
+                    Matrix {
+                        line: ln,
+                        rows: Vec::new(),
+                    },
+                ));
                 row_line = ln;
                 line = body.to_string();
             } else if rhs.starts_with('{') {
@@ -99,11 +125,17 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 warnings.push(Warning {
                     file: file.to_string(),
                     line: ln,
-                    kind: WarningKind::SkippedField { field: format!("mpc.{name}") },
+                    kind: WarningKind::SkippedField {
+                        field: format!("mpc.{name}"),
+                    },
                 });
                 continue;
             } else {
-                let v = rhs.trim_end_matches(';').trim().trim_matches('\'').to_string();
+                let v = rhs
+                    .trim_end_matches(';')
+                    .trim()
+                    .trim_matches('\'')
+                    .to_string();
                 scalars.insert(name, (ln, v));
                 continue;
             }
@@ -137,14 +169,26 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         if closes {
             if let Some((name, m)) = open.take() {
                 if !row.is_empty() {
-                    return Err(err(ln, &format!("mpc.{name}"), "", "", "row continued past `]`"));
+                    return Err(err(
+                        ln,
+                        &format!("mpc.{name}"),
+                        "",
+                        "",
+                        "row continued past `]`",
+                    ));
                 }
                 matrices.insert(name, m);
             }
         }
     }
     if let Some((name, m)) = open {
-        return Err(err(m.line, &format!("mpc.{name}"), "", "", "matrix not closed with `];`"));
+        return Err(err(
+            m.line,
+            &format!("mpc.{name}"),
+            "",
+            "",
+            "matrix not closed with `];`",
+        ));
     }
     if let Some((ln, v)) = scalars.get("version") {
         if v != "2" {
@@ -160,7 +204,13 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         }
     }
     let (base_line, base) = scalars.get("baseMVA").cloned().ok_or_else(|| {
-        err(1, "mpc.baseMVA", "baseMVA", "", "missing: the system base (MVA) is required")
+        err(
+            1,
+            "mpc.baseMVA",
+            "baseMVA",
+            "",
+            "missing: the system base (MVA) is required",
+        )
     })?;
     let sbase: f64 = base
         .parse()
@@ -180,7 +230,9 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             warnings.push(Warning {
                 file: file.into(),
                 line: m.line,
-                kind: WarningKind::SkippedField { field: format!("mpc.{name}") },
+                kind: WarningKind::SkippedField {
+                    field: format!("mpc.{name}"),
+                },
             });
         }
     }
@@ -190,7 +242,9 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             warnings.push(Warning {
                 file: file.into(),
                 line,
-                kind: WarningKind::SkippedField { field: format!("mpc.{name}") },
+                kind: WarningKind::SkippedField {
+                    field: format!("mpc.{name}"),
+                },
             });
         }
     }
@@ -271,7 +325,14 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
 
     let bus_m = get("bus")?;
     for (index, (line, row)) in bus_m.rows.iter().enumerate() {
-        let c = Cells { file, what: "bus", cols: &BUS_COLS, index, line: *line, row };
+        let c = Cells {
+            file,
+            what: "bus",
+            cols: &BUS_COLS,
+            index,
+            line: *line,
+            row,
+        };
         let number = c.bus(0)?;
         let code = c.num(1)?;
         let kind = BusKind::from_code(code as i64)
@@ -293,11 +354,18 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             name: String::new(),
             kind,
             base_kv,
-            area: if area.is_finite() && area >= 0.0 { area as u32 } else { 0 },
+            area: if area.is_finite() && area >= 0.0 {
+                area as u32
+            } else {
+                0
+            },
             vm_pu: vm,
             va_rad: va.to_radians(),
         });
-        let id = DeviceId { bus: number, id: "1".into() };
+        let id = DeviceId {
+            bus: number,
+            id: "1".into(),
+        };
         if pd != 0.0 || qd != 0.0 {
             net.loads.push(Load {
                 id: id.clone(),
@@ -311,7 +379,12 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             });
         }
         if gs != 0.0 || bs != 0.0 {
-            net.shunts.push(Shunt { id, in_service: true, g_pu: gs / sbase, b_pu: bs / sbase });
+            net.shunts.push(Shunt {
+                id,
+                in_service: true,
+                g_pu: gs / sbase,
+                b_pu: bs / sbase,
+            });
         }
     }
     let known: std::collections::HashSet<u32> = net.buses.iter().map(|b| b.number).collect();
@@ -333,7 +406,14 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
 
     let mut per_bus: HashMap<u32, usize> = HashMap::new();
     for (index, (line, row)) in get("gen")?.rows.iter().enumerate() {
-        let c = Cells { file, what: "gen", cols: &GEN_COLS, index, line: *line, row };
+        let c = Cells {
+            file,
+            what: "gen",
+            cols: &GEN_COLS,
+            index,
+            line: *line,
+            row,
+        };
         let bus = c.bus(0)?;
         check_bus(&c, 0, bus)?;
         let (pg, qg) = (c.finite(1)?, c.finite(2)?);
@@ -350,7 +430,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         let n = per_bus.entry(bus).or_default();
         *n += 1;
         net.generators.push(Generator {
-            id: DeviceId { bus, id: n.to_string() },
+            id: DeviceId {
+                bus,
+                id: n.to_string(),
+            },
             in_service: status > 0.0,
             p_pu: pg / sbase,
             q_pu: qg / sbase,
@@ -364,7 +447,14 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
 
     let mut per_pair: HashMap<(u32, u32), usize> = HashMap::new();
     for (index, (line, row)) in get("branch")?.rows.iter().enumerate() {
-        let c = Cells { file, what: "branch", cols: &BRANCH_COLS, index, line: *line, row };
+        let c = Cells {
+            file,
+            what: "branch",
+            cols: &BRANCH_COLS,
+            index,
+            line: *line,
+            row,
+        };
         let (from, to) = (c.bus(0)?, c.bus(1)?);
         check_bus(&c, 0, from)?;
         check_bus(&c, 1, to)?;
@@ -384,9 +474,15 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         let n = per_pair.entry((from, to)).or_default();
         *n += 1;
         net.branches.push(Branch {
-            id: BranchId { from, to, ckt: n.to_string() },
+            id: BranchId {
+                from,
+                to,
+                ckt: n.to_string(),
+            },
             kind: if tap != 0.0 || shift != 0.0 {
-                BranchKind::Transformer { three_winding: None }
+                BranchKind::Transformer {
+                    three_winding: None,
+                }
             } else {
                 BranchKind::Line
             },
@@ -404,5 +500,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         NetworkError::Topology(m) => NetworkError::Topology(format!("{file}: {m}")),
         e => e,
     })?;
-    Ok(Read { network: net, warnings })
+    Ok(Read {
+        network: net,
+        warnings,
+    })
 }

@@ -152,7 +152,9 @@ pub enum BranchKind {
     Line,
     /// A two-winding transformer, or one winding of a three-winding transformer (`from` is
     /// the winding's bus, `to` the star point).
-    Transformer { three_winding: Option<ThreeWindingId> },
+    Transformer {
+        three_winding: Option<ThreeWindingId>,
+    },
 }
 
 /// The record a star-point branch belongs to: `(I, J, K, CKT)` of the RAW file.
@@ -241,12 +243,19 @@ impl Network {
         let idx = self.bus_index();
         if idx.len() != self.buses.len() {
             let mut seen = std::collections::HashSet::new();
-            let dup = self.buses.iter().find(|b| !seen.insert(b.number)).map(|b| b.number);
+            let dup = self
+                .buses
+                .iter()
+                .find(|b| !seen.insert(b.number))
+                .map(|b| b.number);
             return err(format!("bus {} is defined twice", dup.unwrap_or(0)));
         }
         for b in &self.buses {
             if !(b.vm_pu.is_finite() && b.va_rad.is_finite() && b.base_kv.is_finite()) {
-                return err(format!("bus {}: voltage or base kV is not finite", b.number));
+                return err(format!(
+                    "bus {}: voltage or base kV is not finite",
+                    b.number
+                ));
             }
         }
         let mut ids = std::collections::HashSet::new();
@@ -258,7 +267,10 @@ impl Network {
             .chain(self.generators.iter().map(|g| ("generator", &g.id)))
         {
             if !idx.contains_key(&id.bus) {
-                return err(format!("{what} {id} is at bus {}, which does not exist", id.bus));
+                return err(format!(
+                    "{what} {id} is at bus {}, which does not exist",
+                    id.bus
+                ));
             }
             if !ids.insert((what, id)) {
                 return err(format!("{what} {id} is defined twice"));
@@ -293,7 +305,10 @@ impl Network {
         for br in &self.branches {
             for end in [br.id.from, br.id.to] {
                 if !idx.contains_key(&end) {
-                    return err(format!("branch {} ends at bus {end}, which does not exist", br.id));
+                    return err(format!(
+                        "branch {} ends at bus {end}, which does not exist",
+                        br.id
+                    ));
                 }
             }
             if br.id.from == br.id.to {
@@ -303,7 +318,12 @@ impl Network {
                 return err(format!("branch {} is defined twice", br.id));
             }
             if !finite(&[br.r_pu, br.x_pu, br.b_pu, br.tap, br.shift_rad])
-                || !finite(&[br.y_from_pu.re, br.y_from_pu.im, br.y_to_pu.re, br.y_to_pu.im])
+                || !finite(&[
+                    br.y_from_pu.re,
+                    br.y_from_pu.im,
+                    br.y_to_pu.re,
+                    br.y_to_pu.im,
+                ])
             {
                 return err(format!("branch {}: a parameter is not finite", br.id));
             }
@@ -314,7 +334,10 @@ impl Network {
                 ));
             }
             if br.tap <= 0.0 {
-                return err(format!("branch {}: tap ratio {} must be > 0", br.id, br.tap));
+                return err(format!(
+                    "branch {}: tap ratio {} must be > 0",
+                    br.id, br.tap
+                ));
             }
         }
         Ok(())

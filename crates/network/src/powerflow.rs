@@ -9,9 +9,9 @@
 
 use std::collections::HashMap;
 
+use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::linalg::solvers::Solve;
 use num_complex::Complex64;
 
 use crate::model::{BusKind, Network};
@@ -182,11 +182,23 @@ pub fn solve(net: &Network, opts: &Options) -> Result<Solution, NetworkError> {
     let mut switched = Vec::new();
     let mut at_limit: Vec<Option<f64>> = vec![None; n];
     let mismatch = loop {
-        let m = newton(&y, &kind, &energised, &b, &mut vm, &mut va, opts, &mut iterations, net)?;
+        let m = newton(
+            &y,
+            &kind,
+            &energised,
+            &b,
+            &mut vm,
+            &mut va,
+            opts,
+            &mut iterations,
+            net,
+        )?;
         if !opts.enforce_q_limits {
             break m;
         }
-        let v: Vec<Complex64> = (0..n).map(|i| Complex64::from_polar(vm[i], va[i])).collect();
+        let v: Vec<Complex64> = (0..n)
+            .map(|i| Complex64::from_polar(vm[i], va[i]))
+            .collect();
         let s = injections(&y, &v);
         let mut any = false;
         for i in 0..n {
@@ -213,7 +225,9 @@ pub fn solve(net: &Network, opts: &Options) -> Result<Solution, NetworkError> {
     };
 
     // Results.
-    let v: Vec<Complex64> = (0..n).map(|i| Complex64::from_polar(vm[i], va[i])).collect();
+    let v: Vec<Complex64> = (0..n)
+        .map(|i| Complex64::from_polar(vm[i], va[i]))
+        .collect();
     let s = injections(&y, &v);
     let (gen_p_pu, gen_q_pu) = dispatch(net, &gen_bus, &kind, &energised, &b, &s, &vm, &at_limit);
     let mut flow_from_pu = vec![Complex64::default(); net.branches.len()];
@@ -248,11 +262,7 @@ pub fn solve(net: &Network, opts: &Options) -> Result<Solution, NetworkError> {
 
 /// `S = V ∘ conj(Y V)` (eq. N4).
 fn injections(y: &Ybus, v: &[Complex64]) -> Vec<Complex64> {
-    y.mul(v)
-        .iter()
-        .zip(v)
-        .map(|(i, v)| v * i.conj())
-        .collect()
+    y.mul(v).iter().zip(v).map(|(i, v)| v * i.conj()).collect()
 }
 
 /// Connected components of energised buses over in-service branches; each must hold a
@@ -360,7 +370,9 @@ fn newton(
             m += 1;
         }
     }
-    let mut v: Vec<Complex64> = (0..n).map(|i| Complex64::from_polar(vm[i], va[i])).collect();
+    let mut v: Vec<Complex64> = (0..n)
+        .map(|i| Complex64::from_polar(vm[i], va[i]))
+        .collect();
     // Mismatch F (eq. N6): rows numbered like the unknowns (P rows at θ columns, Q rows
     // at |V| columns).
     let mismatch = |v: &[Complex64], vm: &[f64], f: &mut Vec<f64>| -> (f64, usize) {
@@ -404,8 +416,7 @@ fn newton(
                 bus: net.buses[at].number,
                 tolerance_pu: opts.tolerance_pu,
                 hint: if worst.is_finite() {
-                    "; the case may have no solution (too much load) or need a better start"
-                        .into()
+                    "; the case may have no solution (too much load) or need a better start".into()
                 } else {
                     "; the iteration diverged".into()
                 },
@@ -459,8 +470,8 @@ fn newton(
                 Some(SymbolicLu::try_new(jac.symbolic()).map_err(|e| singular(format!("{e:?}")))?);
         }
         let sym = symbolic.clone().expect("set above");
-        let lu = Lu::try_new_with_symbolic(sym, jac.as_ref())
-            .map_err(|e| singular(format!("{e:?}")))?;
+        let lu =
+            Lu::try_new_with_symbolic(sym, jac.as_ref()).map_err(|e| singular(format!("{e:?}")))?;
         let mut dx = faer::Mat::<f64>::from_fn(m, 1, |r, _| -f[r]);
         lu.solve_in_place(dx.as_mut());
         if (0..m).any(|r| !dx[(r, 0)].is_finite()) {
@@ -517,7 +528,11 @@ fn dispatch(
             let upper: f64 = gens.iter().map(|&k| net.generators[k].q_max_pu).sum();
             for &k in gens {
                 let g = &net.generators[k];
-                q[k] = if limit == upper { g.q_max_pu } else { g.q_min_pu };
+                q[k] = if limit == upper {
+                    g.q_max_pu
+                } else {
+                    g.q_min_pu
+                };
             }
             continue;
         }

@@ -115,7 +115,13 @@ impl Rec<'_> {
         }
     }
 
-    fn int_or(&self, i: usize, name: &str, default: i64, allowed: &str) -> Result<i64, NetworkError> {
+    fn int_or(
+        &self,
+        i: usize,
+        name: &str,
+        default: i64,
+        allowed: &str,
+    ) -> Result<i64, NetworkError> {
         match self.text(i) {
             None | Some("") => Ok(default),
             Some(s) => s
@@ -132,8 +138,18 @@ impl Rec<'_> {
         }
     }
 
-    fn choice(&self, i: usize, name: &str, default: i64, allowed: &[i64]) -> Result<i64, NetworkError> {
-        let list = allowed.iter().map(i64::to_string).collect::<Vec<_>>().join(", ");
+    fn choice(
+        &self,
+        i: usize,
+        name: &str,
+        default: i64,
+        allowed: &[i64],
+    ) -> Result<i64, NetworkError> {
+        let list = allowed
+            .iter()
+            .map(i64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ");
         let v = self.int_or(i, name, default, &list)?;
         if allowed.contains(&v) {
             Ok(v)
@@ -212,17 +228,15 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut warnings = Vec::new();
 
     // Case identification: IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ, then two title lines.
-    let (ln, first) = cur
-        .next_data()
-        .ok_or_else(|| NetworkError::Record {
-            file: file.into(),
-            line: 1,
-            record: "case identification".into(),
-            field: "SBASE".into(),
-            value: String::new(),
-            message: "the file is empty".into(),
-            allowed: String::new(),
-        })?;
+    let (ln, first) = cur.next_data().ok_or_else(|| NetworkError::Record {
+        file: file.into(),
+        line: 1,
+        record: "case identification".into(),
+        field: "SBASE".into(),
+        value: String::new(),
+        message: "the file is empty".into(),
+        allowed: String::new(),
+    })?;
     let id = Rec {
         file,
         line: ln,
@@ -259,7 +273,11 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     if version >= 35 {
         let save = cur.pos;
         if let Some((ln, l)) = cur.next_data() {
-            let word = l.trim_start().chars().next().is_some_and(|c| c.is_ascii_alphabetic());
+            let word = l
+                .trim_start()
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic());
             if word && !is_end_of_data(l) {
                 let mut n = 1;
                 while let Some((_, l)) = cur.next_data() {
@@ -271,7 +289,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 warnings.push(Warning {
                     file: file.into(),
                     line: ln,
-                    kind: WarningKind::SkippedSection { section: "system-wide".into(), lines: n },
+                    kind: WarningKind::SkippedSection {
+                        section: "system-wide".into(),
+                        lines: n,
+                    },
                 });
             } else {
                 cur.pos = save;
@@ -315,7 +336,9 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             match name {
                 "bus" => net.buses.push(bus(&rec("bus record".into()))?),
                 "load" => net.loads.push(load(&rec("load record".into()), sbase)?),
-                "fixed shunt" => net.shunts.push(shunt(&rec("fixed shunt record".into()), sbase)?),
+                "fixed shunt" => net
+                    .shunts
+                    .push(shunt(&rec("fixed shunt record".into()), sbase)?),
                 "generator" => {
                     let r = rec("generator record".into());
                     let (g, ignored) = generator(&r, sbase, version)?;
@@ -323,12 +346,17 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         warnings.push(Warning {
                             file: file.into(),
                             line: ln,
-                            kind: WarningKind::Ignored { record: format!("generator {}", g.id), message: m },
+                            kind: WarningKind::Ignored {
+                                record: format!("generator {}", g.id),
+                                message: m,
+                            },
                         });
                     }
                     net.generators.push(g);
                 }
-                "branch" => net.branches.push(line_branch(&rec("branch record".into()), version)?),
+                "branch" => net
+                    .branches
+                    .push(line_branch(&rec("branch record".into()), version)?),
                 "transformer" => {
                     let r1 = rec("transformer record".into());
                     let i = r1.bus(0, "I", false)?;
@@ -341,7 +369,10 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         format!("three-winding transformer {i}-{j}-{k} '{ckt}'")
                     };
                     let lines = if k == 0 { 3 } else { 4 };
-                    let r1 = Rec { record: what.clone(), ..r1 };
+                    let r1 = Rec {
+                        record: what.clone(),
+                        ..r1
+                    };
                     let mut more: Vec<Rec> = Vec::new();
                     for n in 0..lines {
                         let Some((ln2, l2)) = cur.next() else {
@@ -378,39 +409,58 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     }
     // Three-winding transformers need every bus (and the largest number) first.
     let max_bus = net.buses.iter().map(|b| b.number).max().unwrap_or(0);
-    let star_base = 10u32.pow((max_bus as f64 + 1.0).log10().ceil() as u32).max(10);
+    let star_base = 10u32
+        .pow((max_bus as f64 + 1.0).log10().ceil() as u32)
+        .max(10);
     for (r1, more) in &three_winding {
         star_next += 1;
-        let star = star_base.checked_add(star_next).ok_or_else(|| {
-            r1.err("K", "", "no bus number left for the star point", "")
-        })?;
+        let star = star_base
+            .checked_add(star_next)
+            .ok_or_else(|| r1.err("K", "", "no bus number left for the star point", ""))?;
         three(r1, more, &mut net, sbase, star)?;
     }
     // Bus references.
     let idx = net.bus_index();
     if idx.len() != net.buses.len() {
         let mut seen = std::collections::HashSet::new();
-        let b = net.buses.iter().find(|b| !seen.insert(b.number)).map(|b| b.number).unwrap_or(0);
-        return Err(NetworkError::Topology(format!("{file}: bus {b} is defined twice")));
+        let b = net
+            .buses
+            .iter()
+            .find(|b| !seen.insert(b.number))
+            .map(|b| b.number)
+            .unwrap_or(0);
+        return Err(NetworkError::Topology(format!(
+            "{file}: bus {b} is defined twice"
+        )));
     }
     net.check().map_err(|e| match e {
         NetworkError::Topology(m) => NetworkError::Topology(format!("{file}: {m}")),
         e => e,
     })?;
-    Ok(Read { network: net, warnings })
+    Ok(Read {
+        network: net,
+        warnings,
+    })
 }
 
 fn skip_warning(file: &str, line: usize, section: &str, lines: usize) -> Warning {
     Warning {
         file: file.into(),
         line,
-        kind: WarningKind::SkippedSection { section: section.into(), lines },
+        kind: WarningKind::SkippedSection {
+            section: section.into(),
+            lines,
+        },
     }
 }
 
 fn bus(r: &Rec) -> Result<Bus, NetworkError> {
     let number = r.bus(0, "I", false)?;
-    let r = Rec { record: format!("bus {number}"), f: r.f.clone(), ..*r };
+    let r = Rec {
+        record: format!("bus {number}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let base_kv = r.real_or(2, "BASKV", 0.0)?;
     if base_kv < 0.0 {
         return Err(r.err("BASKV", &base_kv.to_string(), "out of range", ">= 0"));
@@ -435,8 +485,15 @@ fn bus(r: &Rec) -> Result<Bus, NetworkError> {
 
 fn load(r: &Rec, sbase: f64) -> Result<Load, NetworkError> {
     let bus = r.bus(0, "I", false)?;
-    let id = DeviceId { bus, id: r.id(1, "1") };
-    let r = Rec { record: format!("load {id}"), f: r.f.clone(), ..*r };
+    let id = DeviceId {
+        bus,
+        id: r.id(1, "1"),
+    };
+    let r = Rec {
+        record: format!("load {id}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let status = r.choice(2, "STATUS", 1, &[0, 1])?;
     Ok(Load {
         in_service: status == 1,
@@ -452,8 +509,15 @@ fn load(r: &Rec, sbase: f64) -> Result<Load, NetworkError> {
 
 fn shunt(r: &Rec, sbase: f64) -> Result<Shunt, NetworkError> {
     let bus = r.bus(0, "I", false)?;
-    let id = DeviceId { bus, id: r.id(1, "1") };
-    let r = Rec { record: format!("fixed shunt {id}"), f: r.f.clone(), ..*r };
+    let id = DeviceId {
+        bus,
+        id: r.id(1, "1"),
+    };
+    let r = Rec {
+        record: format!("fixed shunt {id}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let status = r.choice(2, "STATUS", 1, &[0, 1])?;
     Ok(Shunt {
         in_service: status == 1,
@@ -464,10 +528,21 @@ fn shunt(r: &Rec, sbase: f64) -> Result<Shunt, NetworkError> {
 }
 
 /// A generator and, when the record has something not modelled, what.
-fn generator(r: &Rec, sbase: f64, version: u32) -> Result<(Generator, Option<String>), NetworkError> {
+fn generator(
+    r: &Rec,
+    sbase: f64,
+    version: u32,
+) -> Result<(Generator, Option<String>), NetworkError> {
     let bus = r.bus(0, "I", false)?;
-    let id = DeviceId { bus, id: r.id(1, "1") };
-    let r = Rec { record: format!("generator {id}"), f: r.f.clone(), ..*r };
+    let id = DeviceId {
+        bus,
+        id: r.id(1, "1"),
+    };
+    let r = Rec {
+        record: format!("generator {id}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let o = usize::from(version >= 35); // NREG
     let pg = r.real_or(2, "PG", 0.0)?;
     let qg = r.real_or(3, "QG", 0.0)?;
@@ -492,7 +567,9 @@ fn generator(r: &Rec, sbase: f64, version: u32) -> Result<(Generator, Option<Str
     let stat = r.choice(14 + o, "STAT", 1, &[0, 1])?;
     let mut ignored = Vec::new();
     if ireg != 0 && ireg != bus as i64 {
-        ignored.push(format!("remote voltage control of bus {ireg} (IREG) not modelled: it holds its own bus"));
+        ignored.push(format!(
+            "remote voltage control of bus {ireg} (IREG) not modelled: it holds its own bus"
+        ));
     }
     if rt != 0.0 || xt != 0.0 {
         ignored.push("step-up transformer in the generator record (RT, XT) not modelled".into());
@@ -516,12 +593,25 @@ fn generator(r: &Rec, sbase: f64, version: u32) -> Result<(Generator, Option<Str
 fn line_branch(r: &Rec, version: u32) -> Result<Branch, NetworkError> {
     let from = r.bus(0, "I", false)?;
     let to = r.bus(1, "J", true)?;
-    let id = BranchId { from, to, ckt: r.id(2, "1") };
-    let r = Rec { record: format!("branch {id}"), f: r.f.clone(), ..*r };
+    let id = BranchId {
+        from,
+        to,
+        ckt: r.id(2, "1"),
+    };
+    let r = Rec {
+        record: format!("branch {id}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let rr = r.real_or(3, "R", 0.0)?;
     let x = r.real(4, "X")?;
     if rr == 0.0 && x == 0.0 {
-        return Err(r.err("X", "0", "R and X both zero (a zero-impedance line is not supported)", "R or X non-zero"));
+        return Err(r.err(
+            "X",
+            "0",
+            "R and X both zero (a zero-impedance line is not supported)",
+            "R or X non-zero",
+        ));
     }
     let b = r.real_or(5, "B", 0.0)?;
     let s = if version >= 34 { 19 } else { 9 };
@@ -560,7 +650,14 @@ struct Codes {
 
 /// Winding `w`'s off-nominal ratio in pu of its bus base (eq. N9): `WINDV` as is (CW = 1),
 /// `WINDV/BASKV` (CW = 2), `WINDV·NOMV/BASKV` (CW = 3; NOMV = 0 means BASKV).
-fn ratio(r: &Rec, c: &Codes, windv: f64, nomv: f64, bus_kv: f64, w: usize) -> Result<f64, NetworkError> {
+fn ratio(
+    r: &Rec,
+    c: &Codes,
+    windv: f64,
+    nomv: f64,
+    bus_kv: f64,
+    w: usize,
+) -> Result<f64, NetworkError> {
     let t = match c.cw {
         1 => windv,
         _ => {
@@ -568,18 +665,34 @@ fn ratio(r: &Rec, c: &Codes, windv: f64, nomv: f64, bus_kv: f64, w: usize) -> Re
                 return Err(r.err(
                     &format!("WINDV{w}"),
                     &windv.to_string(),
-                    &format!("CW = {} needs the winding's bus base voltage (BASKV), which is 0", c.cw),
+                    &format!(
+                        "CW = {} needs the winding's bus base voltage (BASKV), which is 0",
+                        c.cw
+                    ),
                     "a bus with BASKV > 0, or CW = 1",
                 ));
             }
-            let nom = if c.cw == 3 { if nomv > 0.0 { nomv } else { bus_kv } } else { 1.0 };
+            let nom = if c.cw == 3 {
+                if nomv > 0.0 {
+                    nomv
+                } else {
+                    bus_kv
+                }
+            } else {
+                1.0
+            };
             windv * nom / bus_kv
         }
     };
     if t > 0.0 && t.is_finite() {
         Ok(t)
     } else {
-        Err(r.err(&format!("WINDV{w}"), &windv.to_string(), "the ratio must be > 0", "> 0"))
+        Err(r.err(
+            &format!("WINDV{w}"),
+            &windv.to_string(),
+            "the ratio must be > 0",
+            "> 0",
+        ))
     }
 }
 
@@ -599,19 +712,37 @@ fn impedance(
         return Ok(Complex64::new(rr, x));
     }
     if sb <= 0.0 {
-        return Err(r.err(&format!("SBASE{pair}"), &sb.to_string(), "out of range", "> 0"));
+        return Err(r.err(
+            &format!("SBASE{pair}"),
+            &sb.to_string(),
+            "out of range",
+            "> 0",
+        ));
     }
     let (rr, x) = if c.cz == 3 {
         let rw = rr * 1e-6 / sb;
         if x < rw {
-            return Err(r.err(&format!("X{pair}"), &x.to_string(), "|Z| below the resistance from the load loss", &format!(">= {rw}")));
+            return Err(r.err(
+                &format!("X{pair}"),
+                &x.to_string(),
+                "|Z| below the resistance from the load loss",
+                &format!(">= {rw}"),
+            ));
         }
         (rw, (x * x - rw * rw).sqrt())
     } else {
         (rr, x)
     };
     if bus_kv <= 0.0 {
-        return Err(r.err(&format!("R{pair}"), &rr.to_string(), &format!("CZ = {} needs the bus base voltage (BASKV), which is 0", c.cz), "a bus with BASKV > 0, or CZ = 1"));
+        return Err(r.err(
+            &format!("R{pair}"),
+            &rr.to_string(),
+            &format!(
+                "CZ = {} needs the bus base voltage (BASKV), which is 0",
+                c.cz
+            ),
+            "a bus with BASKV > 0, or CZ = 1",
+        ));
     }
     let nom = if nomv > 0.0 { nomv } else { bus_kv };
     let k = (nom * nom / sb) / (bus_kv * bus_kv / sbase);
@@ -619,7 +750,14 @@ fn impedance(
 }
 
 /// The magnetising admittance on the system base at winding 1's bus (eq. N11).
-fn magnetising(r: &Rec, c: &Codes, sb12: f64, nomv1: f64, bus_kv: f64, sbase: f64) -> Result<Complex64, NetworkError> {
+fn magnetising(
+    r: &Rec,
+    c: &Codes,
+    sb12: f64,
+    nomv1: f64,
+    bus_kv: f64,
+    sbase: f64,
+) -> Result<Complex64, NetworkError> {
     let (m1, m2) = (r.real_or(7, "MAG1", 0.0)?, r.real_or(8, "MAG2", 0.0)?);
     if c.cm == 1 {
         return Ok(Complex64::new(m1, m2));
@@ -628,11 +766,21 @@ fn magnetising(r: &Rec, c: &Codes, sb12: f64, nomv1: f64, bus_kv: f64, sbase: f6
         return Ok(Complex64::default());
     }
     if sb12 <= 0.0 || bus_kv <= 0.0 {
-        return Err(r.err("MAG1", &m1.to_string(), "CM = 2 needs SBASE1-2 > 0 and the bus base voltage", "CM = 1, or SBASE1-2 and BASKV > 0"));
+        return Err(r.err(
+            "MAG1",
+            &m1.to_string(),
+            "CM = 2 needs SBASE1-2 > 0 and the bus base voltage",
+            "CM = 1, or SBASE1-2 and BASKV > 0",
+        ));
     }
     let g = m1 * 1e-6 / sb12;
     if m2 < g {
-        return Err(r.err("MAG2", &m2.to_string(), "exciting current below the no-load loss", &format!(">= {g}")));
+        return Err(r.err(
+            "MAG2",
+            &m2.to_string(),
+            "exciting current below the no-load loss",
+            &format!(">= {g}"),
+        ));
     }
     let b = -(m2 * m2 - g * g).sqrt();
     let nom = if nomv1 > 0.0 { nomv1 } else { bus_kv };
@@ -651,7 +799,12 @@ fn codes(r: &Rec) -> Result<Codes, NetworkError> {
 
 /// A two-winding transformer as a π branch (eqs. N2, N9–N11): ratio `t1/t2` at winding 1,
 /// impedance `z/t2²` (the impedance sits between the two ideal windings).
-fn two_winding(r1: &Rec, more: &[Rec; 3], net: &Network, sbase: f64) -> Result<Branch, NetworkError> {
+fn two_winding(
+    r1: &Rec,
+    more: &[Rec; 3],
+    net: &Network,
+    sbase: f64,
+) -> Result<Branch, NetworkError> {
     let from = r1.bus(0, "I", false)?;
     let to = r1.bus(1, "J", true)?;
     let c = codes(r1)?;
@@ -672,13 +825,24 @@ fn two_winding(r1: &Rec, more: &[Rec; 3], net: &Network, sbase: f64) -> Result<B
     let sb = l2.real_or(2, "SBASE1-2", sbase)?;
     let z = impedance(l2, &c, (rr, x, sb), nomv1, kv_i, sbase, "1-2")?;
     if z.norm() == 0.0 {
-        return Err(l2.err("X1-2", "0", "zero impedance is not supported", "R1-2 or X1-2 non-zero"));
+        return Err(l2.err(
+            "X1-2",
+            "0",
+            "zero impedance is not supported",
+            "R1-2 or X1-2 non-zero",
+        ));
     }
     let z = z / (t2 * t2);
     let ym = magnetising(r1, &c, sb, nomv1, kv_i, sbase)?;
     Ok(Branch {
-        id: BranchId { from, to, ckt: r1.id(3, "1") },
-        kind: BranchKind::Transformer { three_winding: None },
+        id: BranchId {
+            from,
+            to,
+            ckt: r1.id(3, "1"),
+        },
+        kind: BranchKind::Transformer {
+            three_winding: None,
+        },
         in_service: stat != 0,
         r_pu: z.re,
         x_pu: z.im,
@@ -692,8 +856,18 @@ fn two_winding(r1: &Rec, more: &[Rec; 3], net: &Network, sbase: f64) -> Result<B
 
 /// A three-winding transformer as three π branches to a new star-point bus numbered
 /// `star` (eq. N12).
-fn three(r1: &Rec, more: &[Rec; 4], net: &mut Network, sbase: f64, star: u32) -> Result<(), NetworkError> {
-    let buses = [r1.bus(0, "I", false)?, r1.bus(1, "J", true)?, r1.bus(2, "K", true)?];
+fn three(
+    r1: &Rec,
+    more: &[Rec; 4],
+    net: &mut Network,
+    sbase: f64,
+    star: u32,
+) -> Result<(), NetworkError> {
+    let buses = [
+        r1.bus(0, "I", false)?,
+        r1.bus(1, "J", true)?,
+        r1.bus(2, "K", true)?,
+    ];
     let ckt = r1.id(3, "1");
     let c = codes(r1)?;
     let stat = r1.choice(11, "STAT", 1, &[0, 1, 2, 3, 4])?;
@@ -731,11 +905,19 @@ fn three(r1: &Rec, more: &[Rec; 4], net: &mut Network, sbase: f64, star: u32) ->
     let anstar = l2.real_or(10, "ANSTAR", 0.0)?;
     let sb12 = l2.real_or(2, "SBASE1-2", sbase)?;
     let ym = magnetising(r1, &c, sb12, nomv[0], kv[0], sbase)?;
-    let area = net.buses.iter().find(|b| b.number == buses[0]).map_or(0, |b| b.area);
+    let area = net
+        .buses
+        .iter()
+        .find(|b| b.number == buses[0])
+        .map_or(0, |b| b.area);
     net.buses.push(Bus {
         number: star,
         name: format!("star {}-{}-{} '{ckt}'", buses[0], buses[1], buses[2]),
-        kind: if stat == 0 { BusKind::Isolated } else { BusKind::Pq },
+        kind: if stat == 0 {
+            BusKind::Isolated
+        } else {
+            BusKind::Pq
+        },
         base_kv: 1.0,
         area,
         vm_pu: if vmstar > 0.0 { vmstar } else { 1.0 },
@@ -743,13 +925,26 @@ fn three(r1: &Rec, more: &[Rec; 4], net: &mut Network, sbase: f64, star: u32) ->
     });
     for w in 0..3 {
         if z[w].norm() == 0.0 {
-            return Err(l2.err("X1-2", "", &format!("winding {} has zero impedance in the star model", w + 1), "non-zero star impedances"));
+            return Err(l2.err(
+                "X1-2",
+                "",
+                &format!("winding {} has zero impedance in the star model", w + 1),
+                "non-zero star impedances",
+            ));
         }
         let out = matches!((stat, w), (0, _) | (4, 0) | (2, 1) | (3, 2));
         net.branches.push(Branch {
-            id: BranchId { from: buses[w], to: star, ckt: ckt.clone() },
+            id: BranchId {
+                from: buses[w],
+                to: star,
+                ckt: ckt.clone(),
+            },
             kind: BranchKind::Transformer {
-                three_winding: Some(ThreeWindingId { buses, ckt: ckt.clone(), winding: w as u8 + 1 }),
+                three_winding: Some(ThreeWindingId {
+                    buses,
+                    ckt: ckt.clone(),
+                    winding: w as u8 + 1,
+                }),
             },
             in_service: !out,
             r_pu: z[w].re,

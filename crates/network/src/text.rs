@@ -104,7 +104,10 @@ mod tests {
 
     #[test]
     fn comment_after_unquoted_slash() {
-        assert_eq!(comment("0 / END OF BUS DATA, BEGIN LOAD DATA"), "END OF BUS DATA, BEGIN LOAD DATA");
+        assert_eq!(
+            comment("0 / END OF BUS DATA, BEGIN LOAD DATA"),
+            "END OF BUS DATA, BEGIN LOAD DATA"
+        );
         assert_eq!(comment("1,'A/B' / real"), "real");
         assert_eq!(comment("1,2"), "");
     }

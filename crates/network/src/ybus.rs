@@ -18,7 +18,10 @@ impl Ybus {
     /// Entries `(column, value)` of row `i`.
     pub fn row(&self, i: usize) -> impl Iterator<Item = (usize, Complex64)> + '_ {
         let r = self.row_start[i]..self.row_start[i + 1];
-        self.col[r.clone()].iter().copied().zip(self.val[r].iter().copied())
+        self.col[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.val[r].iter().copied())
     }
 
     /// `Y` of `net` (eq. N3): the in-service branches whose both ends are `energised`, the
@@ -30,7 +33,8 @@ impl Ybus {
         energised: &[bool],
     ) -> Ybus {
         let n = net.buses.len();
-        let mut t: Vec<(usize, usize, Complex64)> = (0..n).map(|i| (i, i, Complex64::default())).collect();
+        let mut t: Vec<(usize, usize, Complex64)> =
+            (0..n).map(|i| (i, i, Complex64::default())).collect();
         for br in net.branches.iter().filter(|b| b.in_service) {
             let (f, to) = (bus_of[&br.id.from], bus_of[&br.id.to]);
             if !(energised[f] && energised[to]) {
@@ -65,7 +69,12 @@ impl Ybus {
         for i in 0..n {
             row_start[i + 1] += row_start[i];
         }
-        Ybus { n, row_start, col, val }
+        Ybus {
+            n,
+            row_start,
+            col,
+            val,
+        }
     }
 
     /// `Y·V`.

@@ -5,12 +5,24 @@ use gfmswing_network::*;
 use num_complex::Complex64;
 
 fn bus(number: u32, kind: BusKind) -> Bus {
-    Bus { number, name: String::new(), kind, base_kv: 100.0, area: 1, vm_pu: 1.0, va_rad: 0.0 }
+    Bus {
+        number,
+        name: String::new(),
+        kind,
+        base_kv: 100.0,
+        area: 1,
+        vm_pu: 1.0,
+        va_rad: 0.0,
+    }
 }
 
 fn line(from: u32, to: u32, r: f64, x: f64) -> Branch {
     Branch {
-        id: BranchId { from, to, ckt: "1".into() },
+        id: BranchId {
+            from,
+            to,
+            ckt: "1".into(),
+        },
         kind: BranchKind::Line,
         in_service: true,
         r_pu: r,
@@ -25,7 +37,10 @@ fn line(from: u32, to: u32, r: f64, x: f64) -> Branch {
 
 fn load(bus: u32, p: f64, q: f64) -> Load {
     Load {
-        id: DeviceId { bus, id: "1".into() },
+        id: DeviceId {
+            bus,
+            id: "1".into(),
+        },
         in_service: true,
         p_pu: p,
         q_pu: q,
@@ -38,7 +53,10 @@ fn load(bus: u32, p: f64, q: f64) -> Load {
 
 fn gen(bus: u32, p: f64, v: f64, q_min: f64, q_max: f64) -> Generator {
     Generator {
-        id: DeviceId { bus, id: "1".into() },
+        id: DeviceId {
+            bus,
+            id: "1".into(),
+        },
         in_service: true,
         p_pu: p,
         q_pu: 0.0,
@@ -53,7 +71,11 @@ fn gen(bus: u32, p: f64, v: f64, q_min: f64, q_max: f64) -> Generator {
 /// A flat start and a mismatch tolerance of 1e-13 pu, so that the solution is within
 /// 1e-12 of the closed forms.
 fn tight() -> Options {
-    Options { flat_start: true, tolerance_pu: 1e-13, ..Options::default() }
+    Options {
+        flat_start: true,
+        tolerance_pu: 1e-13,
+        ..Options::default()
+    }
 }
 
 /// Slack 1 at 1∠0 through jX to bus 2.
@@ -77,11 +99,20 @@ fn pq_load_over_a_reactance() {
     let s = solve(&net, &tight()).unwrap();
     let theta = (2.0 * 0.1 * 0.5f64).asin() / 2.0;
     assert!((s.va_rad[1] + theta).abs() < 1e-12, "{}", s.va_rad[1]);
-    assert!((s.vm_pu[1] - theta.cos()).abs() < 1e-12, "{} vs {}", s.vm_pu[1], theta.cos());
+    assert!(
+        (s.vm_pu[1] - theta.cos()).abs() < 1e-12,
+        "{} vs {}",
+        s.vm_pu[1],
+        theta.cos()
+    );
     // The slack supplies the load (no losses) and the line's reactive power.
     assert!((s.gen_p_pu[0] - 0.5).abs() < 1e-12);
     let q1 = (1.0 - theta.cos() * theta.cos()) / 0.1;
-    assert!((s.gen_q_pu[0] - q1).abs() < 1e-10, "{} vs {q1}", s.gen_q_pu[0]);
+    assert!(
+        (s.gen_q_pu[0] - q1).abs() < 1e-10,
+        "{} vs {q1}",
+        s.gen_q_pu[0]
+    );
     // Branch flows: what enters at bus 1 leaves at bus 2 (no losses in P).
     assert!((s.flow_from_pu[0].re - 0.5).abs() < 1e-12);
     assert!((s.flow_to_pu[0].re + 0.5).abs() < 1e-12);
@@ -117,7 +148,15 @@ fn constant_admittance_load_is_a_shunt() {
     assert!(s.va_rad[1].abs() < 1e-12);
     // The same through a fixed shunt.
     let mut net2 = two_bus(BusKind::Pq);
-    net2.shunts.push(Shunt { id: DeviceId { bus: 2, id: "1".into() }, in_service: true, g_pu: 0.0, b_pu: 0.5 });
+    net2.shunts.push(Shunt {
+        id: DeviceId {
+            bus: 2,
+            id: "1".into(),
+        },
+        in_service: true,
+        g_pu: 0.0,
+        b_pu: 0.5,
+    });
     let s2 = solve(&net2, &tight()).unwrap();
     assert!((s2.vm_pu[1] - s.vm_pu[1]).abs() < 1e-14);
 }
@@ -127,7 +166,9 @@ fn constant_admittance_load_is_a_shunt() {
 #[test]
 fn unloaded_transformer_divides_by_its_ratio() {
     let mut net = two_bus(BusKind::Pq);
-    net.branches[0].kind = BranchKind::Transformer { three_winding: None };
+    net.branches[0].kind = BranchKind::Transformer {
+        three_winding: None,
+    };
     net.branches[0].tap = 1.05;
     net.branches[0].shift_rad = 10f64.to_radians();
     let s = solve(&net, &tight()).unwrap();
@@ -144,10 +185,21 @@ fn pv_bus_switches_to_pq_at_its_q_limit() {
     net.generators.push(gen(2, 0.0, 1.05, -0.1, 0.1));
     let free = solve(&net, &tight()).unwrap();
     assert!((free.vm_pu[1] - 1.05).abs() < 1e-14);
-    assert!((free.gen_q_pu[1] - 0.525).abs() < 1e-10, "{}", free.gen_q_pu[1]);
+    assert!(
+        (free.gen_q_pu[1] - 0.525).abs() < 1e-10,
+        "{}",
+        free.gen_q_pu[1]
+    );
     assert!(free.switched_to_pq.is_empty());
 
-    let s = solve(&net, &Options { enforce_q_limits: true, ..tight() }).unwrap();
+    let s = solve(
+        &net,
+        &Options {
+            enforce_q_limits: true,
+            ..tight()
+        },
+    )
+    .unwrap();
     assert_eq!(s.switched_to_pq, [2]);
     assert_eq!(s.kind[1], BusKind::Pq);
     assert!((s.vm_pu[1] - (1.0 + (1.0f64 + 0.4 * 0.1).sqrt()) / 2.0).abs() < 1e-12);
@@ -161,7 +213,10 @@ fn too_much_load_does_not_converge() {
     let mut net = two_bus(BusKind::Pq);
     net.loads.push(load(2, 6.0, 0.0));
     let e = solve(&net, &Options::default()).unwrap_err();
-    assert!(matches!(e, NetworkError::NotConverged { iterations: 30, .. }), "{e}");
+    assert!(
+        matches!(e, NetworkError::NotConverged { iterations: 30, .. }),
+        "{e}"
+    );
     assert_eq!(e.exit_code(), 1);
     assert!(e.to_string().contains("did not converge"), "{e}");
 }
@@ -175,9 +230,23 @@ fn islands_without_a_slack() {
     net.buses.push(bus(3, BusKind::Pq));
     net.loads.push(load(3, 0.1, 0.0));
     let e = solve(&net, &Options::default()).unwrap_err();
-    assert!(e.to_string().contains("island without a slack bus (buses 3)"), "{e}");
-    let s = solve(&net, &Options { islands: IslandPolicy::DeEnergise, ..tight() }).unwrap();
-    assert_eq!((s.vm_pu[2], s.energised[2], s.kind[2]), (0.0, false, BusKind::Isolated));
+    assert!(
+        e.to_string()
+            .contains("island without a slack bus (buses 3)"),
+        "{e}"
+    );
+    let s = solve(
+        &net,
+        &Options {
+            islands: IslandPolicy::DeEnergise,
+            ..tight()
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        (s.vm_pu[2], s.energised[2], s.kind[2]),
+        (0.0, false, BusKind::Isolated)
+    );
     let theta = (2.0 * 0.1 * 0.5f64).asin() / 2.0;
     assert!((s.vm_pu[1] - theta.cos()).abs() < 1e-12);
 

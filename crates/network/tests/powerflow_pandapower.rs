@@ -20,7 +20,9 @@ const ORACLE: &[&str] = &[
 ];
 
 fn case(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/networks")
+        .join(name)
 }
 
 fn pandapower(path: &Path) -> Value {

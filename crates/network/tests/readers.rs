@@ -40,13 +40,32 @@ fn v32_layouts_and_magnetising_in_watts_and_exciting_current() {
     assert_eq!(n.f_nominal_hz, Some(50.0));
     assert_eq!(n.buses[1].base_kv, 115.0);
     let l = &n.loads[0];
-    assert_eq!(l.id, DeviceId { bus: 2, id: "L1".into() });
-    assert_eq!((l.p_pu, l.q_pu, l.ip_pu, l.iq_pu, l.yp_pu, l.yq_pu), (0.4, 0.1, 0.05, 0.02, 0.03, -0.01));
+    assert_eq!(
+        l.id,
+        DeviceId {
+            bus: 2,
+            id: "L1".into()
+        }
+    );
+    assert_eq!(
+        (l.p_pu, l.q_pu, l.ip_pu, l.iq_pu, l.yp_pu, l.yq_pu),
+        (0.4, 0.1, 0.05, 0.02, 0.03, -0.01)
+    );
     let g = &n.generators[0];
-    assert_eq!((g.mbase_mva, g.q_max_pu, g.q_min_pu, g.v_set_pu), (200.0, 0.8, -0.6, 1.02));
+    assert_eq!(
+        (g.mbase_mva, g.q_max_pu, g.q_min_pu, g.v_set_pu),
+        (200.0, 0.8, -0.6, 1.02)
+    );
     assert_eq!(g.zsource_mbase, Some(Complex64::new(0.003, 0.3)));
     let t = &n.branches[0];
-    assert_eq!(t.id, BranchId { from: 1, to: 2, ckt: "T1".into() });
+    assert_eq!(
+        t.id,
+        BranchId {
+            from: 1,
+            to: 2,
+            ckt: "T1".into()
+        }
+    );
     assert_eq!((t.r_pu, t.x_pu, t.tap), (0.001, 0.1, 1.05));
     assert!(close(t.shift_rad, (-30f64).to_radians()));
     // CM = 2: G = 50 kW / 100 MVA = 5e-4 pu; |Y| = 0.01 pu; B = −√(|Y|² − G²); the bases
@@ -93,9 +112,19 @@ Q
 fn v34_branch_layout_and_skipped_sections() {
     let r = raw::parse(V34, "v34.raw").unwrap();
     let b = &r.network.branches[0];
-    assert_eq!(b.id, BranchId { from: 1, to: 2, ckt: "A1".into() });
+    assert_eq!(
+        b.id,
+        BranchId {
+            from: 1,
+            to: 2,
+            ckt: "A1".into()
+        }
+    );
     assert_eq!((b.r_pu, b.x_pu, b.b_pu), (0.01, 0.1, 0.2));
-    assert_eq!((b.y_from_pu, b.y_to_pu), (Complex64::new(0.001, 0.002), Complex64::new(0.003, 0.004)));
+    assert_eq!(
+        (b.y_from_pu, b.y_to_pu),
+        (Complex64::new(0.001, 0.002), Complex64::new(0.003, 0.004))
+    );
     assert!(!b.in_service);
     let skipped: Vec<(&str, usize, usize)> = r
         .warnings
@@ -105,7 +134,13 @@ fn v34_branch_layout_and_skipped_sections() {
             k => panic!("{k:?}"),
         })
         .collect();
-    assert_eq!(skipped, [("system switching device", 1, 12), ("switched shunt", 1, 25)]);
+    assert_eq!(
+        skipped,
+        [
+            ("system switching device", 1, 12),
+            ("switched shunt", 1, 25)
+        ]
+    );
     assert_eq!(
         r.warnings[1].to_string(),
         "v34.raw:25: switched shunt data not read (1 line): not modelled"
@@ -132,8 +167,13 @@ Q
 ";
     let r = raw::parse(text, "v35.raw").unwrap();
     let g = &r.network.generators[0];
-    assert_eq!((g.mbase_mva, g.zsource_mbase, g.in_service), (200.0, Some(Complex64::new(0.0, 0.25)), false));
-    assert!(matches!(&r.warnings[0].kind, WarningKind::SkippedSection { section, lines: 1 } if section == "system-wide"));
+    assert_eq!(
+        (g.mbase_mva, g.zsource_mbase, g.in_service),
+        (200.0, Some(Complex64::new(0.0, 0.25)), false)
+    );
+    assert!(
+        matches!(&r.warnings[0].kind, WarningKind::SkippedSection { section, lines: 1 } if section == "system-wide")
+    );
 }
 
 /// A three-winding transformer becomes three branches to a star bus: Z₁ = (Z₁₂ + Z₃₁ −
@@ -164,25 +204,51 @@ Q
     let n = &r.network;
     assert_eq!(n.buses.len(), 4);
     let star = &n.buses[3];
-    assert_eq!((star.number, star.kind, star.vm_pu), (11, BusKind::Pq, 0.99));
+    assert_eq!(
+        (star.number, star.kind, star.vm_pu),
+        (11, BusKind::Pq, 0.99)
+    );
     assert!(close(star.va_rad, (-5f64).to_radians()));
-    let x: Vec<(u32, u32, f64, bool)> =
-        n.branches.iter().map(|b| (b.id.from, b.id.to, b.tap, b.in_service)).collect();
+    let x: Vec<(u32, u32, f64, bool)> = n
+        .branches
+        .iter()
+        .map(|b| (b.id.from, b.id.to, b.tap, b.in_service))
+        .collect();
     // STAT = 2: winding 2 out of service.
-    assert_eq!(x, [(1, 11, 1.02, true), (2, 11, 0.98, false), (3, 11, 1.0, true)]);
+    assert_eq!(
+        x,
+        [
+            (1, 11, 1.02, true),
+            (2, 11, 0.98, false),
+            (3, 11, 1.0, true)
+        ]
+    );
     for (b, want) in n.branches.iter().zip([0.2, 0.1, 0.3]) {
         assert!(close(b.x_pu, want) && b.r_pu == 0.0, "{}: {}", b.id, b.x_pu);
     }
     assert!(close(n.branches[1].shift_rad, 30f64.to_radians()));
     assert_eq!(n.branches[0].y_from_pu, Complex64::new(0.0, -0.002));
     // It solves (winding 2's bus is then an island without a slack: de-energised).
-    let s = solve(n, &Options { islands: IslandPolicy::DeEnergise, ..Options::default() }).unwrap();
+    let s = solve(
+        n,
+        &Options {
+            islands: IslandPolicy::DeEnergise,
+            ..Options::default()
+        },
+    )
+    .unwrap();
     assert!(!s.energised[1] && s.energised[2]);
 }
 
 fn record_error(text: &str) -> (usize, String, String, String) {
     match raw::parse(text, "bad.raw").unwrap_err() {
-        NetworkError::Record { line, record, field, allowed, .. } => (line, record, field, allowed),
+        NetworkError::Record {
+            line,
+            record,
+            field,
+            allowed,
+            ..
+        } => (line, record, field, allowed),
         e => panic!("{e}"),
     }
 }
@@ -191,26 +257,52 @@ fn record_error(text: &str) -> (usize, String, String, String) {
 fn bad_raw_records_are_named() {
     let head = "0, 100.0, 33, 0, 0, 60.0\nt1\nt2\n";
     let (line, record, field, allowed) = record_error(&format!("{head}1, 'A', 230.0, 7\n"));
-    assert_eq!((line, record.as_str(), field.as_str(), allowed.as_str()), (4, "bus 1", "IDE", "1, 2, 3, 4"));
-    let e = raw::parse(&format!("{head}1, 'A', 230.0, 7\n"), "bad.raw").unwrap_err().to_string();
-    assert_eq!(e, "bad.raw:4: bus 1: field `IDE` = 7: out of range; allowed: 1, 2, 3, 4");
+    assert_eq!(
+        (line, record.as_str(), field.as_str(), allowed.as_str()),
+        (4, "bus 1", "IDE", "1, 2, 3, 4")
+    );
+    let e = raw::parse(&format!("{head}1, 'A', 230.0, 7\n"), "bad.raw")
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "bad.raw:4: bus 1: field `IDE` = 7: out of range; allowed: 1, 2, 3, 4"
+    );
     assert_eq!(e.len(), e.trim().len());
 
     let (line, record, field, _) = record_error("0, 100.0, 31, 0, 0, 60.0\nt\nt\n");
-    assert_eq!((line, record.as_str(), field.as_str()), (1, "case identification", "REV"));
+    assert_eq!(
+        (line, record.as_str(), field.as_str()),
+        (1, "case identification", "REV")
+    );
 
-    let (line, record, field, _) =
-        record_error(&format!("{head}1, 'A', 230.0, 3\n0 /\n2, '1', 1, 1, 1, abc\n"));
-    assert_eq!((line, record.as_str(), field.as_str()), (6, "load 2:1", "PL"));
+    let (line, record, field, _) = record_error(&format!(
+        "{head}1, 'A', 230.0, 3\n0 /\n2, '1', 1, 1, 1, abc\n"
+    ));
+    assert_eq!(
+        (line, record.as_str(), field.as_str()),
+        (6, "load 2:1", "PL")
+    );
 
     let (_, record, field, _) = record_error(&format!(
         "{head}1,'A',230.0,3\n2,'B',230.0\n0 /\n0 /\n0 /\n0 /\n0 /\n1, 2, 0, '1', 1, 1, 1\n0.0, 0.1\n"
     ));
-    assert_eq!((record.as_str(), field.as_str()), ("transformer 1-2 '1'", "line 3"));
+    assert_eq!(
+        (record.as_str(), field.as_str()),
+        ("transformer 1-2 '1'", "line 3")
+    );
 
     // A load at a bus that does not exist.
-    let e = raw::parse(&format!("{head}1,'A',230.0,3\n0 /\n5,'1',1,1,1,1.0,0.0\n"), "bad.raw").unwrap_err();
-    assert!(e.to_string().contains("load 5:1 is at bus 5, which does not exist"), "{e}");
+    let e = raw::parse(
+        &format!("{head}1,'A',230.0,3\n0 /\n5,'1',1,1,1,1.0,0.0\n"),
+        "bad.raw",
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("load 5:1 is at bus 5, which does not exist"),
+        "{e}"
+    );
     assert_eq!(e.exit_code(), 2);
 }
 
@@ -224,7 +316,10 @@ fn dyr_records_span_lines_and_unsupported_models_are_named() {
 ";
     let d = dyr::parse(text, "g.dyr").unwrap();
     assert_eq!(d.gencls.len(), 1);
-    assert_eq!((d.gencls[0].h_s, d.gencls[0].d_pu, d.gencls[0].line), (3.0, 0.5, 2));
+    assert_eq!(
+        (d.gencls[0].h_s, d.gencls[0].d_pu, d.gencls[0].line),
+        (3.0, 0.5, 2)
+    );
     assert_eq!(d.unsupported[0].model, "GENROU");
     let e = d.refuse_unsupported().unwrap_err().to_string();
     assert_eq!(
@@ -240,12 +335,21 @@ fn dyr_records_span_lines_and_unsupported_models_are_named() {
     assert_eq!((h, dd, ra, xd), (6.0, 1.0, 0.0015, 0.15));
 
     // A machine without a generator, an unterminated record, a missing field.
-    let e = dyr::parse("9 'GENCLS' 1 3.0 0.0 /\n", "g.dyr").unwrap().classical_machines(&net).unwrap_err();
-    assert!(e.to_string().contains("g.dyr:1:") && e.to_string().contains("no generator 9:1"), "{e}");
+    let e = dyr::parse("9 'GENCLS' 1 3.0 0.0 /\n", "g.dyr")
+        .unwrap()
+        .classical_machines(&net)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("g.dyr:1:") && e.to_string().contains("no generator 9:1"),
+        "{e}"
+    );
     let e = dyr::parse("1 'GENCLS' 1 3.0 0.0\n", "g.dyr").unwrap_err();
     assert!(e.to_string().starts_with("g.dyr:1: dynamic record"), "{e}");
     let e = dyr::parse("\n\n1 'GENCLS' 1 3.0 /\n", "g.dyr").unwrap_err();
-    assert_eq!(e.to_string(), "g.dyr:3: 'GENCLS' record of machine 1:1: field `D`: missing; allowed: a number");
+    assert_eq!(
+        e.to_string(),
+        "g.dyr:3: 'GENCLS' record of machine 1:1: field `D`: missing; allowed: a number"
+    );
 }
 
 #[test]
@@ -272,7 +376,15 @@ mpc.gencost = [ 2 0 0 3 0.1 20 0; ];
 ";
     let r = matpower::parse(text, "tiny.m").unwrap();
     let n = &r.network;
-    assert_eq!((n.buses.len(), n.loads.len(), n.shunts.len(), n.generators.len()), (2, 1, 1, 1));
+    assert_eq!(
+        (
+            n.buses.len(),
+            n.loads.len(),
+            n.shunts.len(),
+            n.generators.len()
+        ),
+        (2, 1, 1, 1)
+    );
     assert_eq!((n.loads[0].p_pu, n.shunts[0].b_pu), (0.5, 0.05));
     assert_eq!(n.generators[0].q_max_pu, f64::INFINITY);
     let b = &n.branches;
@@ -297,7 +409,10 @@ mpc.gencost = [ 2 0 0 3 0.1 20 0; ];
     );
     let bad = text.replace("1 40 0 Inf", "3 40 0 Inf");
     let e = matpower::parse(&bad, "tiny.m").unwrap_err().to_string();
-    assert!(e.starts_with("tiny.m:8: mpc.gen row 1: field `GEN_BUS` = 3: no such bus"), "{e}");
+    assert!(
+        e.starts_with("tiny.m:8: mpc.gen row 1: field `GEN_BUS` = 3: no such bus"),
+        "{e}"
+    );
 }
 
 const TOML: &str = r#"
@@ -334,8 +449,18 @@ fn inline_toml_network() {
     let n = &r.network;
     assert_eq!(n.buses[0].kind, BusKind::Slack);
     assert_eq!(n.loads[0].p_pu, 0.5);
-    assert_eq!(n.generators[0].zsource_mbase, Some(Complex64::new(0.0, 0.3)));
-    let s = solve(n, &Options { tolerance_pu: 1e-13, ..Options::default() }).unwrap();
+    assert_eq!(
+        n.generators[0].zsource_mbase,
+        Some(Complex64::new(0.0, 0.3))
+    );
+    let s = solve(
+        n,
+        &Options {
+            tolerance_pu: 1e-13,
+            ..Options::default()
+        },
+    )
+    .unwrap();
     let theta = (2.0 * 0.1 * 0.5f64).asin() / 2.0;
     assert!((s.va_rad[1] + theta).abs() < 1e-12);
 
@@ -345,9 +470,21 @@ fn inline_toml_network() {
         "s.toml:26:8: field `network.branch.0.x_pu` = 0 is out of range; allowed: r_pu and x_pu not both 0"
     );
     let e = inline::parse(&TOML.replace("p_mw = 50.0", "pmw = 50.0"), "s.toml").unwrap_err();
-    assert!(e.to_string().starts_with("s.toml:21:1: unknown field `network.load.0.pmw`"), "{e}");
-    let e = inline::parse(&TOML.replace("type = \"slack\"", "type = \"swing\""), "s.toml").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("s.toml:21:1: unknown field `network.load.0.pmw`"),
+        "{e}"
+    );
+    let e = inline::parse(
+        &TOML.replace("type = \"slack\"", "type = \"swing\""),
+        "s.toml",
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("network.bus.0.type"), "{e}");
     let e = inline::parse(&TOML.replace("bus = 2\np_mw", "bus = 3\np_mw"), "s.toml").unwrap_err();
-    assert!(e.to_string().contains("load 3:1 is at bus 3, which does not exist"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("load 3:1 is at bus 3, which does not exist"),
+        "{e}"
+    );
 }

@@ -9,8 +9,12 @@ use gfmswing_network::{dyr, inline, matpower, raw, solve, NetworkError, Options,
 use proptest::prelude::*;
 
 fn shipped(name: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks").join(name))
-        .unwrap()
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../cases/networks")
+            .join(name),
+    )
+    .unwrap()
 }
 
 const TOML: &str = r#"
@@ -48,7 +52,8 @@ enum Mutation {
 
 fn mutation() -> impl Strategy<Value = Mutation> {
     let chars = prop::sample::select(vec![
-        '0', '1', '9', '-', '.', 'e', ',', ' ', '\'', '"', '/', '%', ';', '[', ']', '{', '}', 'Q', '\n', '=', '@', 'é',
+        '0', '1', '9', '-', '.', 'e', ',', ' ', '\'', '"', '/', '%', ';', '[', ']', '{', '}', 'Q',
+        '\n', '=', '@', 'é',
     ]);
     prop_oneof![
         any::<usize>().prop_map(Mutation::Truncate),
@@ -63,7 +68,10 @@ fn apply(text: &str, muts: &[Mutation]) -> String {
     for m in muts {
         match *m {
             Mutation::Truncate(i) => {
-                let cut = s.char_indices().nth(i % (s.chars().count() + 1)).map_or(s.len(), |(b, _)| b);
+                let cut = s
+                    .char_indices()
+                    .nth(i % (s.chars().count() + 1))
+                    .map_or(s.len(), |(b, _)| b);
                 s.truncate(cut);
             }
             Mutation::DeleteLine(i) | Mutation::RepeatLine(i) => {
@@ -85,7 +93,11 @@ fn apply(text: &str, muts: &[Mutation]) -> String {
                     continue;
                 }
                 let k = i % n;
-                s = s.chars().enumerate().map(|(j, x)| if j == k { c } else { x }).collect();
+                s = s
+                    .chars()
+                    .enumerate()
+                    .map(|(j, x)| if j == k { c } else { x })
+                    .collect();
             }
         }
     }
@@ -95,7 +107,13 @@ fn apply(text: &str, muts: &[Mutation]) -> String {
 /// A read network's power flow runs to a solution or an error (a few iterations).
 fn solve_or_fail(r: Result<Read, NetworkError>) {
     if let Ok(r) = r {
-        let _ = solve(&r.network, &Options { max_iterations: 8, ..Options::default() });
+        let _ = solve(
+            &r.network,
+            &Options {
+                max_iterations: 8,
+                ..Options::default()
+            },
+        );
     }
 }
 
@@ -144,7 +162,10 @@ proptest! {
 #[test]
 fn every_line_truncation() {
     for (name, parse) in [
-        ("ieee14_v33.raw", raw::parse as fn(&str, &str) -> Result<Read, NetworkError>),
+        (
+            "ieee14_v33.raw",
+            raw::parse as fn(&str, &str) -> Result<Read, NetworkError>,
+        ),
         ("ieee14_v35.raw", raw::parse),
         ("case14.m", matpower::parse),
     ] {
