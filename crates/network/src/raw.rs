@@ -294,7 +294,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         lines: n,
                     },
                 });
-            } else {
+            } else if !(is_end_of_section(l) && comment(l).to_ascii_uppercase().contains("SYSTEM-WIDE")) {
+                // No system-wide data (not even an empty section): the buses start here.
                 cur.pos = save;
             }
         }
@@ -303,6 +304,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut section = 0usize;
     let mut star_next = 0u32;
     let mut three_winding: Vec<(Rec, [Rec; 4])> = Vec::new();
+    let (mut switched, mut switched_line) = (0usize, 0usize);
     'sections: while section < list.len() {
         let name = list[section];
         let mut start_line = 0;
@@ -398,6 +400,15 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         three_winding.push((r1, more));
                     }
                 }
+                "switched shunt" if version == 33 || version == 35 => {
+                    let r = rec("switched shunt record".into());
+                    let sh = switched_shunt(&r, sbase, version)?;
+                    if switched == 0 {
+                        switched_line = ln;
+                    }
+                    switched += 1;
+                    net.shunts.push(sh);
+                }
                 _ => {
                     if skipped == 0 {
                         start_line = ln;
@@ -406,6 +417,16 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 }
             }
         }
+    }
+    if switched > 0 {
+        warnings.push(Warning {
+            file: file.into(),
+            line: switched_line,
+            kind: WarningKind::Ignored {
+                record: format!("{switched} switched shunt{}", if switched == 1 { "" } else { "s" }),
+                message: "held at their initial susceptance BINIT: their voltage control (MODSW) is not modelled".into(),
+            },
+        });
     }
     // Three-winding transformers need every bus (and the largest number) first.
     let max_bus = net.buses.iter().map(|b| b.number).max().unwrap_or(0);
@@ -588,6 +609,21 @@ fn generator(
         },
         (!ignored.is_empty()).then(|| ignored.join("; ")),
     ))
+}
+
+/// A switched shunt held at `BINIT` (MVAr at 1 pu) as a fixed shunt `BUS:switched ID`:
+/// v33 `I, MODSW, ADJM, STAT, VSWHI, VSWLO, SWREM, RMPCT, RMIDNT, BINIT, N1, B1, …`,
+/// v35 `I, ID, MODSW, ADJM, STAT, VSWHI, VSWLO, SWREG, NREG, RMPCT, RMIDNT, BINIT, S1, …`.
+/// (v32 and v34 switched shunts are skipped with a warning: their layouts are not checked.)
+fn switched_shunt(r: &Rec, sbase: f64, version: u32) -> Result<Shunt, NetworkError> {
+    let bus = r.bus(0, "I", false)?;
+    let v35 = version >= 35;
+    let name = if v35 { r.id(1, "1") } else { "1".into() };
+    let id = DeviceId { bus, id: format!("switched {name}") };
+    let r = Rec { record: format!("switched shunt {bus}:{name}"), f: r.f.clone(), ..*r };
+    let stat = r.choice(if v35 { 4 } else { 3 }, "STAT", 1, &[0, 1])?;
+    let binit = r.real_or(if v35 { 11 } else { 9 }, "BINIT", 0.0)?;
+    Ok(Shunt { id, in_service: stat == 1, g_pu: 0.0, b_pu: binit / sbase })
 }
 
 fn line_branch(r: &Rec, version: u32) -> Result<Branch, NetworkError> {

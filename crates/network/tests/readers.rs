@@ -488,3 +488,33 @@ fn inline_toml_network() {
         "{e}"
     );
 }
+
+/// v33 and v35 switched shunts are held at BINIT (a warning says their control is not
+/// modelled); the solution equals that of a fixed shunt of the same susceptance.
+#[test]
+fn switched_shunts_at_their_initial_susceptance() {
+    let body = |ver: u32, sw: &str| {
+        format!(
+            "0, 100.0, {ver}, 0, 0, 60.0\nt1\nt2\n{}1, 'A', 230.0, 3\n2, 'B', 230.0, 1\n0 / END OF BUS DATA, BEGIN LOAD DATA\n\
+             2, '1', 1, 1, 1, 50.0, 20.0\n0 / END OF LOAD DATA, BEGIN FIXED SHUNT DATA\n{}\
+             0 / END OF FIXED SHUNT DATA, BEGIN GENERATOR DATA\n1, '1', 0.0, 0.0, 99.0, -99.0, 1.0\n\
+             0 / END OF GENERATOR DATA, BEGIN BRANCH DATA\n1, 2, '1', 0.01, 0.1, 0.0\n\
+             0 / END OF BRANCH DATA, BEGIN SWITCHED SHUNT DATA\n{sw}\n0 / END OF SWITCHED SHUNT DATA\nQ\n",
+            if ver >= 35 { "0 / END OF SYSTEM-WIDE DATA\n" } else { "" },
+            if sw.is_empty() { "2, 'F', 1, 0.0, 30.0\n" } else { "" },
+        )
+    };
+    let fixed = raw::parse(&body(33, ""), "f.raw").unwrap();
+    let v33 = raw::parse(&body(33, "2, 1, 0, 1, 1.05, 0.95, 0, 100.0, '', 30.0, 2, 15.0"), "s.raw").unwrap();
+    let v35 = raw::parse(&body(35, "2, 'S1', 1, 0, 1, 1.05, 0.95, 0, 0, 100.0, '', 30.0, 1, 2, 15.0"), "s.raw").unwrap();
+    assert_eq!(v33.network.shunts[0].id.id, "switched 1");
+    assert_eq!(v35.network.shunts[0].id.id, "switched S1");
+    assert_eq!(v35.network.shunts[0].b_pu, 0.3);
+    assert!(matches!(&v33.warnings[0].kind, WarningKind::Ignored { record, .. } if record == "1 switched shunt"));
+    let opts = Options { tolerance_pu: 1e-13, ..Options::default() };
+    let a = solve(&fixed.network, &opts).unwrap();
+    for r in [&v33, &v35] {
+        let b = solve(&r.network, &opts).unwrap();
+        assert_eq!((a.vm_pu[1], a.va_rad[1]), (b.vm_pu[1], b.va_rad[1]));
+    }
+}
