@@ -294,7 +294,9 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         lines: n,
                     },
                 });
-            } else if !(is_end_of_section(l) && comment(l).to_ascii_uppercase().contains("SYSTEM-WIDE")) {
+            } else if !(is_end_of_section(l)
+                && comment(l).to_ascii_uppercase().contains("SYSTEM-WIDE"))
+            {
                 // No system-wide data (not even an empty section): the buses start here.
                 cur.pos = save;
             }
@@ -400,7 +402,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                         three_winding.push((r1, more));
                     }
                 }
-                "switched shunt" if version == 33 || version == 35 => {
+                "switched shunt" if version != 34 => {
                     let r = rec("switched shunt record".into());
                     let sh = switched_shunt(&r, sbase, version)?;
                     if switched == 0 {
@@ -612,18 +614,30 @@ fn generator(
 }
 
 /// A switched shunt held at `BINIT` (MVAr at 1 pu) as a fixed shunt `BUS:switched ID`:
-/// v33 `I, MODSW, ADJM, STAT, VSWHI, VSWLO, SWREM, RMPCT, RMIDNT, BINIT, N1, B1, …`,
+/// v32 and v33 `I, MODSW, ADJM, STAT, VSWHI, VSWLO, SWREM, RMPCT, RMIDNT, BINIT, N1, B1, …`,
 /// v35 `I, ID, MODSW, ADJM, STAT, VSWHI, VSWLO, SWREG, NREG, RMPCT, RMIDNT, BINIT, S1, …`.
-/// (v32 and v34 switched shunts are skipped with a warning: their layouts are not checked.)
+/// (v34 switched shunts are skipped with a warning: their layout is not checked.)
 fn switched_shunt(r: &Rec, sbase: f64, version: u32) -> Result<Shunt, NetworkError> {
     let bus = r.bus(0, "I", false)?;
     let v35 = version >= 35;
     let name = if v35 { r.id(1, "1") } else { "1".into() };
-    let id = DeviceId { bus, id: format!("switched {name}") };
-    let r = Rec { record: format!("switched shunt {bus}:{name}"), f: r.f.clone(), ..*r };
+    let id = DeviceId {
+        bus,
+        id: format!("switched {name}"),
+    };
+    let r = Rec {
+        record: format!("switched shunt {bus}:{name}"),
+        f: r.f.clone(),
+        ..*r
+    };
     let stat = r.choice(if v35 { 4 } else { 3 }, "STAT", 1, &[0, 1])?;
     let binit = r.real_or(if v35 { 11 } else { 9 }, "BINIT", 0.0)?;
-    Ok(Shunt { id, in_service: stat == 1, g_pu: 0.0, b_pu: binit / sbase })
+    Ok(Shunt {
+        id,
+        in_service: stat == 1,
+        g_pu: 0.0,
+        b_pu: binit / sbase,
+    })
 }
 
 fn line_branch(r: &Rec, version: u32) -> Result<Branch, NetworkError> {
@@ -959,13 +973,21 @@ fn three(
         vm_pu: if vmstar > 0.0 { vmstar } else { 1.0 },
         va_rad: anstar.to_radians(),
     });
+    // A star impedance that cancels to rounding (z12 + z31 = z23, as in some test files)
+    // is a zero-impedance branch, which the power flow cannot take.
+    let scale = z12.norm() + z23.norm() + z31.norm();
     for w in 0..3 {
-        if z[w].norm() == 0.0 {
+        if z[w].norm() <= 1e-9 * scale {
             return Err(l2.err(
                 "X1-2",
-                "",
-                &format!("winding {} has zero impedance in the star model", w + 1),
-                "non-zero star impedances",
+                &format!("{:.3e}", z[w].norm()),
+                &format!(
+                    "winding {} has zero impedance in the star model (eq. N12: the pair \
+                     impedances cancel)",
+                    w + 1
+                ),
+                "pair impedances whose star impedances are not 0 (zero-impedance branches \
+                 are not supported)",
             ));
         }
         let out = matches!((stat, w), (0, _) | (4, 0) | (2, 1) | (3, 2));

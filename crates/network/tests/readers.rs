@@ -505,13 +505,29 @@ fn switched_shunts_at_their_initial_susceptance() {
         )
     };
     let fixed = raw::parse(&body(33, ""), "f.raw").unwrap();
-    let v33 = raw::parse(&body(33, "2, 1, 0, 1, 1.05, 0.95, 0, 100.0, '', 30.0, 2, 15.0"), "s.raw").unwrap();
-    let v35 = raw::parse(&body(35, "2, 'S1', 1, 0, 1, 1.05, 0.95, 0, 0, 100.0, '', 30.0, 1, 2, 15.0"), "s.raw").unwrap();
+    let v33 = raw::parse(
+        &body(33, "2, 1, 0, 1, 1.05, 0.95, 0, 100.0, '', 30.0, 2, 15.0"),
+        "s.raw",
+    )
+    .unwrap();
+    let v35 = raw::parse(
+        &body(
+            35,
+            "2, 'S1', 1, 0, 1, 1.05, 0.95, 0, 0, 100.0, '', 30.0, 1, 2, 15.0",
+        ),
+        "s.raw",
+    )
+    .unwrap();
     assert_eq!(v33.network.shunts[0].id.id, "switched 1");
     assert_eq!(v35.network.shunts[0].id.id, "switched S1");
     assert_eq!(v35.network.shunts[0].b_pu, 0.3);
-    assert!(matches!(&v33.warnings[0].kind, WarningKind::Ignored { record, .. } if record == "1 switched shunt"));
-    let opts = Options { tolerance_pu: 1e-13, ..Options::default() };
+    assert!(
+        matches!(&v33.warnings[0].kind, WarningKind::Ignored { record, .. } if record == "1 switched shunt")
+    );
+    let opts = Options {
+        tolerance_pu: 1e-13,
+        ..Options::default()
+    };
     let a = solve(&fixed.network, &opts).unwrap();
     for r in [&v33, &v35] {
         let b = solve(&r.network, &opts).unwrap();
