@@ -5,7 +5,7 @@
 
 use crate::model::{DeviceId, Network};
 use crate::text::tokens;
-use crate::NetworkError;
+use crate::{NetworkError, RecordError};
 
 /// `IBUS 'GENCLS' ID H D /`: H (s) and D (pu power per pu speed) on the machine base.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,7 +153,7 @@ pub fn parse(text: &str, file: &str) -> Result<Dyr, NetworkError> {
         }
     }
     if !fields.is_empty() {
-        return Err(NetworkError::Record {
+        return Err(NetworkError::from(RecordError {
             file: file.into(),
             line: start,
             record: "dynamic record".into(),
@@ -161,7 +161,7 @@ pub fn parse(text: &str, file: &str) -> Result<Dyr, NetworkError> {
             value: String::new(),
             message: "the file ends before the record's closing `/`".into(),
             allowed: String::new(),
-        });
+        }));
     }
     Ok(dyr)
 }
@@ -174,7 +174,7 @@ fn record(
 ) -> Result<(), NetworkError> {
     let get = |i: usize| f.get(i).and_then(|x| x.as_deref()).unwrap_or("").trim();
     let err = |record: String, field: &str, value: &str, message: &str, allowed: &str| {
-        NetworkError::Record {
+        NetworkError::from(RecordError {
             file: file.into(),
             line,
             record,
@@ -182,7 +182,7 @@ fn record(
             value: value.into(),
             message: message.into(),
             allowed: allowed.into(),
-        }
+        })
     };
     let bus: u32 = get(0)
         .parse::<i64>()

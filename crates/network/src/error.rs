@@ -15,22 +15,8 @@ pub enum NetworkError {
     #[error("{file}: cannot read: {message}")]
     Io { file: String, message: String },
     /// A record of a RAW, DYR or MATPOWER file is wrong: which one, which field, why.
-    #[error("{file}:{line}: {record}: field `{field}`{value}: {message}{allowed}",
-        value = if value.is_empty() { String::new() } else { format!(" = {value}") },
-        allowed = if allowed.is_empty() { String::new() } else { format!("; allowed: {allowed}") })]
-    Record {
-        file: String,
-        line: usize,
-        /// The record as a person names it: `BUS record`, `transformer 3-7 '1'`, `mpc.gen row 4`.
-        record: String,
-        /// The field's name in the format's own spelling (`VM`, `BASKV`, `BR_X`).
-        field: String,
-        /// The text found (empty when the field is missing).
-        value: String,
-        message: String,
-        /// What would have been accepted (empty when no range applies).
-        allowed: String,
-    },
+    #[error(transparent)]
+    Record(Box<RecordError>),
     /// A record the reader understands but this program does not model (a DYR model other
     /// than GENCLS when the caller refuses unsupported models).
     #[error("{file}:{line}: {record}: {message}")]
@@ -61,13 +47,38 @@ pub enum NetworkError {
     },
 }
 
+/// A bad record: where it is, which field, what was found and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: {record}: field `{field}`{value}: {message}{allowed}",
+    value = if value.is_empty() { String::new() } else { format!(" = {value}") },
+    allowed = if allowed.is_empty() { String::new() } else { format!("; allowed: {allowed}") })]
+pub struct RecordError {
+    pub file: String,
+    pub line: usize,
+    /// The record as a person names it: `BUS record`, `transformer 3-7 '1'`, `mpc.gen row 4`.
+    pub record: String,
+    /// The field's name in the format's own spelling (`VM`, `BASKV`, `BR_X`).
+    pub field: String,
+    /// The text found (empty when the field is missing).
+    pub value: String,
+    pub message: String,
+    /// What would have been accepted (empty when no range applies).
+    pub allowed: String,
+}
+
+impl From<RecordError> for NetworkError {
+    fn from(e: RecordError) -> NetworkError {
+        NetworkError::Record(Box::new(e))
+    }
+}
+
 impl NetworkError {
     /// 2 for bad input (every reader error), 1 for a power flow that did not converge.
     pub fn exit_code(&self) -> i32 {
         match self {
             NetworkError::NotConverged { .. } => 1,
             NetworkError::Io { .. }
-            | NetworkError::Record { .. }
+            | NetworkError::Record(_)
             | NetworkError::Unsupported { .. }
             | NetworkError::Config(_)
             | NetworkError::Topology(_) => 2,

@@ -12,7 +12,7 @@ pub mod raw;
 mod text;
 pub mod ybus;
 
-pub use error::{NetworkError, Warning, WarningKind};
+pub use error::{NetworkError, RecordError, Warning, WarningKind};
 pub use model::{
     Branch, BranchEnd, BranchId, BranchKind, Bus, BusKind, DeviceId, Generator, Load, Network,
     Shunt, ThreeWindingId,

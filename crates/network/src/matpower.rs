@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use num_complex::Complex64;
 
 use crate::model::*;
-use crate::{NetworkError, Read, Warning, WarningKind};
+use crate::{NetworkError, Read, RecordError, Warning, WarningKind};
 
 const BUS_COLS: [&str; 13] = [
     "BUS_I", "BUS_TYPE", "PD", "QD", "GS", "BS", "BUS_AREA", "VM", "VA", "BASE_KV", "ZONE", "VMAX",
@@ -78,8 +78,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut row: Vec<String> = Vec::new();
     let mut row_line = 0;
     let mut skipping_cell: Option<usize> = None;
-    let err =
-        |line: usize, record: &str, field: &str, value: &str, message: &str| NetworkError::Record {
+    let err = |line: usize, record: &str, field: &str, value: &str, message: &str| {
+        NetworkError::from(RecordError {
             file: file.to_string(),
             line,
             record: record.to_string(),
@@ -87,7 +87,8 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             value: value.to_string(),
             message: message.to_string(),
             allowed: String::new(),
-        };
+        })
+    };
     for (k, raw_line) in text.lines().enumerate() {
         let ln = k + 1;
         let mut line = strip(raw_line).trim().to_string();
@@ -192,7 +193,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     }
     if let Some((ln, v)) = scalars.get("version") {
         if v != "2" {
-            return Err(NetworkError::Record {
+            return Err(NetworkError::from(RecordError {
                 file: file.into(),
                 line: *ln,
                 record: "mpc.version".into(),
@@ -200,7 +201,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 value: v.clone(),
                 message: "unsupported MATPOWER case format".into(),
                 allowed: "'2'".into(),
-            });
+            }));
         }
     }
     let (base_line, base) = scalars.get("baseMVA").cloned().ok_or_else(|| {
@@ -216,14 +217,16 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         .parse()
         .ok()
         .filter(|v: &f64| v.is_finite() && *v > 0.0)
-        .ok_or_else(|| NetworkError::Record {
-            file: file.into(),
-            line: base_line,
-            record: "mpc.baseMVA".into(),
-            field: "baseMVA".into(),
-            value: base.clone(),
-            message: "not a positive number".into(),
-            allowed: "> 0".into(),
+        .ok_or_else(|| {
+            NetworkError::from(RecordError {
+                file: file.into(),
+                line: base_line,
+                record: "mpc.baseMVA".into(),
+                field: "baseMVA".into(),
+                value: base.clone(),
+                message: "not a positive number".into(),
+                allowed: "> 0".into(),
+            })
         })?;
     for (name, m) in &matrices {
         if !matches!(name.as_str(), "bus" | "gen" | "branch") {
@@ -275,23 +278,27 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         }
         fn num(&self, c: usize) -> Result<f64, NetworkError> {
             let field = self.cols[c];
-            let s = self.row.get(c).ok_or_else(|| NetworkError::Record {
-                file: self.file.into(),
-                line: self.line,
-                record: self.record(),
-                field: field.into(),
-                value: String::new(),
-                message: format!("missing: the row has {} columns", self.row.len()),
-                allowed: format!("at least {} columns", c + 1),
+            let s = self.row.get(c).ok_or_else(|| {
+                NetworkError::from(RecordError {
+                    file: self.file.into(),
+                    line: self.line,
+                    record: self.record(),
+                    field: field.into(),
+                    value: String::new(),
+                    message: format!("missing: the row has {} columns", self.row.len()),
+                    allowed: format!("at least {} columns", c + 1),
+                })
             })?;
-            s.parse::<f64>().map_err(|_| NetworkError::Record {
-                file: self.file.into(),
-                line: self.line,
-                record: self.record(),
-                field: field.into(),
-                value: s.clone(),
-                message: "not a number".into(),
-                allowed: String::new(),
+            s.parse::<f64>().map_err(|_| {
+                NetworkError::from(RecordError {
+                    file: self.file.into(),
+                    line: self.line,
+                    record: self.record(),
+                    field: field.into(),
+                    value: s.clone(),
+                    message: "not a number".into(),
+                    allowed: String::new(),
+                })
             })
         }
         fn finite(&self, c: usize) -> Result<f64, NetworkError> {
@@ -303,7 +310,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             }
         }
         fn range(&self, c: usize, v: f64, allowed: &str) -> NetworkError {
-            NetworkError::Record {
+            NetworkError::from(RecordError {
                 file: self.file.into(),
                 line: self.line,
                 record: self.record(),
@@ -311,7 +318,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 value: v.to_string(),
                 message: "out of range".into(),
                 allowed: allowed.into(),
-            }
+            })
         }
         fn bus(&self, c: usize) -> Result<u32, NetworkError> {
             let v = self.num(c)?;
@@ -392,7 +399,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         if known.contains(&b) {
             Ok(())
         } else {
-            Err(NetworkError::Record {
+            Err(NetworkError::from(RecordError {
                 file: file.into(),
                 line: c.line,
                 record: c.record(),
@@ -400,7 +407,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 value: b.to_string(),
                 message: "no such bus in mpc.bus".into(),
                 allowed: String::new(),
-            })
+            }))
         }
     };
 

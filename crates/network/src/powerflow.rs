@@ -163,7 +163,7 @@ pub fn solve(net: &Network, opts: &Options) -> Result<Solution, NetworkError> {
         if !energised[i] {
             vm[i] = 0.0;
             va[i] = 0.0;
-        } else if !(vm[i] > 0.0) {
+        } else if vm[i].is_nan() || vm[i] <= 0.0 {
             vm[i] = 1.0;
         }
     }
@@ -392,7 +392,7 @@ fn newton(
                 f[vm_col[i]] = d.im;
                 w = w.max(d.im.abs());
             }
-            if !(w <= worst.0) {
+            if w.is_nan() || w > worst.0 {
                 worst = (w, i);
             }
         }

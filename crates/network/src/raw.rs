@@ -22,7 +22,7 @@ use num_complex::Complex64;
 
 use crate::model::*;
 use crate::text::{comment, tokens, Field};
-use crate::{NetworkError, Read, Warning, WarningKind};
+use crate::{NetworkError, Read, RecordError, Warning, WarningKind};
 
 /// The sections of a RAW file in order, as (name in messages, name in `BEGIN … DATA`).
 fn sections(version: u32) -> Vec<&'static str> {
@@ -82,7 +82,7 @@ struct Rec<'a> {
 
 impl Rec<'_> {
     fn err(&self, field: &str, value: &str, message: &str, allowed: &str) -> NetworkError {
-        NetworkError::Record {
+        NetworkError::from(RecordError {
             file: self.file.into(),
             line: self.line,
             record: self.record.clone(),
@@ -90,7 +90,7 @@ impl Rec<'_> {
             value: value.into(),
             message: message.into(),
             allowed: allowed.into(),
-        }
+        })
     }
 
     fn text(&self, i: usize) -> Option<&str> {
@@ -228,14 +228,16 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut warnings = Vec::new();
 
     // Case identification: IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ, then two title lines.
-    let (ln, first) = cur.next_data().ok_or_else(|| NetworkError::Record {
-        file: file.into(),
-        line: 1,
-        record: "case identification".into(),
-        field: "SBASE".into(),
-        value: String::new(),
-        message: "the file is empty".into(),
-        allowed: String::new(),
+    let (ln, first) = cur.next_data().ok_or_else(|| {
+        NetworkError::from(RecordError {
+            file: file.into(),
+            line: 1,
+            record: "case identification".into(),
+            field: "SBASE".into(),
+            value: String::new(),
+            message: "the file is empty".into(),
+            allowed: String::new(),
+        })
     })?;
     let id = Rec {
         file,
@@ -252,7 +254,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     if !(32..=35).contains(&version) {
         return Err(id.err(
             "REV",
-            &id.text(2).unwrap_or("").to_string(),
+            id.text(2).unwrap_or(""),
             "unsupported RAW version (or missing)",
             "32, 33, 34, 35",
         ));

@@ -242,13 +242,7 @@ Q
 
 fn record_error(text: &str) -> (usize, String, String, String) {
     match raw::parse(text, "bad.raw").unwrap_err() {
-        NetworkError::Record {
-            line,
-            record,
-            field,
-            allowed,
-            ..
-        } => (line, record, field, allowed),
+        NetworkError::Record(r) => (r.line, r.record, r.field, r.allowed),
         e => panic!("{e}"),
     }
 }
