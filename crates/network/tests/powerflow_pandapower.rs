@@ -1,5 +1,5 @@
 //! Power flow against pandapower 3.5.6 (the oracle), on the shipped MATPOWER cases IEEE 9,
-//! 14, 39 and PEGASE 2869: pandapower reads the same `.m` file through its MATPOWER
+//! 14, 39 (also with reactive limits) and PEGASE 2869: pandapower reads the same `.m` file through its MATPOWER
 //! converter (`tests/python/pp_powerflow.py`); |V| must agree within 1e-6 pu and angles
 //! within 1e-4° at every bus. The packages are installed by the test itself (`pyoracle`).
 
@@ -25,12 +25,13 @@ fn case(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn pandapower(path: &Path) -> Value {
+fn pandapower(path: &Path, q_limits: bool) -> Value {
     let py = pyoracle::python(ORACLE).unwrap_or_else(|e| panic!("{e}"));
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/python/pp_powerflow.py");
     let out = Command::new(&py)
         .arg(script)
         .arg(path)
+        .args(q_limits.then_some("--q-limits"))
         .output()
         .unwrap_or_else(|e| panic!("run {}: {e}", py.display()));
     assert!(
@@ -50,7 +51,7 @@ fn floats(v: &Value) -> Vec<f64> {
         .collect()
 }
 
-fn agree(name: &str) {
+fn agree(name: &str, q_limits: bool) -> usize {
     let path = case(name);
     let read = read_file(&path, matpower::parse).unwrap_or_else(|e| panic!("{e}"));
     let net = read.network;
@@ -58,11 +59,12 @@ fn agree(name: &str) {
         &net,
         &Options {
             flat_start: true,
+            enforce_q_limits: q_limits,
             ..Options::default()
         },
     )
     .unwrap_or_else(|e| panic!("{name}: {e}"));
-    let pp = pandapower(&path);
+    let pp = pandapower(&path, q_limits);
     let buses: Vec<u64> = pp["bus"]
         .as_array()
         .unwrap()
@@ -79,31 +81,46 @@ fn agree(name: &str) {
         da = da.max((sol.va_rad[i].to_degrees() - va[k]).abs());
     }
     eprintln!(
-        "{name}: {} buses, {} iterations (pandapower {}), max |ΔV| = {dv:.2e} pu, max |Δθ| = {da:.2e}°",
+        "{name}{}: {} buses, {} iterations (pandapower {}), {} switched to PQ, max |ΔV| = {dv:.2e} pu, max |Δθ| = {da:.2e}°",
+        if q_limits { " with Q limits" } else { "" },
         net.buses.len(),
         sol.iterations,
-        pp["iterations"]
+        pp["iterations"],
+        sol.switched_to_pq.len(),
     );
     assert!(dv <= 1e-6, "{name}: max |ΔV| = {dv:e} pu");
     assert!(da <= 1e-4, "{name}: max |Δθ| = {da:e}°");
+    sol.switched_to_pq.len()
 }
 
 #[test]
 fn ieee9_agrees_with_pandapower() {
-    agree("case9.m");
+    agree("case9.m", false);
 }
 
 #[test]
 fn ieee14_agrees_with_pandapower() {
-    agree("case14.m");
+    agree("case14.m", false);
 }
 
 #[test]
 fn ieee39_agrees_with_pandapower() {
-    agree("case39.m");
+    agree("case39.m", false);
 }
 
 #[test]
 fn pegase2869_agrees_with_pandapower() {
-    agree("case2869pegase.m");
+    agree("case2869pegase.m", false);
+}
+
+/// With reactive limits: IEEE 39's generator at bus 37 wants −1.4 MVAr against Q min = 0 and
+/// is held at its limit by both (bus 37 switched to PQ), and the solutions still agree. (PEGASE 2869
+/// with Q limits does not converge in pandapower 3.5.6, so it is not compared.)
+#[test]
+fn ieee39_with_q_limits_agrees_with_pandapower() {
+    assert_eq!(
+        agree("case39.m", true),
+        1,
+        "the case must exercise the limits"
+    );
 }

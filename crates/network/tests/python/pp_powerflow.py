@@ -1,13 +1,15 @@
 """Power flow of a MATPOWER case file by pandapower, the oracle of
 crates/network/tests/powerflow_pandapower.rs.
 
-Usage: pp_powerflow.py CASE.m
+Usage: pp_powerflow.py CASE.m [--q-limits]
 Prints JSON: {"bus": [numbers], "vm_pu": [...], "va_deg": [...], "iterations": n}.
 
 The file is read by pandapower's MATPOWER converter (through matpowercaseframes), the
 same file our reader reads. Newton-Raphson, flat start, the π transformer model (the
-MATPOWER branch model), voltage angles with phase shifts, no Q limits, a tolerance of
-1e-9 MVA (1e-11 pu on a 100 MVA base).
+MATPOWER branch model), voltage angles with phase shifts, a tolerance of 1e-9 MVA (1e-11 pu
+on a 100 MVA base); generator Q limits enforced only with --q-limits (pandapower switches
+every violating generator bus to PQ at its limit and solves again, as MATPOWER's
+pf.enforce_q_lims = 1 does).
 """
 import json
 import sys
@@ -32,7 +34,7 @@ def main():
         tolerance_mva=1e-9,
         max_iteration=30,
         trafo_model="pi",
-        enforce_q_lims=False,
+        enforce_q_lims="--q-limits" in sys.argv[2:],
         numba=False,
     )
     if not net.converged:
