@@ -113,8 +113,8 @@ fn pegase2869_agrees_with_pandapower() {
     agree("case2869pegase.m", false);
 }
 
-/// With reactive limits: IEEE 39's generator at bus 37 wants −1.4 MVAr against Q min = 0 and
-/// is held at its limit by both (bus 37 switched to PQ), and the solutions still agree. (PEGASE 2869
+/// With reactive limits: IEEE 39's generator at bus 37 (Q min = 0; the file's solved QG is
+/// −1.4 MVAr) is held at its limit by both (bus 37 switched to PQ), and the solutions agree. (PEGASE 2869
 /// with Q limits does not converge in pandapower 3.5.6, so it is not compared.)
 #[test]
 fn ieee39_with_q_limits_agrees_with_pandapower() {
