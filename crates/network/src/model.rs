@@ -82,8 +82,10 @@ impl fmt::Display for DeviceId {
 }
 
 /// A load: constant power `p + jq`, plus constant-current (`ip + j iq`, the power drawn at
-/// 1 pu, scaling with |V|) and constant-admittance (`yp + j yq`, at 1 pu, scaling with |V|²)
-/// parts as in PSS/E (eq. N5). MATPOWER and TOML loads have only the constant-power part.
+/// 1 pu, scaling with |V|) and constant-admittance (`yp + j yq`, the power drawn at 1 pu,
+/// scaling with |V|²) parts as in PSS/E (eq. N5); every `q` is > 0 for an inductive load
+/// (the RAW reader negates PSS/E's `YQ`, which is a susceptance). MATPOWER and TOML loads
+/// have only the constant-power part.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Load {
     pub id: DeviceId,

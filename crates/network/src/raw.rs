@@ -527,7 +527,9 @@ fn load(r: &Rec, sbase: f64) -> Result<Load, NetworkError> {
         ip_pu: r.real_or(7, "IP", 0.0)? / sbase,
         iq_pu: r.real_or(8, "IQ", 0.0)? / sbase,
         yp_pu: r.real_or(9, "YP", 0.0)? / sbase,
-        yq_pu: r.real_or(10, "YQ", 0.0)? / sbase,
+        // PSS/E: YQ < 0 for an inductive load (it is a susceptance); the model's yq is the
+        // reactive power drawn at 1 pu (> 0 inductive), as for QL and IQ.
+        yq_pu: -r.real_or(10, "YQ", 0.0)? / sbase,
         id,
     })
 }

@@ -49,7 +49,7 @@ fn v32_layouts_and_magnetising_in_watts_and_exciting_current() {
     );
     assert_eq!(
         (l.p_pu, l.q_pu, l.ip_pu, l.iq_pu, l.yp_pu, l.yq_pu),
-        (0.4, 0.1, 0.05, 0.02, 0.03, -0.01)
+        (0.4, 0.1, 0.05, 0.02, 0.03, 0.01)
     );
     let g = &n.generators[0];
     assert_eq!(
