@@ -203,8 +203,8 @@ impl Branch {
     }
 }
 
-/// A network on one system base. Build it with a reader ([`crate::raw`],
-/// [`crate::matpower`], [`crate::inline`]) or by hand, then [`Network::check`] it.
+/// A network on one system base. Build it with a reader (the modules `raw`,
+/// `matpower`, `inline`) or by hand, then [`Network::check`] it.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Network {
     pub sbase_mva: f64,
