@@ -458,11 +458,47 @@ impl Sweep {
             ),
             other => other.into(),
         })?;
-        let mut base = Resolved::from_toml(
+        let base = Resolved::from_toml(
             &scenario::schema(),
             &base_file.display().to_string(),
             &base_text,
         )?;
+        let base_dir = base_file.parent().map(Path::to_path_buf);
+        Self::from_resolved_with(file, r, base, base_file, base_dir, overrides)
+    }
+
+    /// A sweep on a base scenario given as values, not as a file (the Python package's
+    /// `sweep({...})` over a `Scenario`): `text` is the sweep file's text, whose `base` only
+    /// labels `base`; `dir` resolves the base's relative paths (`relay.file`). The sweep's
+    /// own `set` list and then `overrides` are applied to `base`, as for a file.
+    pub fn from_text_on(
+        file: &str,
+        text: &str,
+        base: &Scenario,
+        dir: Option<&Path>,
+        overrides: &[(String, String)],
+    ) -> Result<Sweep, StudyError> {
+        let r = Resolved::from_toml(&schema(), file, text)?;
+        let base_file = PathBuf::from(&base.file);
+        Self::from_resolved_with(
+            file,
+            r,
+            base.resolved.clone(),
+            base_file,
+            dir.map(Path::to_path_buf),
+            overrides,
+        )
+    }
+
+    /// The checks and the axes of a sweep whose file (`r`) and base values are read.
+    fn from_resolved_with(
+        file: &str,
+        r: Resolved,
+        mut base: Resolved,
+        base_file: PathBuf,
+        base_dir: Option<PathBuf>,
+        overrides: &[(String, String)],
+    ) -> Result<Sweep, StudyError> {
         for (raw, origin) in r.list(keys::SET) {
             let RawValue::Text(s) = raw else {
                 return Err(invalid(
@@ -483,7 +519,6 @@ impl Sweep {
             base.set_checked(path.trim(), parse_override(value.trim()), origin.clone())?;
         }
         base.apply_overrides(overrides)?;
-        let base_dir = base_file.parent().map(Path::to_path_buf);
         let base_scenario = Scenario::from_resolved(base.clone(), base_dir.as_deref())?;
         let seed = r.int(keys::SEED) as u64;
         let mut axes: Vec<Axis> = Vec::new();

@@ -1,0 +1,166 @@
+//! `gfmswing.sweep`: every point in parallel in Rust (rayon), the GIL released; progress
+//! counted in atomics and handed to a Python callback from the calling thread.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use gfmswing_study::sweep::{run_sweep, Sweep};
+use gfmswing_study::table::Table;
+use gfmswing_study::{Progress, StudyError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert::{columns, json_to_py};
+use crate::errors::study_error;
+use crate::scenario::PyScenario;
+
+/// How often the caller's progress callback is called while a sweep runs.
+const POLL: Duration = Duration::from_millis(100);
+
+/// Counts finished points; read by the calling thread.
+#[derive(Default)]
+struct Counter {
+    total: AtomicU64,
+    done: AtomicU64,
+}
+
+impl Progress for Counter {
+    fn start(&self, _stage: &str, total: u64, done: u64) {
+        self.total.store(total, Ordering::Relaxed);
+        self.done.store(done, Ordering::Relaxed);
+    }
+    fn advance(&self, n: u64) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+    }
+    fn finish(&self) {}
+}
+
+/// A validated sweep (from a file, or from TOML text on a base scenario).
+#[pyclass(module = "gfmswing._native", name = "SweepSpec", frozen)]
+pub struct PySweep {
+    sweep: Sweep,
+}
+
+#[pymethods]
+impl PySweep {
+    #[getter]
+    fn name(&self) -> &str {
+        &self.sweep.name
+    }
+    fn __len__(&self) -> usize {
+        self.sweep.len()
+    }
+    #[getter]
+    fn fingerprint(&self) -> String {
+        self.sweep.fingerprint()
+    }
+    #[getter]
+    fn fields(&self) -> Vec<String> {
+        self.sweep.axes.iter().map(|a| a.field.clone()).collect()
+    }
+    /// Name, description, fingerprint, points, axes (field, kind, values count, unit).
+    fn info(&self, py: Python<'_>) -> PyResult<PyObject> {
+        let s = &self.sweep;
+        let j = serde_json::json!({
+            "name": s.name,
+            "description": s.description,
+            "fingerprint": s.fingerprint(),
+            "points": s.len(),
+            "base": s.base_file.display().to_string(),
+            "axes": s.axes.iter().map(|a| serde_json::json!({
+                "field": a.field, "kind": a.kind, "n": a.values.len(), "unit": a.param.unit,
+            })).collect::<Vec<_>>(),
+        });
+        json_to_py(py, &j)
+    }
+}
+
+/// Read a sweep file (`overrides` apply to its base scenario after the file's `set`).
+#[pyfunction]
+#[pyo3(signature = (path, **overrides))]
+pub fn load_sweep(
+    py: Python<'_>,
+    path: PathBuf,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<PySweep> {
+    let sets = crate::convert::overrides(overrides)?;
+    let sweep = Sweep::load_with(&path, &sets).map_err(|e| study_error(py, &e, &sets))?;
+    Ok(PySweep { sweep })
+}
+
+/// A sweep from TOML `text` on `base` (the text's `base` key only labels it).
+#[pyfunction]
+#[pyo3(signature = (text, base, name = "<dict>".to_string()))]
+pub fn sweep_on(py: Python<'_>, text: &str, base: &PyScenario, name: String) -> PyResult<PySweep> {
+    let sweep = Sweep::from_text_on(&name, text, &base.inner, base.dir.as_deref(), &[])
+        .map_err(|e| study_error(py, &e, &[]))?;
+    Ok(PySweep { sweep })
+}
+
+fn run_with_progress(
+    py: Python<'_>,
+    sweep: &Sweep,
+    threads: Option<usize>,
+    callback: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Result<Table, StudyError>, f64)> {
+    let counter = Counter::default();
+    let callback = callback.map(|c| c.clone().unbind());
+    let mut cb_err: Option<PyErr> = None;
+    let (out, secs) = py.allow_threads(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = mpsc::channel();
+            let counter = &counter;
+            s.spawn(move || {
+                let t0 = Instant::now();
+                let r = run_sweep(sweep, threads, counter);
+                let _ = tx.send((r, t0.elapsed().as_secs_f64()));
+            });
+            loop {
+                match rx.recv_timeout(POLL) {
+                    Ok(done) => return done,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if let (Some(cb), None) = (&callback, &cb_err) {
+                            let (d, t) = (
+                                counter.done.load(Ordering::Relaxed),
+                                counter.total.load(Ordering::Relaxed),
+                            );
+                            Python::with_gil(|py| {
+                                if let Err(e) = cb.call1(py, (d, t)) {
+                                    cb_err = Some(e);
+                                }
+                            });
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        unreachable!("the worker sends before it ends")
+                    }
+                }
+            }
+        })
+    });
+    if let Some(e) = cb_err {
+        return Err(e);
+    }
+    if let Some(cb) = &callback {
+        let t = counter.total.load(Ordering::Relaxed);
+        cb.call1(py, (counter.done.load(Ordering::Relaxed), t))?;
+    }
+    Ok((out, secs))
+}
+
+/// Run every point: `(columns, seconds spent in Rust from the first point to the table)`.
+/// `progress(done, total)` is called about every 0.1 s and once at the end.
+#[pyfunction]
+#[pyo3(signature = (spec, threads = None, progress = None))]
+pub fn run_sweep_native(
+    py: Python<'_>,
+    spec: &PySweep,
+    threads: Option<usize>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Py<PyList>, f64)> {
+    let (table, secs) = run_with_progress(py, &spec.sweep, threads, progress)?;
+    let table = table.map_err(|e| study_error(py, &e, &[]))?;
+    Ok((columns(py, table)?, secs))
+}
