@@ -1,0 +1,150 @@
+"""Type stubs of the native module ``gfmswing._native`` (Rust, PyO3).
+
+Use the package's functions (``gfmswing.run``, ``gfmswing.sweep``, ...); this module is
+their implementation. ``Scenario`` is re-exported as ``gfmswing.Scenario``.
+"""
+
+from os import PathLike
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+_Path = Union[str, PathLike[str]]
+#: A table: ``(name, kind, values, mask)`` per column (see ``gfmswing._frames``).
+_Columns = List[Tuple[str, str, Union[np.ndarray, List[Optional[str]]], Optional[np.ndarray]]]
+_Characteristic = Tuple[str, str, List[float], List[float]]
+
+class Scenario:
+    """A validated scenario (immutable; ``with_`` returns a new one).
+
+    Every field of docs/scenario-reference.md can be overridden by keyword; dotted fields
+    go through a dict: ``sc.with_(**{"limiter.kind": "variable", "events.0.t_s": 5.0})``.
+    An override reads exactly as the command line's ``--set path=value``. A bad value raises
+    :class:`gfmswing.ConfigError` (``field``, ``value``, ``allowed``, ``file``, ``line``).
+    """
+
+    @staticmethod
+    def load(path: _Path, **overrides: Any) -> Scenario:
+        """Read and validate a scenario file (TOML), then apply ``overrides``."""
+    @staticmethod
+    def from_dict(d: Dict[str, Any], base_dir: Optional[_Path] = None) -> Scenario:
+        """A scenario from a dict with the file's structure (``{"controls": {"h_s": 7.0},
+        "events": [{"kind": "phase_jump", "t_s": 8.0, "jump_rad": -1.59}]}``); dotted keys
+        (``{"controls.h_s": 7.0}``) are nested tables. ``base_dir`` resolves ``relay.file``."""
+    @staticmethod
+    def from_toml(text: str, name: str = "<string>", base_dir: Optional[_Path] = None) -> Scenario:
+        """A scenario from TOML text (errors name ``name`` and the line)."""
+    def with_(self, **overrides: Any) -> Scenario:
+        """This scenario with more overrides (after the ones it has)."""
+    @property
+    def name(self) -> str:
+        """The scenario's ``name`` (default: the file's stem)."""
+    @property
+    def file(self) -> str:
+        """The file it was read from (``cases/paper/<case>.toml`` for built-in cases, ``<dict>``)."""
+    @property
+    def fidelity(self) -> str:
+        """``phasor`` or ``emt``."""
+    @property
+    def strategy(self) -> str:
+        """The source's strategy: a limiter kind or ``sg``."""
+    @property
+    def t_end_s(self) -> float:
+        """The end of the run, s."""
+    @property
+    def overrides(self) -> List[Tuple[str, str]]:
+        """The overrides applied so far, ``(path, TOML value)`` each, in order."""
+    def get(self, field: str) -> Any:
+        """The value of a dotted field as resolved (``events.0.t_s`` for array elements);
+        ``KeyError`` for an unknown one."""
+    def to_dict(self) -> Dict[str, Any]:
+        """Every value as resolved (defaults included), nested as in the file."""
+    def to_toml(self) -> str:
+        """Every value as TOML text that reads back to the same scenario."""
+    def relay_characteristics(self) -> List[_Characteristic]:
+        """The relay's zones and blinders on the R-X plane: ``(label, kind, r, x)``."""
+
+class RunOutput:
+    """A finished run's Rust result (wrapped by ``gfmswing.Result``)."""
+
+    @property
+    def verdict(self) -> str: ...
+    @property
+    def ground_truth(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def strategy(self) -> str: ...
+    @property
+    def fidelity(self) -> str: ...
+    def summary(self) -> Dict[str, Any]: ...
+    def trace_columns(self) -> _Columns: ...
+    def events_columns(self) -> _Columns: ...
+    def measurement_columns(self) -> _Columns: ...
+    def schemes(self) -> List[Tuple[str, str, _Columns]]: ...
+    def relay_characteristics(self) -> List[_Characteristic]: ...
+
+class SweepSpec:
+    """A validated sweep."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def fingerprint(self) -> str: ...
+    @property
+    def fields(self) -> List[str]: ...
+    def __len__(self) -> int: ...
+    def info(self) -> Dict[str, Any]: ...
+
+class ReplayOutput:
+    """A replayed record's Rust result (wrapped by ``gfmswing.ReplayResult``)."""
+
+    @property
+    def reliable(self) -> bool: ...
+    def summary(self) -> Dict[str, Any]: ...
+    def measurement_columns(self) -> _Columns: ...
+    def events_columns(self) -> _Columns: ...
+    def relay_characteristics(self) -> List[_Characteristic]: ...
+
+def paper_case(name: str, **overrides: Any) -> Scenario:
+    """A built-in paper case with overrides."""
+def paper_cases() -> List[str]:
+    """The built-in paper cases' names."""
+def version() -> str:
+    """The program version."""
+def run_scenario(scenario: Scenario) -> RunOutput:
+    """Run a scenario (the GIL released)."""
+def rust_run_seconds(scenario: Scenario, repeats: int) -> Tuple[List[float], List[float]]:
+    """Benchmark helper: seconds of each Rust ``study::run::run`` call (and with the trace table)."""
+def load_sweep(path: _Path, **overrides: Any) -> SweepSpec:
+    """Read a sweep file."""
+def sweep_on(text: str, base: Scenario, name: str = "<dict>") -> SweepSpec:
+    """A sweep from TOML text on a base scenario."""
+def run_sweep_native(
+    spec: SweepSpec,
+    threads: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> Tuple[_Columns, float]:
+    """Run every point in parallel: the columns and the seconds spent in Rust."""
+def theory_native(
+    scenario: Optional[Scenario] = None, strategies: Optional[List[str]] = None
+) -> Tuple[_Columns, Dict[str, Any], List[_Characteristic]]:
+    """The closed-form theory."""
+def margin_native(
+    scenario: Scenario,
+    field: str,
+    lo: Optional[float] = None,
+    hi: Optional[float] = None,
+    tol: Optional[float] = None,
+    criterion: str = "stable",
+) -> Dict[str, Any]:
+    """The stability margin by bisection."""
+def replay_native(
+    record: _Path,
+    relay: Optional[_Path] = None,
+    channels: Optional[_Path] = None,
+    schemes: Optional[List[str]] = None,
+) -> ReplayOutput:
+    """Replay a COMTRADE record."""
+def dict_to_toml(d: Dict[str, Any]) -> str:
+    """A dict as TOML text (dotted keys nested)."""

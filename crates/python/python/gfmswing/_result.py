@@ -1,0 +1,174 @@
+"""Results: a run, a replay, the theory. Tables are built on first access and cached."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from typing import Any, Dict, List, Tuple
+
+from . import _frames
+
+Characteristic = Tuple[str, str, List[float], List[float]]
+
+
+class Result:
+    """One finished run (``gfmswing.run``).
+
+    Attributes are computed on first access: ``trace``, ``events`` and
+    ``relay_measurements`` are pandas DataFrames (docs/python.md lists their columns, dtypes
+    and units), ``to_arrow()`` gives the same tables as pyarrow Tables.
+    """
+
+    def __init__(self, native: Any, scenario: Any) -> None:
+        self._native = native
+        #: The scenario that ran (a :class:`gfmswing.Scenario`).
+        self.scenario = scenario
+
+    @property
+    def name(self) -> str:
+        """The scenario's name."""
+        return self._native.name
+
+    @property
+    def strategy(self) -> str:
+        """The source's strategy: a limiter kind (``none``, ``variable``, ``adaptive``, ...) or ``sg``."""
+        return self._native.strategy
+
+    @property
+    def fidelity(self) -> str:
+        """``phasor`` or ``emt``."""
+        return self._native.fidelity
+
+    @property
+    def verdict(self) -> str:
+        """The relay's verdict (``correct``, ``zone_trip_on_stable_swing``, ``false_ost``, ...)."""
+        return self._native.verdict
+
+    @property
+    def ground_truth(self) -> str:
+        """What the simulation shows: ``stable_swing``, ``pole_slip``, ``fault`` or ``no_swing``."""
+        return self._native.ground_truth
+
+    @cached_property
+    def summary(self) -> Dict[str, Any]:
+        """``summary.json`` of the CLI's ``gfmswing run``, as a dict (same keys, same numbers)."""
+        return self._native.summary()
+
+    @cached_property
+    def _trace_cols(self):
+        return self._native.trace_columns()
+
+    @cached_property
+    def trace(self):
+        """The trace (``trace.parquet``'s columns): one row per integration step, two rows at a
+        switching instant (``side`` = ``pre``/``post``)."""
+        return _frames.to_pandas(self._trace_cols)
+
+    @cached_property
+    def _events_cols(self):
+        return self._native.events_columns()
+
+    @cached_property
+    def events(self):
+        """The relay's event log (``events.csv``): ``t_s``, ``element``, ``event``."""
+        return _frames.to_pandas(self._events_cols)
+
+    @cached_property
+    def _meas_cols(self):
+        return self._native.measurement_columns()
+
+    @cached_property
+    def relay_measurements(self):
+        """What the relay measured and its state: ``t_s``, ``relay_r_pu``, ``relay_x_pu``,
+        ``relay_region``, ``relay_psb``, ``relay_pickup``, ``relay_trips`` (phasor runs: every
+        trace row; EMT runs: each processing instant of the DFT front end)."""
+        return _frames.to_pandas(self._meas_cols)
+
+    @cached_property
+    def schemes(self) -> Dict[str, Dict[str, Any]]:
+        """Every power-swing scheme judged: ``{scheme: {"verdict": ..., "events": DataFrame}}``."""
+        return {
+            name: {"verdict": verdict, "events": _frames.to_pandas(cols)}
+            for name, verdict, cols in self._native.schemes()
+        }
+
+    def to_arrow(self, table: str = "trace"):
+        """``trace``, ``events`` or ``relay_measurements`` as a pyarrow Table (float64 and
+        int64 columns share the Rust buffer, no copy)."""
+        cols = {
+            "trace": lambda: self._trace_cols,
+            "events": lambda: self._events_cols,
+            "relay_measurements": lambda: self._meas_cols,
+        }
+        if table not in cols:
+            raise ValueError(f"table {table!r}: one of {', '.join(cols)}")
+        return _frames.to_arrow(cols[table]())
+
+    def relay_characteristics(self) -> List[Characteristic]:
+        """The relay's zones and blinders on the R-X plane: ``(label, kind, r, x)`` each,
+        ``kind`` ``zone`` or ``blinder``."""
+        return self._native.relay_characteristics()
+
+    def __repr__(self) -> str:
+        return (
+            f"<gfmswing.Result {self.name!r}: {self.fidelity}, {self.strategy}, "
+            f"{self.ground_truth}, verdict {self.verdict}>"
+        )
+
+
+class ReplayResult:
+    """A COMTRADE record replayed through the relay (``gfmswing.replay``)."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+
+    @cached_property
+    def summary(self) -> Dict[str, Any]:
+        """``summary.json`` of ``gfmswing replay``, as a dict."""
+        return self._native.summary()
+
+    @property
+    def reliable(self) -> bool:
+        """False when a warning says the verdict cannot be trusted."""
+        return self._native.reliable
+
+    @cached_property
+    def measurements(self):
+        """``measurements.parquet``: ``t_s`` and the relay columns at each processing instant."""
+        return _frames.to_pandas(self._native.measurement_columns())
+
+    @property
+    def relay_measurements(self):
+        """The same as :attr:`measurements` (the name a run's result uses)."""
+        return self.measurements
+
+    @cached_property
+    def events(self):
+        """The relay's event log (``events.csv``)."""
+        return _frames.to_pandas(self._native.events_columns())
+
+    def relay_characteristics(self) -> List[Characteristic]:
+        """The replay relay's zones and blinders: ``(label, kind, r, x)`` each."""
+        return self._native.relay_characteristics()
+
+    def __repr__(self) -> str:
+        return f"<gfmswing.ReplayResult {len(self.measurements)} measurements, reliable={self.reliable}>"
+
+
+class TheoryResult:
+    """The closed-form theory of a scenario's system (``gfmswing.theory``)."""
+
+    def __init__(self, cols, critical: Dict[str, Any], characteristics) -> None:
+        #: ``strategy, delta_deg, i_pu, r_pu, x_pu, p_pu`` on a 0.5° grid of δ for each strategy.
+        self.trajectory = _frames.to_pandas(cols)
+        #: Critical angles (``delta_th_deg``, ``delta_lim_deg``) and, under ``strategies``,
+        #: P_max, the equilibria at P0 and the blinder crossings of each strategy.
+        self.critical = critical
+        self._characteristics = characteristics
+
+    def relay_characteristics(self) -> List[Characteristic]:
+        """The relay's zones and blinders: ``(label, kind, r, x)`` each."""
+        return self._characteristics
+
+    def __repr__(self) -> str:
+        names = ", ".join(self.critical.get("strategies", {}))
+        return f"<gfmswing.TheoryResult strategies: {names}>"

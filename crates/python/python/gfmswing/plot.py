@@ -1,0 +1,243 @@
+"""matplotlib figures of results: the R-X plane with the relay's characteristics, δ(t), and
+a sweep's map. Each function returns the ``matplotlib.figure.Figure`` (drawn into ``ax`` when
+one is given)."""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+__all__ = ["rx", "delta", "sweep_map", "VERDICT_COLORS"]
+
+#: Colours of the paper's strategies (as the report draws them), others cycle.
+STRATEGY_COLORS: Dict[str, str] = {
+    "none": "#1f77b4",
+    "variable": "#d62728",
+    "adaptive": "#2ca02c",
+    "sg": "#7f7f7f",
+}
+
+_ZONE_GREYS = ["#646464", "#969696", "#b9b9b9"]
+_BLINDER_COLORS = ["#9467bd", "#8c564b", "#e377c2"]
+
+#: Colours of verdicts in sweep maps (good verdicts green-ish, wrong ones warm).
+VERDICT_COLORS: Dict[str, str] = {
+    "correct": "#2ca02c",
+    "no_swing": "#c7e9c0",
+    "not_detected": "#bcbd22",
+    "zone_trip_on_stable_swing": "#d62728",
+    "false_ost": "#ff7f0e",
+    "missed_ost": "#9467bd",
+    "zone_trip_before_ost": "#8c564b",
+}
+
+
+def _axes(ax, size=(7.0, 6.0)):
+    import matplotlib.pyplot as plt
+
+    if ax is not None:
+        return ax.figure, ax
+    fig, ax = plt.subplots(figsize=size, layout="constrained")
+    return fig, ax
+
+
+def _label(res: Any, k: int) -> str:
+    name = getattr(res, "name", None) or f"run {k + 1}"
+    strategy = getattr(res, "strategy", None)
+    return f"{name} ({strategy})" if strategy and strategy not in name else name
+
+
+def _characteristics(results: Sequence[Any]):
+    for r in results:
+        if hasattr(r, "relay_characteristics"):
+            return r.relay_characteristics()
+    return []
+
+
+def rx(
+    *results: Any,
+    zones: bool = True,
+    blinders: bool = True,
+    labels: Optional[Sequence[str]] = None,
+    ax=None,
+    title: Optional[str] = None,
+    after_s: Optional[float] = None,
+):
+    """Overlay runs (:class:`gfmswing.Result`, :class:`gfmswing.ReplayResult`) and theory
+    trajectories (:class:`gfmswing.TheoryResult`, dashed) on the R-X plane, with the relay's
+    mho zones (``zones``) and OUT/MID/INN blinders (``blinders``) of the first result.
+
+    Each run draws what the relay measured (``relay_r_pu``, ``relay_x_pu``), from
+    ``after_s`` on when given. The view is framed on the characteristics (equal scales).
+    """
+    if not results:
+        raise ValueError("rx() needs at least one result")
+    fig, ax = _axes(ax)
+    chars = _characteristics(results)
+    r_all: List[float] = []
+    x_all: List[float] = []
+    zk = bk = 0
+    for label, kind, r, x in chars:
+        r_all += list(r)
+        x_all += list(x)
+        if kind == "zone" and zones:
+            ax.plot(r, x, color=_ZONE_GREYS[zk % 3], lw=1.0, label=label)
+            zk += 1
+        elif kind == "blinder" and blinders:
+            ax.plot(r, x, color=_BLINDER_COLORS[bk % 3], lw=1.0, ls="--", label=label)
+            bk += 1
+    cycle = iter(["#ff7f0e", "#17becf", "#bcbd22", "#e377c2", "#8c564b", "#9467bd"])
+    for k, res in enumerate(results):
+        lab = labels[k] if labels is not None else None
+        if hasattr(res, "trajectory") and hasattr(res, "critical"):
+            for strategy, g in res.trajectory.groupby("strategy", sort=False):
+                ax.plot(
+                    g["r_pu"], g["x_pu"], ls=":", lw=1.2,
+                    color=STRATEGY_COLORS.get(strategy, None),
+                    label=f"{lab or 'theory'}: {strategy}",
+                )
+            continue
+        m = res.relay_measurements
+        if after_s is not None:
+            m = m[m["t_s"] >= after_s]
+        strategy = getattr(res, "strategy", None)
+        color = STRATEGY_COLORS.get(strategy) if strategy else None
+        if color is None or any(
+            getattr(o, "strategy", None) == strategy for o in results[:k]
+        ):
+            color = next(cycle, None)
+        ax.plot(
+            m["relay_r_pu"].to_numpy(), m["relay_x_pu"].to_numpy(), lw=1.4,
+            color=color, label=lab or _label(res, k),
+        )
+    if r_all:
+        r0, r1, x0, x1 = min(r_all), max(r_all), min(x_all), max(x_all)
+        dr, dx = 0.45 * (r1 - r0), 0.2 * (x1 - x0)
+        ax.set_xlim(r0 - dr, r1 + dr)
+        ax.set_ylim(x0 - dx, x1 + dx)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.axhline(0, color="black", lw=0.5)
+    ax.axvline(0, color="black", lw=0.5)
+    ax.set_xlabel("R (pu)")
+    ax.set_ylabel("X (pu)")
+    ax.set_title(title or "Apparent impedance at bus B")
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(fontsize="small", loc="best")
+    return fig
+
+
+def delta(
+    *results: Any,
+    labels: Optional[Sequence[str]] = None,
+    ax=None,
+    title: Optional[str] = None,
+):
+    """δ(t) of each run (:class:`gfmswing.Result`) on one axis, in degrees."""
+    if not results:
+        raise ValueError("delta() needs at least one result")
+    fig, ax = _axes(ax, size=(8.0, 4.5))
+    seen = []
+    cycle = iter(["#ff7f0e", "#17becf", "#bcbd22", "#e377c2", "#8c564b", "#9467bd"])
+    for k, res in enumerate(results):
+        tr = res.trace
+        strategy = getattr(res, "strategy", None)
+        color = STRATEGY_COLORS.get(strategy) if strategy not in seen else None
+        seen.append(strategy)
+        ax.plot(
+            tr["t_s"].to_numpy(), tr["delta_deg"].to_numpy(), lw=1.3,
+            color=color or next(cycle, None),
+            label=labels[k] if labels is not None else _label(res, k),
+        )
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("δ (deg)")
+    ax.set_title(title or "Power angle δ(t)")
+    ax.grid(True, lw=0.3, alpha=0.6)
+    ax.legend(fontsize="small", loc="best")
+    return fig
+
+
+def sweep_map(
+    df,
+    x: Optional[str] = None,
+    y: Optional[str] = None,
+    color: str = "verdict",
+    ax=None,
+    title: Optional[str] = None,
+    log_x: Optional[bool] = None,
+    log_y: Optional[bool] = None,
+):
+    """A sweep's results (``gfmswing.sweep``) as a map over two axes: one square per point,
+    coloured by a text column (``verdict``, ``ground_truth``: a legend) or a numeric one (a
+    colour bar). ``x``/``y`` default to the sweep's first two axes; an axis of a ``log``
+    sweep is drawn logarithmic."""
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    info = df.attrs.get("sweep", {})
+    axes_info = info.get("axes", [])
+    fields = [a["field"] for a in axes_info]
+    x = x or (fields[0] if fields else None)
+    y = y or (fields[1] if len(fields) > 1 else None)
+    if x is None or y is None:
+        raise ValueError("sweep_map() needs two axes: give x= and y=")
+    kinds = {a["field"]: a["kind"] for a in axes_info}
+    log_x = kinds.get(x) == "log" if log_x is None else log_x
+    log_y = kinds.get(y) == "log" if log_y is None else log_y
+    fig, ax = _axes(ax, size=(6.5, 5.5))
+    xs = np.sort(df[x].dropna().unique())
+    ys = np.sort(df[y].dropna().unique())
+
+    def edges(v, log):
+        v = np.asarray(v, dtype=float)
+        if len(v) == 1:
+            return np.array([v[0] * 0.9, v[0] * 1.1]) if log else np.array([v[0] - 0.5, v[0] + 0.5])
+        w = np.log(v) if log else v
+        mid = (w[1:] + w[:-1]) / 2
+        e = np.concatenate([[w[0] - (mid[0] - w[0])], mid, [w[-1] + (w[-1] - mid[-1])]])
+        return np.exp(e) if log else e
+
+    ex, ey = edges(xs, log_x), edges(ys, log_y)
+    ix = {v: k for k, v in enumerate(xs)}
+    iy = {v: k for k, v in enumerate(ys)}
+    values = df[color]
+    numeric = values.dtype.kind in "fiu" or str(values.dtype) in ("Int64", "Float64")
+    if numeric:
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for xv, yv, c in zip(df[x], df[y], values):
+            if xv in ix and yv in iy and c is not None and c == c:
+                grid[iy[yv], ix[xv]] = float(c)
+        mesh = ax.pcolormesh(ex, ey, grid, shading="flat")
+        fig.colorbar(mesh, ax=ax, label=color)
+    else:
+        cats = [c for c in values.dropna().unique()]
+        palette = dict(VERDICT_COLORS)
+        extra = iter(plt.get_cmap("tab10").colors)
+        for c in cats:
+            palette.setdefault(c, next(extra))
+        from matplotlib.colors import ListedColormap, to_rgba
+
+        order = list(dict.fromkeys(cats))
+        code = {c: k for k, c in enumerate(order)}
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for xv, yv, c in zip(df[x], df[y], values):
+            if xv in ix and yv in iy and c is not None and c is not np.nan and c in code:
+                grid[iy[yv], ix[xv]] = code[c]
+        cmap = ListedColormap([to_rgba(palette[c]) for c in order] or ["white"])
+        cmap.set_bad("#dddddd")
+        ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5,
+                      vmax=len(order) - 0.5, shading="flat", edgecolors="white", linewidth=0.3)
+        handles = [Patch(color=palette[c], label=str(c)) for c in order]
+        if values.isna().any():
+            handles.append(Patch(color="#dddddd", label="failed point"))
+        ax.legend(handles=handles, fontsize="small", loc="upper left",
+                  bbox_to_anchor=(1.01, 1.0), title=color)
+    if log_x:
+        ax.set_xscale("log")
+    if log_y:
+        ax.set_yscale("log")
+    units = {a["field"]: a.get("unit", "-") for a in axes_info}
+    ax.set_xlabel(x + (f" ({units[x]})" if units.get(x, "-") != "-" else ""))
+    ax.set_ylabel(y + (f" ({units[y]})" if units.get(y, "-") != "-" else ""))
+    ax.set_title(title or info.get("name", "sweep"))
+    return fig
