@@ -247,6 +247,17 @@ fn dependencies_run_one_way() {
             "report",
             &["gfmswing", "indicatif", "clap", "parquet", "arrow"],
         ),
+        (
+            "python",
+            &[
+                "gfmswing-report",
+                "gfmswing",
+                "plotters",
+                "indicatif",
+                "clap",
+                "maud",
+            ],
+        ),
     ];
     for (krate, bad) in forbidden {
         let deps = dependencies(krate);

@@ -45,9 +45,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(paper_cases, m)?)?;
     m.add_function(wrap_pyfunction!(run::run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(run::rust_run_seconds, m)?)?;
+    m.add_function(wrap_pyfunction!(run::engine_rows_unchecked, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::load_sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_on, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::run_sweep_native, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::rust_sweep_seconds, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::theory_native, m)?)?;
     m.add_function(wrap_pyfunction!(analysis::margin_native, m)?)?;
     m.add_function(wrap_pyfunction!(replay::replay_native, m)?)?;

@@ -175,3 +175,15 @@ pub fn rust_run_seconds(
     })
     .map_err(|e| study_error(py, &e, &scenario.overrides))
 }
+
+/// The phasor engine alone, without the study's validation (`check_fixed_step` refuses
+/// every input known to make the engine stop): the number of trace rows. For the tests of
+/// the `SimulationError` path, which a validated run cannot reach (as
+/// `crates/cli/tests/folders.rs` runs the engine directly for `incomplete.json`).
+#[pyfunction]
+pub fn engine_rows_unchecked(py: Python<'_>, scenario: &PyScenario) -> PyResult<usize> {
+    let sc = &scenario.inner;
+    py.allow_threads(|| gfmswing_sim::run_phasor(&sc.system, &sc.events, &sc.solver))
+        .map(|t| t.len())
+        .map_err(|e| study_error(py, &gfmswing_study::StudyError::Sim(e), &[]))
+}

@@ -164,3 +164,16 @@ pub fn run_sweep_native(
     let table = table.map_err(|e| study_error(py, &e, &[]))?;
     Ok((columns(py, table)?, secs))
 }
+
+/// For the overhead benchmark (`bench/overhead.py`): the seconds of the Rust API
+/// `gfmswing_study::sweep::run_sweep` on `spec` (no progress, no Python), timed in Rust.
+#[pyfunction]
+#[pyo3(signature = (spec, threads = None))]
+pub fn rust_sweep_seconds(py: Python<'_>, spec: &PySweep, threads: Option<usize>) -> PyResult<f64> {
+    let sweep = &spec.sweep;
+    py.allow_threads(|| {
+        let t0 = Instant::now();
+        run_sweep(sweep, threads, gfmswing_study::NO_PROGRESS).map(|_| t0.elapsed().as_secs_f64())
+    })
+    .map_err(|e| study_error(py, &e, &[]))
+}

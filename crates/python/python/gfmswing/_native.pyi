@@ -148,3 +148,7 @@ def replay_native(
     """Replay a COMTRADE record."""
 def dict_to_toml(d: Dict[str, Any]) -> str:
     """A dict as TOML text (dotted keys nested)."""
+def engine_rows_unchecked(scenario: Scenario) -> int:
+    """Test helper: the phasor engine without validation (raises SimulationError)."""
+def rust_sweep_seconds(spec: SweepSpec, threads: Optional[int] = None) -> float:
+    """Benchmark helper: seconds of the Rust ``study::sweep::run_sweep`` on ``spec``."""

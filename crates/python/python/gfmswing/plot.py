@@ -223,8 +223,9 @@ def sweep_map(
         for xv, yv, c in zip(df[x], df[y], values):
             if xv in ix and yv in iy and c is not None and c is not np.nan and c in code:
                 grid[iy[yv], ix[xv]] = code[c]
-        cmap = ListedColormap([to_rgba(palette[c]) for c in order] or ["white"])
-        cmap.set_bad("#dddddd")
+        cmap = ListedColormap([to_rgba(palette[c]) for c in order] or ["white"]).with_extremes(
+            bad="#dddddd"
+        )
         ax.pcolormesh(ex, ey, np.ma.masked_invalid(grid), cmap=cmap, vmin=-0.5,
                       vmax=len(order) - 0.5, shading="flat", edgecolors="white", linewidth=0.3)
         handles = [Patch(color=palette[c], label=str(c)) for c in order]

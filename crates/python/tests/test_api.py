@@ -1,0 +1,159 @@
+"""Scenarios, overrides, runs, sweeps (determinism across thread counts, progress), theory,
+margins and plots through the package."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+import gfmswing
+
+SMALL = {
+    "base": "case-a-variable",
+    "set": ["solver.t_end_s=12"],
+    "axes": [
+        {"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 13.0, "n": 5},
+        {"kind": "log", "field": "controls.d_p", "start": 0.01, "stop": 0.32, "n": 4},
+    ],
+}
+
+
+def test_scenario_load_from_dict_with_and_get(repo):
+    a = gfmswing.Scenario.load(repo / "cases/paper/case-a-variable.toml", **{"controls.h_s": 3.0})
+    assert a.name == "case-a-variable" and a.strategy == "variable" and a.fidelity == "phasor"
+    assert a.get("controls.h_s") == 3.0
+    assert a.get("events.0.jump_rad") == -1.59
+    b = a.with_(**{"limiter.kind": "adaptive"})
+    assert (a.strategy, b.strategy) == ("variable", "adaptive")
+    assert b.get("controls.h_s") == 3.0  # earlier overrides are kept
+    assert b.overrides == [("controls.h_s", "3.0"), ("limiter.kind", '"adaptive"')]
+    with pytest.raises(KeyError):
+        a.get("controls.nope")
+    # A dict with the file's structure, dotted keys allowed, reads as the file does.
+    d = gfmswing.Scenario.from_dict({
+        "name": "from-dict",
+        "system.line_reading": "zone_consistent",
+        "limiter": {"kind": "variable", "adaptive.kp": 0.2, "adaptive.ki": 40.0, "adaptive.dv_max_pu": 1.0},
+        "controls": {"h_s": 7.0, "d_p": 0.05, "p0_pu": 0.45, "dw_max_pu": 0.01, "p_filter_s": 0.0},
+        "solver": {"step_s": 0.001, "t_end_s": 20.0},
+        "events": [{"kind": "phase_jump", "t_s": 8.0, "jump_rad": -1.59}],
+    })
+    r1 = gfmswing.run(d).summary
+    r2 = gfmswing.run(gfmswing.paper_case("case-a-variable")).summary
+    for k in ("max_delta_deg", "final_delta_deg", "max_i_pu", "theory_deviation_pu", "rows"):
+        assert r1[k] == r2[k], k
+    # to_toml reads back to the same scenario.
+    again = gfmswing.Scenario.from_toml(d.to_toml())
+    assert again.to_dict() == d.to_dict()
+
+
+def test_paper_cases_are_built_in():
+    names = gfmswing.paper_cases()
+    assert len(names) == 16 and "case-a-variable" in names and "case-d" in names
+    assert gfmswing.paper_case("case-a-none.toml").name == "case-a-none"
+
+
+def test_run_result_and_fidelity_switch():
+    sc = gfmswing.paper_case("case-a-variable", **{"solver.t_end_s": 8.3})
+    r = gfmswing.run(sc)
+    assert r.fidelity == "phasor" and r.summary["fidelity"] == "phasor"
+    assert r.verdict == r.summary["relay"]["verdict"]
+    assert "verdict" in repr(r)
+    emt = gfmswing.run(sc, fidelity="emt")
+    assert emt.fidelity == "emt" and emt.summary["fidelity"] == "emt"
+    m = emt.relay_measurements
+    # EMT: the DFT front end's estimates at its processing instants, fewer than the rows.
+    assert 0 < len(m) < len(emt.trace)
+    assert set(emt.schemes) == {emt.summary["relay"]["scheme"]}
+
+
+def test_sweep_is_the_same_on_one_and_two_threads():
+    one = gfmswing.sweep(SMALL, threads=1, progress=False)
+    two = gfmswing.sweep(SMALL, threads=2, progress=False)
+    assert len(one) == 20
+    assert list(one["point"]) == list(range(20))
+    pd.testing.assert_frame_equal(one, two, check_exact=True)
+    assert one.attrs == two.attrs
+    # Each row is the run of its scenario.
+    row = one.iloc[7]
+    r = gfmswing.run(gfmswing.paper_case("case-a-variable", **{
+        "solver.t_end_s": 12.0, "controls.h_s": float(row["controls.h_s"]),
+        "controls.d_p": float(row["controls.d_p"])}))
+    assert row["max_delta_deg"] == r.summary["max_delta_deg"]
+    assert row["verdict"] == r.verdict
+
+
+def test_sweep_on_a_scenario_and_overrides():
+    base = gfmswing.paper_case("case-a-none")
+    spec = {"base": base, "axes": [{"kind": "list", "field": "controls.h_s", "values": [3.0, 9.0]}]}
+    a = gfmswing.sweep(spec, progress=False, **{"solver.t_end_s": 12.0})
+    b = gfmswing.sweep({**spec, "base": base.with_(**{"solver.t_end_s": 12.0})}, progress=False)
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_sweep_progress_without_tqdm_prints_a_line_per_tenth(capsys, monkeypatch):
+    import builtins
+
+    real = builtins.__import__
+
+    def no_tqdm(name, *a, **k):
+        if name.startswith("tqdm"):
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_tqdm)
+    gfmswing.sweep(SMALL, threads=2, progress=True)
+    err = capsys.readouterr().err
+    assert "20/20 points" in err.splitlines()[-1]
+
+
+def test_sweep_progress_callback_sees_every_point():
+    seen = []
+    spec = gfmswing._sweep_spec(SMALL, {})
+    cols, seconds = gfmswing._native.run_sweep_native(spec, 2, lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (20, 20) and seconds > 0
+    assert all(0 <= d <= t == 20 for d, t in seen)
+
+
+def test_theory_of_table_one():
+    th = gfmswing.theory()
+    assert set(th.trajectory["strategy"].unique()) == {"none", "variable", "adaptive", "sg"}
+    assert len(th.trajectory) == 4 * 719
+    c = th.critical
+    assert 0 < c["delta_th_deg"] < c["delta_lim_deg"] < 180
+    only = gfmswing.theory(strategies=["adaptive"])
+    assert list(only.trajectory["strategy"].unique()) == ["adaptive"]
+
+
+def test_margin_brackets_the_boundary():
+    sc = gfmswing.paper_case("case-a-none", **{"solver.t_end_s": 14.0})
+    m = gfmswing.margin(sc, "controls.h_s", lo=1.0, hi=16.0, tol=0.5)
+    assert m["field"] == "controls.h_s" and m["runs"] >= 3
+    if m["margin"] is not None:
+        assert abs(m["margin"] - m["unstable"]) <= 0.5
+        stable = gfmswing.run(sc.with_(**{"controls.h_s": m["margin"]})).summary["stable"]
+        unstable = gfmswing.run(sc.with_(**{"controls.h_s": m["unstable"]})).summary["stable"]
+        assert stable and not unstable
+
+
+def test_plots_draw_runs_over_the_characteristics():
+    import matplotlib.figure
+
+    runs = [gfmswing.run(gfmswing.paper_case(f"case-a-{k}")) for k in ("none", "variable", "adaptive")]
+    fig = gfmswing.plot.rx(*runs, zones=True)
+    assert isinstance(fig, matplotlib.figure.Figure)
+    ax = fig.axes[0]
+    labels = [l.get_label() for l in ax.get_lines()]
+    assert sum("mho" in l for l in labels) == 3 and sum("blinder" in l for l in labels) == 3
+    assert sum(l.startswith("case-a-") for l in labels) == 3
+    fig2 = gfmswing.plot.rx(*runs, zones=False, blinders=False)
+    assert not any("mho" in l.get_label() or "blinder" in l.get_label() for l in fig2.axes[0].get_lines())
+    fig3 = gfmswing.plot.delta(*runs)
+    assert len(fig3.axes[0].get_lines()) == 3
+    assert fig3.axes[0].get_lines()[0].get_xdata()[-1] == pytest.approx(20.0)
+    df = gfmswing.sweep(SMALL, progress=False)
+    fig4 = gfmswing.plot.sweep_map(df)
+    assert fig4.axes[0].get_xlabel().startswith("controls.h_s")
+    th = gfmswing.theory()
+    fig5 = gfmswing.plot.rx(th, runs[0])
+    assert any(l.get_label().startswith("theory:") for l in fig5.axes[0].get_lines())
