@@ -88,6 +88,8 @@ def rx(
             ax.plot(r, x, color=_BLINDER_COLORS[bk % 3], lw=1.0, ls="--", label=label)
             bk += 1
     cycle = iter(["#ff7f0e", "#17becf", "#bcbd22", "#e377c2", "#8c564b", "#9467bd"])
+    n_runs = sum(1 for r in results if not hasattr(r, "critical"))
+    run_k = 0
     for k, res in enumerate(results):
         lab = labels[k] if labels is not None else None
         if hasattr(res, "trajectory") and hasattr(res, "critical"):
@@ -107,16 +109,19 @@ def rx(
             getattr(o, "strategy", None) == strategy for o in results[:k]
         ):
             color = next(cycle, None)
+        # Earlier runs wider, so where trajectories coincide (an unlimited run and a
+        # limiter that is not acting) each stays visible.
         ax.plot(
-            m["relay_r_pu"].to_numpy(), m["relay_x_pu"].to_numpy(), lw=1.4,
-            color=color, label=lab or _label(res, k),
+            m["relay_r_pu"].to_numpy(), m["relay_x_pu"].to_numpy(),
+            lw=1.3 + 1.3 * (n_runs - 1 - run_k), color=color, label=lab or _label(res, k),
         )
+        run_k += 1
     if r_all:
         r0, r1, x0, x1 = min(r_all), max(r_all), min(x_all), max(x_all)
         dr, dx = 0.45 * (r1 - r0), 0.2 * (x1 - x0)
         ax.set_xlim(r0 - dr, r1 + dr)
         ax.set_ylim(x0 - dx, x1 + dx)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.axhline(0, color="black", lw=0.5)
     ax.axvline(0, color="black", lw=0.5)
     ax.set_xlabel("R (pu)")
@@ -145,7 +150,8 @@ def delta(
         color = STRATEGY_COLORS.get(strategy) if strategy not in seen else None
         seen.append(strategy)
         ax.plot(
-            tr["t_s"].to_numpy(), tr["delta_deg"].to_numpy(), lw=1.3,
+            tr["t_s"].to_numpy(), tr["delta_deg"].to_numpy(),
+            lw=1.2 + 1.2 * (len(results) - 1 - k),
             color=color or next(cycle, None),
             label=labels[k] if labels is not None else _label(res, k),
         )
