@@ -1,6 +1,8 @@
 //! Values between Rust and Python: tables as columns (NumPy arrays handed over without a
 //! copy), JSON as Python objects, Python values as TOML (scenario dicts, overrides).
 
+use std::collections::HashMap;
+
 use gfmswing_study::table::{Column, Table};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
@@ -8,9 +10,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use serde_json::Value as Json;
 
-/// A table as a list of `(name, kind, values, mask)`: `kind` is `f64`, `i64`, `bool` or
-/// `str`; `values` a NumPy array (the column's own buffer, moved, not copied) or, for `str`,
-/// a list (an empty text is `None`, as in the Parquet files); `mask` a boolean NumPy array
+/// A table as a list of `(name, kind, values, extra)`: `kind` is `f64`, `i64`, `bool` or
+/// `str`; `values` a NumPy array (the column's own buffer, moved, not copied; for `str`, the
+/// `int32` codes into `extra`, the list of distinct texts, `-1` for an empty text, which is
+/// missing as in the Parquet files); for the other kinds `extra` is a boolean NumPy array
 /// (true where the value is missing) for integer and boolean columns with missing values,
 /// else `None`. The Python side (`gfmswing._frames`) turns this into a DataFrame or an
 /// Arrow table.
@@ -36,11 +39,24 @@ pub fn columns(py: Python<'_>, table: Table) -> PyResult<Py<PyList>> {
                 (name, "bool", PyArray1::from_vec(py, vals), mask).into_pyobject(py)?
             }
             Column::Text(v) => {
-                let vals: Vec<Option<String>> = v
+                // Dictionary-encoded: few distinct texts (regions, sides, verdicts), so
+                // Python makes one object per distinct text, not one per row.
+                let mut cats: Vec<String> = Vec::new();
+                let mut index: HashMap<String, i32> = HashMap::new();
+                let codes: Vec<i32> = v
                     .into_iter()
-                    .map(|s| (!s.is_empty()).then_some(s))
+                    .map(|s| {
+                        if s.is_empty() {
+                            return -1;
+                        }
+                        let next = cats.len() as i32;
+                        *index.entry(s).or_insert_with_key(|k| {
+                            cats.push(k.clone());
+                            next
+                        })
+                    })
                     .collect();
-                (name, "str", PyList::new(py, vals)?, py.None()).into_pyobject(py)?
+                (name, "str", PyArray1::from_vec(py, codes), cats).into_pyobject(py)?
             }
         };
         out.append(item)?;

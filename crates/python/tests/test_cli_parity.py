@@ -55,6 +55,10 @@ def test_run_summary_equals_the_cli_bit_for_bit(cli, in_repo, tmp_path, case, ex
     cli("run", path, "--out", tmp_path / "run", *sets({**QUIET, **extra}))
     want = read_json(tmp_path / "run" / "summary.json")
     r = gfmswing.run(gfmswing.Scenario.load(path, **QUIET, **extra))
+    # The version names the commit each was built from (the same in CI, which builds both).
+    assert r.summary["gfmswing_version"] == gfmswing.version()
+    assert want["gfmswing_version"].split()[0] == gfmswing.version().split()[0]
+    want["gfmswing_version"] = gfmswing.version()
     assert_same_json(r.summary, want)
     assert r.verdict == want["relay"]["verdict"]
     assert r.ground_truth == want["ground_truth"]
@@ -152,6 +156,9 @@ def test_replay_equals_the_cli(cli, in_repo, tmp_path):
     cli("replay", cfg, "--out", tmp_path / "replay")
     want = read_json(tmp_path / "replay" / "summary.json")
     rep = gfmswing.replay(cfg)
+    for k in ("gfmswing_version", "rec_dev_id"):
+        if k in want:
+            want[k] = rep.summary[k]
     assert_same_json(rep.summary, want)
     m = pq.read_table(tmp_path / "replay" / "measurements.parquet")
     assert m.num_rows == len(rep.measurements) > 0

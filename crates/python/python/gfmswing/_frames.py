@@ -1,9 +1,10 @@
 """Native columns as pandas DataFrames and pyarrow Tables.
 
-The native module hands a table over as ``[(name, kind, values, mask), ...]``: ``kind`` is
-``f64``, ``i64``, ``bool`` or ``str``; ``values`` a NumPy array that owns the Rust buffer
-(``str``: a list, ``None`` for an empty cell); ``mask`` a boolean array, true where an
-integer or boolean value is missing, or ``None``. See docs/python.md for the dtypes.
+The native module hands a table over as ``[(name, kind, values, extra), ...]``: ``kind`` is
+``f64``, ``i64``, ``bool`` or ``str``; ``values`` a NumPy array that owns the Rust buffer.
+For ``str`` columns ``values`` are ``int32`` codes into ``extra``, the list of distinct
+texts (``-1``: an empty cell, missing); for the others ``extra`` is a boolean mask, true
+where an integer or boolean value is missing, or ``None``. See docs/python.md for the dtypes.
 """
 
 from __future__ import annotations
@@ -11,6 +12,16 @@ from __future__ import annotations
 from typing import Any, List, Optional, Tuple
 
 Columns = List[Tuple[str, str, Any, Optional[Any]]]
+
+
+def _texts(codes, cats, missing):
+    """The texts of a dictionary-encoded column as an object array (``missing`` where -1)."""
+    import numpy as np
+
+    lut = np.empty(len(cats) + 1, dtype=object)
+    lut[: len(cats)] = cats
+    lut[len(cats)] = missing
+    return lut[codes]
 
 
 def to_pandas(cols: Columns):
@@ -21,7 +32,7 @@ def to_pandas(cols: Columns):
     data = {}
     for name, kind, values, mask in cols:
         if kind == "str":
-            data[name] = pd.array(values, dtype="string")
+            data[name] = pd.arrays.StringArray(_texts(values, mask, pd.NA))
         elif mask is not None and kind == "i64":
             data[name] = pd.arrays.IntegerArray(values, mask)
         elif mask is not None:
@@ -39,7 +50,8 @@ def to_arrow(cols: Columns):
     arrays, names = [], []
     for name, kind, values, mask in cols:
         if kind == "str":
-            arrays.append(pa.array(values, type=pa.string()))
+            codes = pa.array(values, mask=values < 0)
+            arrays.append(pa.DictionaryArray.from_arrays(codes, pa.array(mask, type=pa.string())).cast(pa.string()))
         elif mask is not None:
             arrays.append(pa.array(values, mask=mask))
         else:

@@ -10,8 +10,8 @@ from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 _Path = Union[str, PathLike[str]]
-#: A table: ``(name, kind, values, mask)`` per column (see ``gfmswing._frames``).
-_Columns = List[Tuple[str, str, Union[np.ndarray, List[Optional[str]]], Optional[np.ndarray]]]
+#: A table: ``(name, kind, values, extra)`` per column (see ``gfmswing._frames``).
+_Columns = List[Tuple[str, str, np.ndarray, Union[None, np.ndarray, List[str]]]]
 _Characteristic = Tuple[str, str, List[float], List[float]]
 
 class Scenario:
