@@ -5,7 +5,8 @@
 Run: the paper's Case A (variable VI), a 20-s phasor run at the 1-ms step (20 002 rows).
 `gfmswing.run(sc).summary` against `gfmswing_study::run::run` (timed in Rust, no Python in
 the loop, `_native.rust_run_seconds`), and `gfmswing.run(sc).trace` (the DataFrame) against
-`run` + `store::run_files::run_trace_table` (the same table built in Rust). Medians.
+`run` + `store::run_files::run_trace_table` (the same table built in Rust). Interleaved,
+the best of N (the machine is shared).
 
 Sweep: 1 000 points (H 1-16 s x D_p 0.01-0.32, 40 x 25) of the same case through
 `gfmswing.sweep(dict, progress=True)` (the progress polling and the DataFrame included)
@@ -50,11 +51,17 @@ def main() -> int:
 
     sc = gfmswing.paper_case("case-a-variable")
     gfmswing.run(sc).trace  # warm up (page faults, imports)
-    rust, rust_table = _native.rust_run_seconds(sc, args.repeats)
-    py_summary = [timed(lambda: gfmswing.run(sc).summary) for _ in range(args.repeats)]
-    py_trace = [timed(lambda: gfmswing.run(sc).trace) for _ in range(args.repeats)]
-    m = statistics.median
-    print(f"run, 20-s phasor Case A ({gfmswing.run(sc).summary['rows']} rows), median of {args.repeats}:")
+    # Interleaved, and the best of each: the machine is shared, and the minimum is the
+    # figure least disturbed by other work.
+    rust, rust_table, py_summary, py_trace = [], [], [], []
+    for _ in range(args.repeats):
+        a, b = _native.rust_run_seconds(sc, 1)
+        rust += a
+        rust_table += b
+        py_summary.append(timed(lambda: gfmswing.run(sc).summary))
+        py_trace.append(timed(lambda: gfmswing.run(sc).trace))
+    m = min
+    print(f"run, 20-s phasor Case A ({gfmswing.run(sc).summary['rows']} rows), best of {args.repeats}:")
     print(f"  Rust run            {m(rust) * 1e3:8.2f} ms")
     print(f"  Python run+summary  {m(py_summary) * 1e3:8.2f} ms   overhead {100 * (m(py_summary) / m(rust) - 1):+.1f} %")
     print(f"  Rust run+table      {m(rust_table) * 1e3:8.2f} ms")
