@@ -79,6 +79,7 @@ pub fn replay_native(
                 &kinds,
                 &ReplayOptions::default(),
             )
+            .map_err(Box::new)
         })
         .map_err(|e| store_error(py, &e))?;
     Ok(PyReplay { result })

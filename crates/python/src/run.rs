@@ -167,9 +167,7 @@ pub fn rust_run_seconds(
             let t1 = Instant::now();
             let r = r.map(|r| run_trace_table(sc, &r));
             with_table.push(plain[plain.len() - 1] + t1.elapsed().as_secs_f64());
-            if let Err(e) = r {
-                return Err(e);
-            }
+            r?;
         }
         Ok((plain, with_table))
     })

@@ -66,6 +66,8 @@ pub fn paper_case_names() -> Vec<&'static str> {
 
 #[pymethods]
 impl PyScenario {
+    /// Read and validate a scenario file (TOML), then apply keyword ``overrides`` (dotted
+    /// fields through a dict: ``**{"limiter.kind": "variable"}``), read as ``--set``.
     #[staticmethod]
     #[pyo3(signature = (path, **overrides))]
     fn load(
@@ -84,6 +86,8 @@ impl PyScenario {
         )
     }
 
+    /// A scenario from a dict with the file's structure; dotted keys are nested tables.
+    /// ``base_dir`` resolves a relative ``relay.file``.
     #[staticmethod]
     #[pyo3(signature = (d, base_dir = None))]
     fn from_dict(
@@ -95,6 +99,7 @@ impl PyScenario {
         PyScenario::build(py, DICT_FILE.to_string(), text, base_dir, Vec::new())
     }
 
+    /// A scenario from TOML text; errors name ``name`` and the line.
     #[staticmethod]
     #[pyo3(signature = (text, name = "<string>".to_string(), base_dir = None))]
     fn from_toml(
@@ -106,31 +111,37 @@ impl PyScenario {
         PyScenario::build(py, name, text, base_dir, Vec::new())
     }
 
+    /// This scenario with more keyword overrides (after the ones it has): a new Scenario.
     #[pyo3(signature = (**overrides))]
     fn with_(&self, py: Python<'_>, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<PyScenario> {
         self.with_sets(py, crate::convert::overrides(overrides)?)
     }
 
+    /// The scenario's name (default: the file's stem).
     #[getter]
     fn name(&self) -> &str {
         &self.inner.name
     }
 
+    /// The file it was read from (``cases/paper/<case>.toml`` for built-in cases).
     #[getter]
     fn file(&self) -> &str {
         &self.inner.file
     }
 
+    /// ``phasor`` or ``emt``.
     #[getter]
     fn fidelity(&self) -> &'static str {
         self.inner.fidelity.name()
     }
 
+    /// The source's strategy: a limiter kind or ``sg``.
     #[getter]
     fn strategy(&self) -> &'static str {
         self.inner.strategy().name()
     }
 
+    /// The end of the run, s.
     #[getter]
     fn t_end_s(&self) -> f64 {
         self.inner.solver.t_end_s
@@ -142,6 +153,7 @@ impl PyScenario {
         self.overrides.clone()
     }
 
+    /// The value of a dotted field as resolved (``events.0.t_s`` for array elements).
     fn get(&self, py: Python<'_>, field: &str) -> PyResult<PyObject> {
         match self.inner.resolved.get(field) {
             Some(Value::Float(x)) => Ok(x.into_pyobject(py)?.into_any().unbind()),
@@ -173,14 +185,17 @@ impl PyScenario {
         }
     }
 
+    /// Every value as resolved (defaults included), nested as in the file.
     fn to_dict(&self, py: Python<'_>) -> PyResult<PyObject> {
         json_to_py(py, &self.inner.resolved.to_json())
     }
 
+    /// Every value as TOML text that reads back to the same scenario.
     fn to_toml(&self) -> String {
         self.inner.resolved.to_toml()
     }
 
+    /// The relay's zones and blinders on the R-X plane: ``(label, kind, r, x)`` each.
     fn relay_characteristics(&self, py: Python<'_>) -> PyResult<Py<PyList>> {
         relay_characteristics(py, &self.inner.relay)
     }
