@@ -12,8 +12,9 @@ Sweep: 1 000 points (H 1-16 s x D_p 0.01-0.32, 40 x 25) of the same case through
 `gfmswing.sweep(dict, progress=True)` (the progress polling and the DataFrame included)
 against `gfmswing_study::sweep::run_sweep` (`_native.rust_sweep_seconds`). Best of N.
 
-Figures (2 cores shared with other work, CPython 3.11.7, release wheel), 2026-12-16:
-see docs/python.md "Speed" and the report of the branch that added this file.
+The sweep's overhead is also measured inside each call (the Rust seconds of the native
+call `gfmswing.sweep` makes, against the call's wall time), which the machine's other work
+does not disturb. Figures: docs/python.md, "Speed".
 """
 
 from __future__ import annotations
@@ -69,13 +70,28 @@ def main() -> int:
 
     spec = gfmswing._sweep_spec(SWEEP, {})
     assert len(spec) == 1000
+    # The Rust time inside each `gfmswing.sweep` call, recorded by wrapping the native call
+    # it makes: wall time minus that is Python's share, free of the machine's noise.
+    inner = []
+    real = _native.run_sweep_native
+
+    def recording(*a, **k):
+        cols, secs = real(*a, **k)
+        inner.append(secs)
+        return cols, secs
+
+    _native.run_sweep_native = recording
     rs, ps = [], []
     for _ in range(args.sweep_repeats):
         rs.append(_native.rust_sweep_seconds(spec, args.threads))
         ps.append(timed(lambda: gfmswing.sweep(SWEEP, threads=args.threads, progress=True)))
+    _native.run_sweep_native = real
+    share = [p - i for p, i in zip(ps, inner)]
     print(f"sweep, 1000 points on {args.threads} threads, best of {args.sweep_repeats}:")
     print(f"  Rust run_sweep      {min(rs):8.3f} s")
-    print(f"  Python sweep (DF)   {min(ps):8.3f} s   overhead {100 * (min(ps) / min(rs) - 1):+.1f} %")
+    print(f"  Python sweep (DF)   {min(ps):8.3f} s   overhead {100 * (min(ps) / min(rs) - 1):+.1f} % (between calls: the machine's noise)")
+    print(f"  within each call: Rust {min(inner):.3f} s, Python's share {max(share) * 1e3:.1f} ms at most"
+          f" ({100 * max(s / i for s, i in zip(share, inner)):+.2f} %)")
     return 0
 
 
