@@ -1,16 +1,18 @@
 //! `gfmswing.sweep`: every point in parallel in Rust (rayon), the GIL released; progress
-//! counted in atomics and handed to a Python callback from the calling thread.
+//! counted in atomics and handed to a Python callback from the calling thread, which also
+//! watches for an interrupt.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use gfmswing_study::sweep::{run_sweep, Sweep};
+use gfmswing_study::sweep::{run_sweep, thread_pool, PointResult, Sweep};
 use gfmswing_study::table::Table;
 use gfmswing_study::{Progress, StudyError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use rayon::prelude::*;
 
 use crate::convert::{columns, json_to_py};
 use crate::errors::study_error;
@@ -99,40 +101,82 @@ pub fn sweep_on(py: Python<'_>, text: &str, base: &PyScenario, name: String) -> 
     Ok(PySweep { sweep })
 }
 
+/// Every point of `sweep` on a pool of `threads`, rows in point order (as
+/// `gfmswing_study::sweep::run_sweep`, whose `run_points_in` evaluates the same points the
+/// same way), stopping early when `cancel` is set (`None` then).
+fn run_cancellable(
+    sweep: &Sweep,
+    threads: Option<usize>,
+    counter: &Counter,
+    cancel: &AtomicBool,
+) -> Result<Option<Table>, StudyError> {
+    let pool = thread_pool(threads)?;
+    let indices: Vec<usize> = (0..sweep.len()).collect();
+    counter.start(&sweep.name, indices.len() as u64, 0);
+    let rows: Vec<Option<PointResult>> = pool.install(|| {
+        indices
+            .par_iter()
+            .map(|&i| {
+                if cancel.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let r = sweep.evaluate(i);
+                counter.advance(1);
+                Some(r)
+            })
+            .collect()
+    });
+    counter.finish();
+    if cancel.load(Ordering::Relaxed) {
+        return Ok(None);
+    }
+    Ok(Some(
+        sweep.table(&rows.into_iter().flatten().collect::<Vec<_>>()),
+    ))
+}
+
+/// Run `sweep` with the GIL released; from the calling thread, every [`POLL`], call
+/// `callback(done, total)` and check for signals: an interrupt (Ctrl-C, a notebook's stop
+/// button) stops the points not yet started, waits for the ones running, and is raised.
 fn run_with_progress(
     py: Python<'_>,
     sweep: &Sweep,
     threads: Option<usize>,
     callback: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(Result<Table, StudyError>, f64)> {
+) -> PyResult<(Result<Option<Table>, StudyError>, f64)> {
     let counter = Counter::default();
+    let cancel = AtomicBool::new(false);
     let callback = callback.map(|c| c.clone().unbind());
-    let mut cb_err: Option<PyErr> = None;
+    let mut py_err: Option<PyErr> = None;
     let (out, secs) = py.allow_threads(|| {
         std::thread::scope(|s| {
             let (tx, rx) = mpsc::channel();
-            let counter = &counter;
+            let (counter, cancel) = (&counter, &cancel);
             s.spawn(move || {
                 let t0 = Instant::now();
-                let r = run_sweep(sweep, threads, counter);
+                let r = run_cancellable(sweep, threads, counter, cancel);
                 let _ = tx.send((r, t0.elapsed().as_secs_f64()));
             });
             loop {
                 match rx.recv_timeout(POLL) {
                     Ok(done) => return done,
-                    Err(mpsc::RecvTimeoutError::Timeout) => {
-                        if let (Some(cb), None) = (&callback, &cb_err) {
-                            let (d, t) = (
-                                counter.done.load(Ordering::Relaxed),
-                                counter.total.load(Ordering::Relaxed),
-                            );
-                            Python::with_gil(|py| {
-                                if let Err(e) = cb.call1(py, (d, t)) {
-                                    cb_err = Some(e);
-                                }
+                    Err(mpsc::RecvTimeoutError::Timeout) if py_err.is_none() => {
+                        let (d, t) = (
+                            counter.done.load(Ordering::Relaxed),
+                            counter.total.load(Ordering::Relaxed),
+                        );
+                        Python::with_gil(|py| {
+                            let r = py.check_signals().and_then(|()| match &callback {
+                                Some(cb) => cb.call1(py, (d, t)).map(drop),
+                                None => Ok(()),
                             });
-                        }
+                            if let Err(e) = r {
+                                cancel.store(true, Ordering::Relaxed);
+                                py_err = Some(e);
+                            }
+                        });
                     }
+                    Err(mpsc::RecvTimeoutError::Timeout) => {}
                     Err(mpsc::RecvTimeoutError::Disconnected) => {
                         unreachable!("the worker sends before it ends")
                     }
@@ -140,7 +184,7 @@ fn run_with_progress(
             }
         })
     });
-    if let Some(e) = cb_err {
+    if let Some(e) = py_err {
         return Err(e);
     }
     if let Some(cb) = &callback {
@@ -161,7 +205,9 @@ pub fn run_sweep_native(
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(Py<PyList>, f64)> {
     let (table, secs) = run_with_progress(py, &spec.sweep, threads, progress)?;
-    let table = table.map_err(|e| study_error(py, &e, &[]))?;
+    let table = table
+        .map_err(|e| study_error(py, &e, &[]))?
+        .expect("only a Python error cancels, and it was raised above");
     Ok((columns(py, table)?, secs))
 }
 

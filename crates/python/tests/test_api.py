@@ -157,3 +157,39 @@ def test_plots_draw_runs_over_the_characteristics():
     th = gfmswing.theory()
     fig5 = gfmswing.plot.rx(th, runs[0])
     assert any(l.get_label().startswith("theory:") for l in fig5.axes[0].get_lines())
+
+
+LONG = {
+    "base": "case-a-variable",
+    "axes": [{"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 16.0, "n": 400}],
+}
+
+
+def test_an_error_in_the_progress_callback_stops_the_sweep():
+    spec = gfmswing._sweep_spec(LONG, {})
+    seen = []
+
+    def stop(done, total):
+        seen.append((done, total))
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        gfmswing._native.run_sweep_native(spec, 1, stop)
+    assert len(seen) == 1 and seen[0][0] < seen[0][1] == 400
+
+
+def test_an_interrupt_stops_the_sweep_early():
+    import os
+    import signal
+    import threading
+    import time
+
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT))
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        gfmswing.sweep(LONG, threads=1, progress=False)
+    took = time.perf_counter() - t0
+    timer.join()
+    one = gfmswing._native.rust_run_seconds(gfmswing.paper_case("case-a-variable"), 1)[0][0]
+    assert took < 0.3 + 0.2 + 5 * one < 400 * one  # stopped, not run to the end

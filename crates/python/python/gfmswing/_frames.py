@@ -45,7 +45,10 @@ def to_pandas(cols: Columns):
 def to_arrow(cols: Columns):
     """A pyarrow Table: float64 and int64/bool columns without missing values wrap the NumPy
     buffer without a copy; text columns are ``string`` (null for an empty cell)."""
-    import pyarrow as pa
+    try:
+        import pyarrow as pa
+    except ImportError as e:
+        raise ImportError("to_arrow() needs pyarrow: pip install pyarrow") from e
 
     arrays, names = [], []
     for name, kind, values, mask in cols:
