@@ -146,6 +146,14 @@ def test_plots_draw_runs_over_the_characteristics():
     labels = [l.get_label() for l in ax.get_lines()]
     assert sum("mho" in l for l in labels) == 3 and sum("blinder" in l for l in labels) == 3
     assert sum(l.startswith("case-a-") for l in labels) == 3
+    # Case A's backswing takes δ through 0, where |I| → 0 sends Z through infinity: the
+    # line is broken there (NaN), not drawn straight across the plane; what is drawn is the
+    # relay's measurement itself.
+    none = next(l for l in ax.get_lines() if l.get_label() == "case-a-none")
+    xd = pd.Series(none.get_xdata(), dtype=float)
+    assert xd.isna().any()
+    measured = runs[0].relay_measurements["relay_r_pu"]
+    assert (xd.dropna().to_numpy() == measured[xd.notna().to_numpy()].to_numpy()).all()
     fig2 = gfmswing.plot.rx(*runs, zones=False, blinders=False)
     assert not any("mho" in l.get_label() or "blinder" in l.get_label() for l in fig2.axes[0].get_lines())
     fig3 = gfmswing.plot.delta(*runs)

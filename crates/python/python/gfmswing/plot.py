@@ -112,7 +112,9 @@ def rx(
         # Earlier runs wider, so where trajectories coincide (an unlimited run and a
         # limiter that is not acting) each stays visible.
         ax.plot(
-            m["relay_r_pu"].to_numpy(), m["relay_x_pu"].to_numpy(),
+            *_through_infinity_broken(
+                m["relay_r_pu"].to_numpy(), m["relay_x_pu"].to_numpy(), r_all, x_all
+            ),
             lw=1.3 + 1.3 * (n_runs - 1 - run_k), color=color, label=lab or _label(res, k),
         )
         run_k += 1
@@ -130,6 +132,22 @@ def rx(
     ax.grid(True, lw=0.3, alpha=0.6)
     ax.legend(fontsize="small", loc="best")
     return fig
+
+
+def _through_infinity_broken(r, x, r_frame, x_frame):
+    """The path with the points far outside the characteristics' frame (20 times its size:
+    |I| → 0 sends the apparent impedance through infinity, e.g. δ through 0 on a backswing)
+    set to NaN, so matplotlib breaks the line there instead of drawing a straight segment
+    across the plane from one side of infinity to the other."""
+    r = np.array(r, dtype=float)
+    x = np.array(x, dtype=float)
+    if len(r_frame) == 0:
+        return r, x
+    size = max(max(map(abs, r_frame)), max(map(abs, x_frame)), 1e-9)
+    far = np.hypot(r, x) > 20.0 * size
+    r[far] = np.nan
+    x[far] = np.nan
+    return r, x
 
 
 def delta(
