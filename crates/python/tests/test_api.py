@@ -167,8 +167,11 @@ def test_plots_draw_runs_over_the_characteristics():
     assert any(l.get_label().startswith("theory:") for l in fig5.axes[0].get_lines())
 
 
+# Fixed-step RK4 at 1 ms (~10 ms a point): slow enough to be interrupted (the adaptive
+# default runs the 400 points in about 0.3 s).
 LONG = {
     "base": "case-a-variable",
+    "set": ["solver.method=rk4"],
     "axes": [{"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 16.0, "n": 400}],
 }
 
@@ -199,5 +202,7 @@ def test_an_interrupt_stops_the_sweep_early():
         gfmswing.sweep(LONG, threads=1, progress=False)
     took = time.perf_counter() - t0
     timer.join()
-    one = gfmswing._native.rust_run_seconds(gfmswing.paper_case("case-a-variable"), 1)[0][0]
+    one = gfmswing._native.rust_run_seconds(
+        gfmswing.paper_case("case-a-variable", **{"solver.method": "rk4"}), 1
+    )[0][0]
     assert took < 0.3 + 0.2 + 5 * one < 400 * one  # stopped, not run to the end

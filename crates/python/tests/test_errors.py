@@ -74,7 +74,8 @@ def test_a_missing_file_is_a_config_error_naming_it(tmp_path):
 
 
 def test_an_unstable_step_is_refused_before_running():
-    sc = gfmswing.paper_case("case-a-none", **{"controls.h_s": 0.0001})
+    # Fixed-step RK4 refuses it (the adaptive default runs it with small steps).
+    sc = gfmswing.paper_case("case-a-none", **{"controls.h_s": 0.0001, "solver.method": "rk4"})
     with pytest.raises(gfmswing.ConfigError) as e:
         gfmswing.run(sc)
     assert e.value.field == "controls.h_s" and e.value.value == "0.0001"
