@@ -170,8 +170,7 @@ def test_plots_draw_runs_over_the_characteristics():
 # Fixed-step RK4 at 1 ms (~10 ms a point): slow enough to be interrupted (the adaptive
 # default runs the 400 points in about 0.3 s).
 LONG = {
-    "base": "case-a-variable",
-    "set": ["solver.method=rk4"],
+    "base": gfmswing.paper_case("case-a-variable", **{"solver.method": "rk4"}),
     "axes": [{"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 16.0, "n": 400}],
 }
 
