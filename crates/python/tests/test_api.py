@@ -167,11 +167,12 @@ def test_plots_draw_runs_over_the_characteristics():
     assert any(l.get_label().startswith("theory:") for l in fig5.axes[0].get_lines())
 
 
-# Fixed-step RK4 at 1 ms (~10 ms a point): slow enough to be interrupted (the adaptive
-# default runs the 400 points in about 0.3 s).
+# 4 000 points at ~0.7 ms each (the adaptive engine): seconds of work, so an interrupt after
+# 0.3 s lands mid-sweep.
+LONG_POINTS = 4000
 LONG = {
-    "base": gfmswing.paper_case("case-a-variable", **{"solver.method": "rk4"}),
-    "axes": [{"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 16.0, "n": 400}],
+    "base": "case-a-variable",
+    "axes": [{"kind": "linear", "field": "controls.h_s", "start": 1.0, "stop": 16.0, "n": LONG_POINTS}],
 }
 
 
@@ -185,7 +186,7 @@ def test_an_error_in_the_progress_callback_stops_the_sweep():
 
     with pytest.raises(KeyboardInterrupt):
         gfmswing._native.run_sweep_native(spec, 1, stop)
-    assert len(seen) == 1 and seen[0][0] < seen[0][1] == 400
+    assert len(seen) == 1 and seen[0][0] < seen[0][1] == LONG_POINTS
 
 
 def test_an_interrupt_stops_the_sweep_early():
@@ -201,7 +202,5 @@ def test_an_interrupt_stops_the_sweep_early():
         gfmswing.sweep(LONG, threads=1, progress=False)
     took = time.perf_counter() - t0
     timer.join()
-    one = gfmswing._native.rust_run_seconds(
-        gfmswing.paper_case("case-a-variable", **{"solver.method": "rk4"}), 1
-    )[0][0]
-    assert took < 0.3 + 0.2 + 5 * one < 400 * one  # stopped, not run to the end
+    one = gfmswing._native.rust_run_seconds(gfmswing.paper_case("case-a-variable"), 1)[0][0]
+    assert took < 0.3 + 0.2 + 5 * one < LONG_POINTS * one  # stopped, not run to the end
