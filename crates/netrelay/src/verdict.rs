@@ -166,13 +166,24 @@ pub fn net_verdict(
 }
 
 /// The lines across which the bus voltage angle difference passes ±180° (module docs):
-/// `buses` the trace's bus numbers, `v` its voltages row-major (rows × buses).
-pub fn electrical_centre(net: &Network, buses: &[u32], v: &[Complex64]) -> Vec<BranchId> {
+/// `buses` the trace's bus numbers, `t` its row times, `v` its voltages row-major
+/// (rows × buses). A line counts only while it is closed at both ends (`closed(line, t)`):
+/// across an open line no current flows and no relay sees the swing, so an angle that
+/// drifts across it (islands separating) is not a centre; the angle is followed afresh
+/// from each reclosure.
+pub fn electrical_centre(
+    net: &Network,
+    buses: &[u32],
+    t: &[f64],
+    v: &[Complex64],
+    closed: &dyn Fn(&BranchId, f64) -> bool,
+) -> Vec<BranchId> {
     let nb = buses.len();
     if nb == 0 {
         return Vec::new();
     }
     let rows = v.len() / nb;
+    let t_row = t;
     let col = |bus: u32| buses.iter().position(|&b| b == bus);
     let mut out = Vec::new();
     for br in net
@@ -180,14 +191,18 @@ pub fn electrical_centre(net: &Network, buses: &[u32], v: &[Complex64]) -> Vec<B
         .iter()
         .filter(|b| matches!(b.kind, BranchKind::Line))
     {
-        let (Some(f), Some(t)) = (col(br.id.from), col(br.id.to)) else {
+        let (Some(f), Some(to)) = (col(br.id.from), col(br.id.to)) else {
             continue;
         };
         let mut unwrapped: Option<f64> = None;
         let mut last = 0.0;
         let mut passed = false;
         for k in 0..rows {
-            let (a, b) = (v[k * nb + f], v[k * nb + t]);
+            if !t_row.get(k).is_none_or(|&tk| closed(&br.id, tk)) {
+                unwrapped = None;
+                continue;
+            }
+            let (a, b) = (v[k * nb + f], v[k * nb + to]);
             if a.norm() < 0.05 || b.norm() < 0.05 {
                 continue;
             }

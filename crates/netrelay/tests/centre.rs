@@ -98,7 +98,13 @@ mpc.branch = [
         run.stability
     );
     (
-        electrical_centre(&net, &run.trace.buses, &run.trace.v),
+        electrical_centre(
+            &net,
+            &run.trace.buses,
+            &run.trace.t,
+            &run.trace.v,
+            &|_, _| true,
+        ),
         predicted.expect("the point is inside a line"),
     )
 }
@@ -111,4 +117,51 @@ fn the_centre_is_the_line_holding_the_zero_of_the_chord_between_the_emfs() {
     let (found, predicted) = centre([0.1, 0.05, 0.35]);
     assert_eq!(predicted.from, 3, "the last line by the closed form");
     assert_eq!(found, [predicted]);
+}
+
+/// A line open at either end is no centre: two buses whose angle difference drifts through
+/// 180° while the line between them is open (islands separating) give no centre; the same
+/// drift with the line closed gives it; a reclosure restarts the angle's unwrapping from the
+/// difference then (in (−180°, 180°]).
+#[test]
+fn an_open_line_is_not_a_centre_and_a_reclosure_restarts_the_angle() {
+    let text = "function mpc = two
+mpc.baseMVA = 100;
+mpc.bus = [
+1 3 0 0 0 0 1 1.0 0 230 1 1.1 0.9;
+2 1 0 0 0 0 1 1.0 0 230 1 1.1 0.9;
+];
+mpc.gen = [
+1 0 0 999 -999 1.0 100 1 200 0;
+];
+mpc.branch = [
+1 2 0 0.1 0 0 0 0 0 0 1 -360 360;
+];
+";
+    let net = matpower::parse(text, "two.m").unwrap().network;
+    // Bus 2's angle falls 10° per row from 0 to −350° (rows at t = k): it passes −180° at row 18.
+    let t: Vec<f64> = (0..36).map(f64::from).collect();
+    let v: Vec<C> = t
+        .iter()
+        .flat_map(|&k| {
+            [
+                C::new(1.0, 0.0),
+                C::from_polar(1.0, (-10.0 * k).to_radians()),
+            ]
+        })
+        .collect();
+    let line = BranchId {
+        from: 1,
+        to: 2,
+        ckt: "1".into(),
+    };
+    let centre =
+        |closed: &dyn Fn(&BranchId, f64) -> bool| electrical_centre(&net, &[1, 2], &t, &v, closed);
+    assert_eq!(centre(&|_, _| true), [line.clone()]);
+    assert!(centre(&|_, _| false).is_empty());
+    // Open over rows 10–20 (the crossing at 18 unseen), reclosed at 21 at −210° = +150°:
+    // it falls 140° to +10°, never reaching ±180°.
+    assert!(centre(&|_, tk| !(10.0..=20.0).contains(&tk)).is_empty());
+    // Open over rows 2–4, reclosed at 5 at −50°: it reaches −180° at row 18.
+    assert_eq!(centre(&|_, tk| !(2.0..=4.0).contains(&tk)), [line]);
 }

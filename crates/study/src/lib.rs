@@ -10,6 +10,7 @@
 pub mod export;
 pub mod margin;
 pub mod netrelays;
+pub mod netsweep;
 pub mod network;
 pub mod progress;
 pub mod reproduce;
@@ -69,6 +70,9 @@ pub enum StudyError {
         value: String,
         allowed: &'static str,
     },
+    /// A request this kind of study cannot take (e.g. margins in a network sweep).
+    #[error("{0}")]
+    Unsupported(String),
     #[error("thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),
     #[error(
@@ -105,6 +109,7 @@ impl StudyError {
             | StudyError::NoMaps { .. }
             | StudyError::Shard { .. }
             | StudyError::Threads { .. }
+            | StudyError::Unsupported(_)
             | StudyError::Env { .. } => 2,
             StudyError::Sim(_) | StudyError::ThreadPool(_) => 1,
             StudyError::Network(e) => e.exit_code() as u8,

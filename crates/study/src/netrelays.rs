@@ -452,10 +452,56 @@ pub fn truth(
             end_s: end,
         });
     }
+    // Every opening and closing of a line end, from events, clearing and breakers.
+    let mut switching: Vec<(&BranchId, usize, f64, bool)> = Vec::new();
+    for e in events {
+        match e {
+            NetEvent::Fault { clear, .. } => {
+                for (id, ends, t) in clear {
+                    for (k, on) in ends.mask().into_iter().enumerate() {
+                        if on {
+                            switching.push((id, k, *t, false));
+                        }
+                    }
+                }
+            }
+            NetEvent::Branch {
+                t_s,
+                id,
+                ends,
+                close,
+            } => {
+                for (k, on) in ends.mask().into_iter().enumerate() {
+                    if on {
+                        switching.push((id, k, *t_s, *close));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    for r in reports {
+        for (t, op) in &r.breaker_ops {
+            switching.push((&r.at.branch, r.at.end_index(), *t, *op == "close"));
+        }
+    }
+    switching.sort_by(|a, b| a.2.total_cmp(&b.2));
+    let closed = |id: &BranchId, t: f64| -> bool {
+        let mut ends = [true, true];
+        for (b, k, ts, close) in &switching {
+            if *ts > t {
+                break;
+            }
+            if *b == id {
+                ends[*k] = *close;
+            }
+        }
+        ends[0] && ends[1]
+    };
     NetTruth {
         faults,
         lost_synchronism: run.stability.lost_at_s.iter().any(Option::is_some),
-        centre: electrical_centre(net, &run.trace.buses, &run.trace.v),
+        centre: electrical_centre(net, &run.trace.buses, &run.trace.t, &run.trace.v, &closed),
     }
 }
 

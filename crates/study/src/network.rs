@@ -45,6 +45,7 @@ const ZIP_BREAK: &str = "network.zip.v_break_pu";
 const F_NOMINAL: &str = "network.f_nominal_hz";
 const DEFAULT_MACHINE: &str = "network.default_machine";
 const DEF_H: &str = "network.default_classical.h_s";
+const GFM_COUNT: &str = "network.gfm_count";
 const DEF_D: &str = "network.default_classical.d_pu";
 const DEF_X: &str = "network.default_classical.x_d_prime_pu";
 const DEF_MBASE: &str = "network.default_classical.mbase";
@@ -162,6 +163,8 @@ pub fn schema() -> Schema {
             "nominal frequency (unset: the RAW file's BASFRQ, else 60 Hz)"),
         Param::new(DEFAULT_MACHINE, Kind::Choice(&["none", "classical"]), D::Text("none"), "-",
             "generators with no dynamic model: none (an error names them) or a classical machine with the default_classical values on the generator's MBASE"),
+        Param::new(GFM_COUNT, Kind::Int { min: 0, max: 100_000 }, D::Unset, "-",
+            "use only the first k [[network.gfm]] entries (the others keep the model the files or network.default_machine give them): sweeps over the IBR share (unset: all)"),
         Param::new(DEF_H, Kind::positive(1000.0), D::Float(5.0), "s", "default classical machine: H on its MBASE"),
         Param::new(DEF_MBASE, Kind::Choice(&["file", "dispatch"]), D::Text("file"), "-",
             "default classical machine's MVA base: the file's MBASE, or dispatch: at least its scheduled |P + jQ| / 0.8 (files such as MATPOWER's case39 give every generator 100 MVA, on which H and X′d describe a machine far too small for its dispatch)"),
@@ -535,6 +538,18 @@ impl NetworkScenario {
     ) -> Result<NetworkScenario, StudyError> {
         let mut r = Resolved::from_toml(&schema(), file, text)?;
         r.apply_overrides(overrides)?;
+        Self::from_resolved(file, text, r, dir)
+    }
+
+    /// Validate a network scenario's values `r` (read from `text`, which holds any inline
+    /// network tables; a sweep point is its base's values with the axes set); `dir`
+    /// resolves the file paths.
+    pub fn from_resolved(
+        file: &str,
+        text: &str,
+        r: Resolved,
+        dir: Option<&Path>,
+    ) -> Result<NetworkScenario, StudyError> {
         r.check_complete()?;
         if r.text(FIDELITY) == "emt" {
             return Err(r
@@ -707,10 +722,29 @@ fn load_model(r: &Resolved) -> Result<LoadModel, StudyError> {
     }))
 }
 
+/// The `[[network.gfm]]` entries in use: the first `network.gfm_count` of them.
+fn gfm_entries(r: &Resolved) -> Result<&[Resolved], StudyError> {
+    let all = r.array("network.gfm");
+    match opt_int(r, GFM_COUNT) {
+        None => Ok(all),
+        Some(k) if k as usize <= all.len() => Ok(&all[..k as usize]),
+        Some(k) => Err(r
+            .invalid(
+                GFM_COUNT,
+                format!(
+                    "{k} GFMs asked for, {} [[network.gfm]] entries given",
+                    all.len()
+                ),
+                &format!("[0, {}]", all.len()),
+            )
+            .into()),
+    }
+}
+
 /// GFMs with `p_mw` are added as new generators (issue 18 item 2: "replacing the generator
 /// there or added").
 fn add_gfms(r: &Resolved, net: &mut Network) -> Result<(), StudyError> {
-    for (k, e) in r.array("network.gfm").iter().enumerate() {
+    for (k, e) in gfm_entries(r)?.iter().enumerate() {
         let under = |x: ConfigError| x.under(&format!("network.gfm.{k}."));
         let Some(p_mw) = e.opt_f64("p_mw") else {
             continue;
@@ -803,7 +837,7 @@ fn devices(r: &Resolved, net: &Network, dyr_path: Option<PathBuf>) -> Result<Dev
             taken.push((id.clone(), format!("{array}.{k}")));
             Ok(())
         };
-    for (k, e) in r.array("network.gfm").iter().enumerate() {
+    for (k, e) in gfm_entries(r)?.iter().enumerate() {
         let (id, g) = gen_at(e, "network.gfm", k)?;
         claim(&id, e, "network.gfm", k)?;
         if e.is_given("controls.p0_pu") {
@@ -1132,6 +1166,7 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
             })
         })
         .collect();
+    let share = ibr_share(&sc.network, &pf, &sc.devices);
     let summary = json!({
         "gfmswing_version": crate::version(),
         "scenario_file": sc.file,
@@ -1159,6 +1194,8 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
             "warnings": sc.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
         },
         "powerflow": { "iterations": pf.iterations, "mismatch_pu": pf.mismatch_pu },
+        "gfms": sc.devices.gfm.len(),
+        "ibr_share": share,
         "solver": {
             "method": "dopri5",
             "rtol": sc.options.tol.rtol,
@@ -1189,6 +1226,28 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
         powerflow: pf,
         summary,
     })
+}
+
+/// The IBR share of the generation: the GFMs' power-flow output over the output of every
+/// generator producing (P > 0: machines, GFMs and infinite buses alike); 0 when nothing
+/// produces.
+pub fn ibr_share(net: &Network, pf: &Solution, devices: &Devices) -> f64 {
+    let mut gfm = 0.0;
+    let mut all = 0.0;
+    for (g, p) in net.generators.iter().zip(&pf.gen_p_pu) {
+        if *p <= 0.0 {
+            continue;
+        }
+        all += p;
+        if devices.gfm.iter().any(|d| d.id == g.id) {
+            gfm += p;
+        }
+    }
+    if all > 0.0 {
+        gfm / all
+    } else {
+        0.0
+    }
 }
 
 /// The reference page generated from [`schema`].

@@ -504,17 +504,41 @@ fn check_memory(
 /// `events.0.t_s` is looked up in the variant of the base's first event). `None` for an
 /// unknown path and for an element's `kind`.
 pub fn field_param(base: &Resolved, path: &str) -> Option<Param> {
-    let schema = schema();
+    field_param_in(&schema(), base, path)
+}
+
+/// [`field_param`] in the scenario schema `schema` (a network scenario's, for network
+/// sweeps).
+pub fn field_param_in(
+    schema: &gfmswing_params::Schema,
+    base: &Resolved,
+    path: &str,
+) -> Option<Param> {
     if let Some(p) = schema.param(path) {
         return Some(p.clone());
     }
-    let (array, rest) = path.split_once('.')?;
-    let (index, field) = rest.split_once('.')?;
-    let elem = base.array(array).get(index.parse::<usize>().ok()?)?;
-    let spec = schema.array(array)?;
-    let name = elem.opt_text(spec.discriminator)?;
-    let variant = spec.variants.iter().find(|v| v.name == name)?;
+    let (spec, index, field) = split_element_path(schema, path)?;
+    let elem = base.array(&spec.path).get(index)?;
+    let variant = if spec.discriminator.is_empty() {
+        spec.variants.first()?
+    } else {
+        let name = elem.opt_text(spec.discriminator)?;
+        spec.variants.iter().find(|v| v.name == name)?
+    };
     variant.params.iter().find(|p| p.path == field).cloned()
+}
+
+/// An array element's field path `ARRAY.K.FIELD` (the array's path may hold dots:
+/// `network.gfm.0.limiter.kind`): the array, K and the field.
+pub fn split_element_path<'s, 'p>(
+    schema: &'s gfmswing_params::Schema,
+    path: &'p str,
+) -> Option<(&'s gfmswing_params::ArraySpec, usize, &'p str)> {
+    schema.arrays.iter().find_map(|spec| {
+        let rest = path.strip_prefix(spec.path.as_str())?.strip_prefix('.')?;
+        let (index, field) = rest.split_once('.')?;
+        Some((spec, index.parse().ok()?, field))
+    })
 }
 
 /// Parse `--set path=value` arguments.

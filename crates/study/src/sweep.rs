@@ -28,8 +28,10 @@ use rayon::prelude::*;
 use serde_json::{json, Value as Json};
 
 use crate::margin::{self, MarginResult};
+use crate::netsweep::{self, NetPoint};
+use crate::network::{self, NetworkScenario};
 use crate::run::{run_with, Detail};
-use crate::scenario::{self, field_param, Scenario};
+use crate::scenario::{self, field_param_in, split_element_path, Scenario};
 use crate::table::{Column, Table};
 use crate::{read_text, Progress, StudyError};
 
@@ -285,13 +287,36 @@ pub fn reference_markdown() -> String {
 }
 
 /// The value of `path` in `r` (array elements by index).
-fn get_path<'a>(r: &'a Resolved, path: &str) -> Option<&'a Value> {
+fn get_path<'a>(schema: &Schema, r: &'a Resolved, path: &str) -> Option<&'a Value> {
     if let Some(v) = r.get(path) {
         return Some(v);
     }
-    let (array, rest) = path.split_once('.')?;
-    let (index, field) = rest.split_once('.')?;
-    r.array(array).get(index.parse::<usize>().ok()?)?.get(field)
+    let (spec, index, field) = split_element_path(schema, path)?;
+    r.array(&spec.path).get(index)?.get(field)
+}
+
+/// The paths an axis field stands for: itself, or with `ARRAY.*.FIELD` the field of every
+/// element of the array in the base (`network.gfm.*.limiter.kind`: every GFM's limiter).
+fn expand_field(base: &Resolved, field: &str) -> Vec<String> {
+    match field.split_once(".*.") {
+        None => vec![field.to_string()],
+        Some((array, rest)) => (0..base.array(array).len())
+            .map(|k| format!("{array}.{k}.{rest}"))
+            .collect(),
+    }
+}
+
+/// Set axis value `raw` at `field` (every element for an `ARRAY.*.FIELD` field).
+fn set_field(
+    r: &mut Resolved,
+    field: &str,
+    raw: RawValue,
+    origin: Origin,
+) -> Result<(), ConfigError> {
+    for path in expand_field(r, field) {
+        r.set_checked(&path, raw.clone(), origin.clone())?;
+    }
+    Ok(())
 }
 
 fn raw_of(v: &Value) -> RawValue {
@@ -338,6 +363,18 @@ pub struct MarginSpec {
     pub criterion: margin::Criterion,
 }
 
+/// What a sweep's points run: the SMIB, or a network scenario (docs/sweeps.md "Network
+/// sweeps").
+#[derive(Debug, Clone)]
+enum Base {
+    Smib(Box<Scenario>),
+    Network {
+        /// The base file's text (it holds any inline network tables).
+        text: String,
+        scenario: Box<NetworkScenario>,
+    },
+}
+
 /// A validated sweep file.
 #[derive(Debug, Clone)]
 pub struct Sweep {
@@ -350,7 +387,7 @@ pub struct Sweep {
     pub base: Resolved,
     base_dir: Option<PathBuf>,
     /// The base as a scenario (validated; its relay settings enter the fingerprint).
-    base_scenario: Scenario,
+    base_scenario: Base,
     pub combine: String,
     pub axes: Vec<Axis>,
     /// Axis indices of each group, in the order the groups vary (first slowest).
@@ -470,13 +507,16 @@ impl Sweep {
             ),
             other => other.into(),
         })?;
-        let base = Resolved::from_toml(
-            &scenario::schema(),
-            &base_file.display().to_string(),
-            &base_text,
-        )?;
+        let is_net = network::is_network_scenario(&base_text);
+        let schema = if is_net {
+            network::schema()
+        } else {
+            scenario::schema()
+        };
+        let base = Resolved::from_toml(&schema, &base_file.display().to_string(), &base_text)?;
+        let net_text = is_net.then_some(base_text);
         let base_dir = base_file.parent().map(Path::to_path_buf);
-        Self::from_resolved_with(file, r, base, base_file, base_dir, overrides)
+        Self::from_resolved_with(file, r, base, base_file, base_dir, net_text, overrides)
     }
 
     /// A sweep on a base scenario given as values, not as a file (the Python package's
@@ -498,6 +538,7 @@ impl Sweep {
             base.resolved.clone(),
             base_file,
             dir.map(Path::to_path_buf),
+            None,
             overrides,
         )
     }
@@ -509,6 +550,7 @@ impl Sweep {
         mut base: Resolved,
         base_file: PathBuf,
         base_dir: Option<PathBuf>,
+        net_text: Option<String>,
         overrides: &[(String, String)],
     ) -> Result<Sweep, StudyError> {
         for (raw, origin) in r.list(keys::SET) {
@@ -531,11 +573,29 @@ impl Sweep {
             base.set_checked(path.trim(), parse_override(value.trim()), origin.clone())?;
         }
         base.apply_overrides(overrides)?;
-        let base_scenario = Scenario::from_resolved(base.clone(), base_dir.as_deref())?;
+        let base_scenario = match net_text {
+            None => Base::Smib(Box::new(Scenario::from_resolved(
+                base.clone(),
+                base_dir.as_deref(),
+            )?)),
+            Some(text) => Base::Network {
+                scenario: Box::new(NetworkScenario::from_resolved(
+                    &base_file.display().to_string(),
+                    &text,
+                    base.clone(),
+                    base_dir.as_deref(),
+                )?),
+                text,
+            },
+        };
+        let schema = match base_scenario {
+            Base::Smib(_) => scenario::schema(),
+            Base::Network { .. } => network::schema(),
+        };
         let seed = r.int(keys::SEED) as u64;
         let mut axes: Vec<Axis> = Vec::new();
         for (k, elem) in r.array("axes").iter().enumerate() {
-            let axis = read_axis(&base, elem, k, seed)?;
+            let axis = read_axis(&schema, &base, elem, k, seed)?;
             if let Some(k) = axes.iter().position(|a| a.field == axis.field) {
                 return Err(invalid(
                     &elem.origin(keys::FIELD),
@@ -568,6 +628,14 @@ impl Sweep {
                 })?;
         }
         let mut margins = Vec::new();
+        if let (Some(m), Base::Network { .. }) = (r.array("margins").first(), &base_scenario) {
+            return Err(invalid(
+                &m.origin(keys::PARAM),
+                "margins",
+                "margins are not computed in network sweeps yet".into(),
+                "no [[margins]] with a network base scenario",
+            ));
+        }
         for (k, m) in r.array("margins").iter().enumerate() {
             let spec = read_margin(&base, m, k)?;
             let origin = m.origin(keys::PARAM);
@@ -649,12 +717,45 @@ impl Sweep {
             .collect()
     }
 
-    /// The scenario of point `index` (fails on an invalid combination of values).
-    pub fn scenario_at(&self, index: usize) -> Result<Scenario, StudyError> {
+    /// Whether the points are network scenarios.
+    pub fn is_network(&self) -> bool {
+        matches!(self.base_scenario, Base::Network { .. })
+    }
+
+    /// The base values with point `index`'s axis values set.
+    fn values_at(&self, index: usize) -> Result<Resolved, StudyError> {
         let mut r = self.base.clone();
         for (a, k) in self.axes.iter().zip(self.value_indices(index)) {
-            r.set_checked(&a.field, raw_of(&a.values[k]), a.origin(k).clone())?;
+            set_field(&mut r, &a.field, raw_of(&a.values[k]), a.origin(k).clone())?;
         }
+        Ok(r)
+    }
+
+    /// The network scenario of point `index` of a network sweep.
+    pub fn network_at(&self, index: usize) -> Result<NetworkScenario, StudyError> {
+        let Base::Network { text, .. } = &self.base_scenario else {
+            return Err(StudyError::Unsupported(format!(
+                "sweep {}: its base is a SMIB scenario (use scenario_at)",
+                self.name
+            )));
+        };
+        NetworkScenario::from_resolved(
+            &self.base_file.display().to_string(),
+            text,
+            self.values_at(index)?,
+            self.base_dir.as_deref(),
+        )
+    }
+
+    /// The scenario of point `index` (fails on an invalid combination of values).
+    pub fn scenario_at(&self, index: usize) -> Result<Scenario, StudyError> {
+        if self.is_network() {
+            return Err(StudyError::Unsupported(format!(
+                "sweep {}: its base is a network scenario (use network_at)",
+                self.name
+            )));
+        }
+        let r = self.values_at(index)?;
         let mut sc = Scenario::from_resolved(r, self.base_dir.as_deref())?;
         if !self.schemes.is_empty() {
             let mut kinds = vec![sc.relay.scheme];
@@ -668,6 +769,10 @@ impl Sweep {
     /// the row's `error`.
     pub fn evaluate(&self, index: usize) -> PointResult {
         let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if self.is_network() {
+                let sc = self.network_at(index).map_err(|e| e.to_string())?;
+                return Ok((Outcome::Network(Box::new(netsweep::evaluate(&sc)?)), vec![]));
+            }
             let sc = self.scenario_at(index).map_err(|e| e.to_string())?;
             let r = run_with(&sc, Detail::Lean(self.early_exit)).map_err(|e| e.to_string())?;
             let margins = self
@@ -686,7 +791,7 @@ impl Sweep {
                 })
                 .collect();
             Ok((
-                PointOutcome {
+                Outcome::Smib(Box::new(PointOutcome {
                     analysis: r.analysis,
                     truth: r.truth,
                     verdict: r.verdict,
@@ -709,7 +814,7 @@ impl Sweep {
                             zone_trip: !x.relay.zone_trips.is_empty(),
                         })
                         .collect(),
-                },
+                })),
                 margins,
             ))
         }));
@@ -739,7 +844,10 @@ impl Sweep {
         let mut h = Fnv::new();
         h.text(env!("CARGO_PKG_VERSION"));
         h.text(&self.base.to_json().to_string());
-        h.text(&format!("{:?}", self.base_scenario.relay));
+        match &self.base_scenario {
+            Base::Smib(sc) => h.text(&format!("{:?}", sc.relay)),
+            Base::Network { scenario, .. } => h.text(&format!("{:?}", scenario.relays)),
+        }
         h.text(&self.combine);
         if self.early_exit != gfmswing_sim::EarlyExit::default() {
             h.text(&format!("{:?}", self.early_exit));
@@ -822,8 +930,25 @@ impl Sweep {
             };
             t.push(&a.field, col);
         }
-        let ok: Vec<Option<&PointOutcome>> =
-            results.iter().map(|r| r.outcome.as_ref().ok()).collect();
+        if self.is_network() {
+            let ok: Vec<Option<&NetPoint>> = results
+                .iter()
+                .map(|r| match &r.outcome {
+                    Ok(Outcome::Network(p)) => Some(&**p),
+                    _ => None,
+                })
+                .collect();
+            netsweep::push_columns(&mut t, &ok);
+            push_error(&mut t, results);
+            return t;
+        }
+        let ok: Vec<Option<&PointOutcome>> = results
+            .iter()
+            .map(|r| match &r.outcome {
+                Ok(Outcome::Smib(p)) => Some(&**p),
+                _ => None,
+            })
+            .collect();
         let f = |g: &dyn Fn(&PointOutcome) -> f64| {
             Column::F64(ok.iter().map(|o| o.map_or(f64::NAN, g)).collect())
         };
@@ -912,15 +1037,7 @@ impl Sweep {
                 ),
             );
         }
-        t.push(
-            "error",
-            Column::Text(
-                results
-                    .iter()
-                    .map(|r| r.outcome.as_ref().err().cloned().unwrap_or_default())
-                    .collect(),
-            ),
-        );
+        push_error(&mut t, results);
         t
     }
 
@@ -956,8 +1073,22 @@ impl Sweep {
     }
 }
 
+/// The `error` column: what went wrong at each point (empty: nothing).
+fn push_error(t: &mut Table, results: &[PointResult]) {
+    t.push(
+        "error",
+        Column::Text(
+            results
+                .iter()
+                .map(|r| r.outcome.as_ref().err().cloned().unwrap_or_default())
+                .collect(),
+        ),
+    );
+}
+
 /// Axis `index` of the sweep file (its own fields are named `axes.{index}.…`).
 fn read_axis(
+    schema: &Schema,
     base: &Resolved,
     elem: &Resolved,
     index: usize,
@@ -967,13 +1098,22 @@ fn read_axis(
     let field_origin = elem.origin(keys::FIELD);
     let kind = elem.text("kind").to_string();
     let mut probe = base.clone();
+    let paths = expand_field(base, &field);
+    let Some(first) = paths.first() else {
+        return Err(invalid(
+            &field_origin,
+            &field,
+            "the base scenario has no elements in this array".into(),
+            "ARRAY.*.FIELD over an array the base scenario has entries in",
+        ));
+    };
     // Unknown paths fail with the known fields as a hint, whatever the value.
     if let Err(e @ ConfigError::UnknownField { .. }) =
-        probe.set_checked(&field, RawValue::Float(f64::NAN), field_origin.clone())
+        probe.set_checked(first, RawValue::Float(f64::NAN), field_origin.clone())
     {
         return Err(e.into());
     }
-    let Some(param) = field_param(base, &field) else {
+    let Some(param) = field_param_in(schema, base, first) else {
         return Err(invalid(
             &field_origin,
             &field,
@@ -1089,9 +1229,9 @@ fn read_axis(
         } else {
             &origins[k]
         };
-        probe.set_checked(&field, raw, origin.clone())?;
+        set_field(&mut probe, &field, raw, origin.clone())?;
         values.push(
-            get_path(&probe, &field)
+            get_path(schema, &probe, first)
                 .cloned()
                 .expect("a value that was just set"),
         );
@@ -1218,11 +1358,18 @@ pub struct SchemeCells {
     pub zone_trip: bool,
 }
 
+/// What one point gave: a SMIB run's cells, or a network run's.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Smib(Box<PointOutcome>),
+    Network(Box<NetPoint>),
+}
+
 /// One point: its outcome (or the error text) and its margins.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointResult {
     pub index: usize,
-    pub outcome: Result<PointOutcome, String>,
+    pub outcome: Result<Outcome, String>,
     pub margins: Vec<MarginResult>,
 }
 
