@@ -966,6 +966,12 @@ fn cmd_sweep(a: &SweepArgs, progress: &dyn gfmswing_study::Progress) -> Result<(
         quiet,
     } = *a;
     let mut sw = study_sweep::Sweep::load_with(file, sets)?;
+    if sw.is_network() && !schemes.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: --scheme judges one SMIB run under several schemes; a network sweep's relays open breakers, so each scheme is its own run: vary `relay.psb.scheme` with an axis instead",
+            file.display()
+        )));
+    }
     sw.schemes = schemes.to_vec();
     let opts = sweep_dir::SweepOptions {
         shard: shard

@@ -431,6 +431,15 @@ pub fn heat_map(t: &Table, req: &MapRequest) -> Result<HeatMap, MapError> {
                     cats.push((v.as_str().to_string(), verdict_color(v)));
                 }
             }
+            // A network sweep's verdicts, in the colours of the relay figures.
+            for v in gfmswing_netrelay::NetVerdict::ALL {
+                let name = v.as_str();
+                if !cats.iter().any(|(n, _)| n == name)
+                    && rows.iter().any(|&r| !failed(r) && cell_text(cc, r) == name)
+                {
+                    cats.push((name.to_string(), crate::netrelay::verdict_color(name)));
+                }
+            }
         }
         for &r in &rows {
             let s = cell_text(cc, r);

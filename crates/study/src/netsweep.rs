@@ -105,7 +105,11 @@ pub fn evaluate(sc: &NetworkScenario) -> Result<NetPoint, String> {
             .iter()
             .filter_map(|x| x.report.outcome.first_trip_s)
             .reduce(f64::min),
-        electrical_centre: r.electrical_centre.iter().map(|b| b.to_string()).collect(),
+        electrical_centre: r
+            .electrical_centre
+            .iter()
+            .map(|b| format!("{}-{}#{}", b.from, b.to, b.ckt))
+            .collect(),
     })
 }
 
