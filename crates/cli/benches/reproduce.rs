@@ -20,6 +20,7 @@ fn full_reproduction_both_fidelities() -> usize {
         fidelities: Fidelity::ALL.to_vec(),
         margins: true,
         maps_dir: None,
+        networks_dir: None,
     };
     let outputs = ReproduceOutputs {
         case_plots: false,

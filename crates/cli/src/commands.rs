@@ -310,6 +310,7 @@ pub fn run_network_and_write(
             &sc.network,
             &r.relays,
             &r.electrical_centre,
+            sc.coords.as_ref(),
         )?;
     }
     files::write_network_summary(out, &r.summary)?;

@@ -198,6 +198,11 @@ enum Command {
         /// power-swing scheme; about 4 500 runs).
         #[arg(long, num_args = 0..=1, default_missing_value = "sweeps")]
         maps: Option<PathBuf>,
+        /// Also run the network studies (the networks-*.toml sweeps in this folder: Kundur's
+        /// two-area system and IEEE 39 with relays at every line end, IBR share × limiter ×
+        /// fault location) and judge whether the paper's conclusions carry over to them.
+        #[arg(long, num_args = 0..=1, default_missing_value = "sweeps")]
+        networks: Option<PathBuf>,
     },
     /// Closed-form trajectories, critical angles and P-δ curves (paper §III) with figures.
     Theory {
@@ -560,6 +565,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             csv,
             full_traces,
             maps,
+            networks,
         } => {
             let fidelities = commands::fidelities(match fidelity {
                 FidelitiesArg::Phasor => Some(Fidelity::Phasor),
@@ -571,6 +577,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 fidelities,
                 margins: !no_margins,
                 maps_dir: maps,
+                networks_dir: networks,
             };
             let t0 = std::time::Instant::now();
             let rep = commands::reproduce_and_write(
@@ -596,6 +603,17 @@ fn run(cli: Cli) -> Result<(), Error> {
                     })
                     .collect();
                 say!("{:4} {}", c.id, v.join(", "));
+            }
+            for c in &rep.network_claims {
+                let outcome = match c.outcome {
+                    gfmswing_study::reproduce::Outcome::Reproduced => "carries over",
+                    gfmswing_study::reproduce::Outcome::NotReproduced => "does not carry over",
+                    o => o.label(),
+                };
+                match &c.reason {
+                    Some(why) => say!("{:4} {}: {outcome} ({why})", c.id, c.study),
+                    None => say!("{:4} {}: {outcome}", c.id, c.study),
+                }
             }
             say!(
                 "wrote {}/index.html ({} runs, {} margins, {:.1} s)",

@@ -172,6 +172,7 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                     @for (id, title) in SECTIONS {
                         a href={ "#" (id) } { (title.split(':').next().unwrap_or(title)) }
                     }
+                    @if !rep.networks.is_empty() { a href="#networks" { "Networks" } }
                 }
                 main {
                     h1 { "gfmswing — reproduction of “Power Swing Trajectory Influenced by Virtual Impedance-Based Current-Limiting Strategy”" }
@@ -213,6 +214,7 @@ pub fn render(rep: &Reproduction, fids: &[Fidelity]) -> Result<String, ReportErr
                     (margins_section(rep, fids))
                     (schemes_section(rep, fids, &th.rx_limiters))
                     (maps_section(rep, &maps))
+                    (networks_section(rep))
                     section #assumptions {
                         h2 { "Assumptions (choices the paper does not make)" }
                         table {
@@ -413,6 +415,101 @@ fn maps_section(rep: &Reproduction, svgs: &[Result<String, String>]) -> Markup {
                                         " %)"
                                     },
                                     None => td { "—" },
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// What a network statement's outcome says of the paper's conclusion.
+fn carries(o: Outcome) -> (&'static str, &'static str) {
+    match o {
+        Outcome::Reproduced => ("carries over", "ok"),
+        Outcome::NotReproduced => ("does not carry over", "bad"),
+        Outcome::NotApplicable | Outcome::NotJudged => ("not judged", "na"),
+    }
+}
+
+/// `reproduce --networks`: per network study its statements, the mis-operation tally per
+/// limiter and IBR share, and its most telling point's one-line diagram and R-X figures.
+fn networks_section(rep: &Reproduction) -> Markup {
+    use gfmswing_study::netreproduce::tally;
+    html! {
+        section #networks {
+            h2 { "The paper's question on real grids (network studies)" }
+            @if rep.networks.is_empty() {
+                p { "Not run: " code { "gfmswing reproduce --networks" } " adds Kundur's two-area system and IEEE 39 with k of their generators replaced by GFMs under each current limiter, a distance relay at both ends of every line opening breakers, faults on several lines (sweeps/networks-*.toml), and judges whether the paper's conclusions carry over." }
+            } @else {
+                p { "Each study is a network sweep (IBR share × current limiter × faulted line × breaker time); every relay is set by rule and opens its breaker, so a mis-operation changes the swing that follows. A relay mis-operates when its verdict is not " i { "correct" } " (docs/network-relays.md §5). Failed points (the engine's error, e.g. a GFM current solve that did not converge) are counted and left out of every share." }
+                @for n in &rep.networks {
+                    h3 { (n.name) }
+                    @if let Some(d) = &n.description { p { (d) " — " (n.points) " points (" code { (n.file.display().to_string()) } ")." } }
+                    table {
+                        tr { th { "statement" } th { "" } th { "outcome" } }
+                        @for c in rep.network_claims.iter().filter(|c| c.study == n.name) {
+                            @let (label, class) = carries(c.outcome);
+                            tr {
+                                td { (c.id) }
+                                td { (c.statement) }
+                                td class=(class) {
+                                    b { (label) }
+                                    @if let Some(why) = &c.reason { br; span.why { (why) } }
+                                    br; small { (c.numbers) }
+                                }
+                            }
+                        }
+                    }
+                    @match &n.results {
+                        Err(e) => p.bad { "the sweep failed: " (e) },
+                        Ok(t) => {
+                            @let cells = tally(t);
+                            @let limiters: Vec<String> = { let mut v: Vec<String> = cells.keys().map(|k| k.0.clone()).collect(); v.dedup(); v };
+                            @let gfms: Vec<i64> = { let mut v: Vec<i64> = cells.keys().map(|k| k.1).collect(); v.sort(); v.dedup(); v };
+                            p { "Points with a mis-operating relay / points judged (mis-operating relays in all; points losing synchronism; failed points), per limiter and number of GFMs:" }
+                            table {
+                                tr { th { "limiter" } @for g in &gfms { th { (g) " GFMs" } } }
+                                @for l in &limiters {
+                                    tr {
+                                        td { (if l.is_empty() { "(the base's)" } else { l.as_str() }) }
+                                        @for g in &gfms {
+                                            @match cells.get(&(l.clone(), *g)) {
+                                                Some(c) => td class=(verdict_class(c.misop_points == 0)) {
+                                                    (c.misop_points) "/" (c.judged)
+                                                    br; small { (c.misop_relays) " relays; " (c.unstable) " unstable"
+                                                        @if c.failed > 0 { "; " (c.failed) " failed" } }
+                                                },
+                                                None => td { "—" },
+                                            }
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    @if let Some(s) = &n.showcase {
+                        @match &s.result {
+                            Err(e) => p.bad { "point " (s.point) " failed: " (e) },
+                            Ok(r) => {
+                                p { "The most telling point, " (s.point) " (" (s.values.join(", ")) "), run in full: "
+                                    (r.relays.iter().filter(|x| x.verdict != gfmswing_netrelay::NetVerdict::Correct).count()) " of " (r.relays.len()) " relays mis-operate"
+                                    @if !r.electrical_centre.is_empty() { "; electrical centre on " (r.electrical_centre.iter().map(|b| format!("{}-{}#{}", b.from, b.to, b.ckt)).collect::<Vec<_>>().join(", ")) }
+                                    "." }
+                                @let (rx, one) = crate::netrelay::relay_svgs(&format!("{} point {}", n.name, s.point), &s.scenario.network, &r.relays, &r.electrical_centre, s.scenario.coords.as_ref());
+                                div.row {
+                                    @match one {
+                                        Ok(svg) => (figure_svg(PreEscaped(svg), "One-line diagram: each relay end coloured by its verdict, the electrical centre (the line across which the bus voltage angle difference passed 180°) drawn thick red.")),
+                                        Err(e) => p.bad { "figure failed: " (e) },
+                                    }
+                                    @if let Some(rx) = rx {
+                                        @match rx {
+                                            Ok(svg) => (figure_svg(PreEscaped(svg), "R-X trajectories of the relays that saw the disturbance (mis-operations first), over their zones and blinders as set by rule.")),
+                                            Err(e) => p.bad { "figure failed: " (e) },
+                                        }
+                                    }
                                 }
                             }
                         }

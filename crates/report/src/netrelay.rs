@@ -21,8 +21,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::figures::{include_points, rx_figure, BLACK, BLUE, BROWN, GREEN, GREY, ORANGE, RED};
 use crate::plot::{
-    clip_polyline, draw_line, draw_notes, draw_plot, notes_height, wrap_notes, write_drawing,
-    Drawing, Figure, Line, Marker, LEGEND_PX, MARGIN, TITLE_PX,
+    clip_polyline, draw_line, draw_notes, draw_plot, drawing_svg, notes_height, wrap_notes,
+    write_drawing, Drawing, Figure, Line, Marker, LEGEND_PX, MARGIN, TITLE_PX,
 };
 use crate::{DrawError, ReportError};
 
@@ -1068,17 +1068,17 @@ pub fn write_oneline(
 /// The relay figures of a network run, each `.svg` and `.png`.
 pub const RELAY_FIGURES: [&str; 2] = ["relays_rx", "oneline"];
 
-/// Write a network run's relay figures into `dir`: `relays_rx`, the R-X small multiples of
-/// the relays that saw the disturbance (entered OUT or picked up a zone), mis-operations
-/// first, each group in the relays' order (none drawn when no relay saw anything); and
-/// `oneline`, every relay end coloured by verdict with the electrical `centre`.
-pub fn write_relay_figures(
-    dir: &Path,
+/// A network run's relay drawings: `relays_rx`, the R-X small multiples of the relays that
+/// saw the disturbance (entered OUT or picked up a zone), mis-operations first, each group in
+/// the relays' order (`None` when no relay saw anything); and `oneline`, every relay end
+/// coloured by verdict with the electrical `centre`, buses at `coords` when given.
+pub fn relay_drawings(
     name: &str,
     net: &Network,
     relays: &[gfmswing_study::netrelays::RelayRun],
     centre: &[BranchId],
-) -> Result<Vec<PathBuf>, ReportError> {
+    coords: Option<&BTreeMap<u32, (f64, f64)>>,
+) -> (Option<RxMultiples>, Oneline) {
     let saw = |x: &&gfmswing_study::netrelays::RelayRun| {
         let o = &x.report.outcome;
         o.entered_outer
@@ -1097,15 +1097,8 @@ pub fn write_relay_figures(
             verdict: x.verdict.as_str().to_string(),
         })
         .collect();
-    let mut written = Vec::new();
-    if !panels.is_empty() {
-        written.extend(write_rx_multiples(
-            dir,
-            RELAY_FIGURES[0],
-            &format!("{name}: relays that saw the disturbance"),
-            &panels,
-        )?);
-    }
+    let rx = (!panels.is_empty())
+        .then(|| rx_multiples_figure(&format!("{name}: relays that saw the disturbance"), &panels));
     let ends: Vec<(BranchId, BranchEnd, String)> = relays
         .iter()
         .map(|x| {
@@ -1116,14 +1109,47 @@ pub fn write_relay_figures(
             )
         })
         .collect();
-    written.extend(write_oneline(
-        dir,
-        RELAY_FIGURES[1],
+    let oneline = oneline_figure(
         &format!("{name}: relays by verdict"),
         net,
-        None,
+        coords,
         &ends,
         centre,
-    )?);
+    );
+    (rx, oneline)
+}
+
+/// [`relay_drawings`] as SVG text (for the report): the R-X multiples, if any, and the
+/// one-line diagram.
+pub fn relay_svgs(
+    name: &str,
+    net: &Network,
+    relays: &[gfmswing_study::netrelays::RelayRun],
+    centre: &[BranchId],
+    coords: Option<&BTreeMap<u32, (f64, f64)>>,
+) -> (Option<Result<String, String>>, Result<String, String>) {
+    let (rx, one) = relay_drawings(name, net, relays, centre, coords);
+    (
+        rx.map(|d| drawing_svg(&d).map_err(|e| e.to_string())),
+        drawing_svg(&one).map_err(|e| e.to_string()),
+    )
+}
+
+/// Write a network run's relay figures ([`relay_drawings`]) into `dir`, each `.svg` and
+/// `.png`.
+pub fn write_relay_figures(
+    dir: &Path,
+    name: &str,
+    net: &Network,
+    relays: &[gfmswing_study::netrelays::RelayRun],
+    centre: &[BranchId],
+    coords: Option<&BTreeMap<u32, (f64, f64)>>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let (rx, one) = relay_drawings(name, net, relays, centre, coords);
+    let mut written = Vec::new();
+    if let Some(rx) = rx {
+        written.extend(write_drawing(dir, RELAY_FIGURES[0], &rx)?);
+    }
+    written.extend(write_drawing(dir, RELAY_FIGURES[1], &one)?);
     Ok(written)
 }

@@ -10,6 +10,7 @@
 pub mod export;
 pub mod margin;
 pub mod netrelays;
+pub mod netreproduce;
 pub mod netsweep;
 pub mod network;
 pub mod progress;
@@ -62,6 +63,8 @@ pub enum StudyError {
     NoCases { dir: PathBuf },
     #[error("--maps {}: no verdict-map sweep files there (case-a-h-dp-<limiter>.toml, case-d-zl-zg-<limiter>.toml; the repository's sweeps/ folder)", dir.display())]
     NoMaps { dir: PathBuf },
+    #[error("--networks {}: no network-study sweep files there (networks-*.toml; the repository's sweeps/ folder)", dir.display())]
+    NoNetworks { dir: PathBuf },
     #[error("--shard `{text}`: expected K/N with 1 ≤ K ≤ N (e.g. 3/8)")]
     Shard { text: String },
     #[error("environment variable {var} = `{value}`: allowed: {allowed}")]
@@ -107,6 +110,7 @@ impl StudyError {
             | StudyError::CaseDir { .. }
             | StudyError::NoCases { .. }
             | StudyError::NoMaps { .. }
+            | StudyError::NoNetworks { .. }
             | StudyError::Shard { .. }
             | StudyError::Threads { .. }
             | StudyError::Unsupported(_)

@@ -4,6 +4,7 @@
 //! scenario file; inline `[[network.bus]]`… tables are read by `gfmswing-network`'s inline
 //! reader (docs/network.md).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use gfmswing_model::apcl::Apcl;
@@ -46,6 +47,7 @@ const F_NOMINAL: &str = "network.f_nominal_hz";
 const DEFAULT_MACHINE: &str = "network.default_machine";
 const DEF_H: &str = "network.default_classical.h_s";
 const GFM_COUNT: &str = "network.gfm_count";
+const LAYOUT: &str = "network.layout";
 const DEF_D: &str = "network.default_classical.d_pu";
 const DEF_X: &str = "network.default_classical.x_d_prime_pu";
 const DEF_MBASE: &str = "network.default_classical.mbase";
@@ -267,6 +269,15 @@ pub fn schema() -> Schema {
         "network.sg",
         "Classical machines (in place of a DYR record or where there is none).",
         sg,
+    ));
+    s.arrays.push(untagged(
+        LAYOUT,
+        "Bus coordinates for the one-line diagram (oneline.svg, the report): buses given are drawn there (y up, any units, the same scale on both axes); buses left out go beside their neighbours. None: a deterministic layout.",
+        vec![
+            Param::new("bus", Kind::Int { min: 1, max: 999_999 }, D::Required, "-", "the bus"),
+            Param::new("x", Kind::float(-1e9, 1e9), D::Required, "-", "its horizontal position"),
+            Param::new("y", Kind::float(-1e9, 1e9), D::Required, "-", "its vertical position (up)"),
+        ],
     ));
     s.arrays.push(untagged(
         "network.infinite",
@@ -497,6 +508,8 @@ pub struct NetworkScenario {
     pub loads: LoadModel,
     /// The relays (`relays`, `[[relays]]`, `[relay]`), if any.
     pub relays: Option<crate::netrelays::RelayPlan>,
+    /// Bus coordinates for the one-line diagram (`[[network.layout]]`), if given.
+    pub coords: Option<BTreeMap<u32, (f64, f64)>>,
     pub powerflow: powerflow::Options,
     pub resolved: Resolved,
 }
@@ -629,6 +642,7 @@ impl NetworkScenario {
             .or(network.f_nominal_hz)
             .unwrap_or(60.0);
         let relays = crate::netrelays::plan(&r, &network, f_nominal_hz)?;
+        let coords = coordinates(&r, &network)?;
         let name = r.opt_text(NAME).map(str::to_string).unwrap_or_else(|| {
             Path::new(file)
                 .file_stem()
@@ -662,6 +676,7 @@ impl NetworkScenario {
             f_nominal_hz,
             loads,
             relays,
+            coords,
             resolved: r,
         })
     }
@@ -720,6 +735,39 @@ fn load_model(r: &Resolved) -> Result<LoadModel, StudyError> {
         q: fr[1],
         v_break_pu: r.f64(ZIP_BREAK),
     }))
+}
+
+/// `[[network.layout]]`: each bus of the network at most once.
+fn coordinates(
+    r: &Resolved,
+    net: &Network,
+) -> Result<Option<BTreeMap<u32, (f64, f64)>>, StudyError> {
+    let entries = r.array(LAYOUT);
+    if entries.is_empty() {
+        return Ok(None);
+    }
+    let mut out = BTreeMap::new();
+    for (k, e) in entries.iter().enumerate() {
+        let bus = e.int("bus") as u32;
+        let under = |x: ConfigError| x.under(&format!("{LAYOUT}.{k}."));
+        if !net.buses.iter().any(|b| b.number == bus) {
+            return Err(under(e.invalid(
+                "bus",
+                format!("no bus {bus} in the network"),
+                "a bus of the network",
+            ))
+            .into());
+        }
+        if out.insert(bus, (e.f64("x"), e.f64("y"))).is_some() {
+            return Err(under(e.invalid(
+                "bus",
+                format!("bus {bus} is placed twice"),
+                "each bus once",
+            ))
+            .into());
+        }
+    }
+    Ok(Some(out))
 }
 
 /// The `[[network.gfm]]` entries in use: the first `network.gfm_count` of them.

@@ -153,6 +153,9 @@ pub struct Options {
     /// Folder of the report's sweep files; when set, the verdict maps over (H, D_p) for Case A
     /// and over (Z_l, Z_g) for Case D are run per limiter (about 4 500 phasor runs).
     pub maps_dir: Option<PathBuf>,
+    /// Folder of the network studies (`networks-*.toml` sweeps); when set, each is run and
+    /// the paper's conclusions are judged on it (`crate::netreproduce`).
+    pub networks_dir: Option<PathBuf>,
 }
 
 /// One simulation of the reproduction.
@@ -290,6 +293,9 @@ pub struct Reproduction {
     pub comparison: Vec<CompareRow>,
     /// Verdict maps, with every scheme's tally.
     pub maps: Vec<VerdictMap>,
+    /// The network studies and the statements judged on them.
+    pub networks: Vec<crate::netreproduce::NetworkStudy>,
+    pub network_claims: Vec<crate::netreproduce::NetClaim>,
 }
 
 /// One statement of the paper's Section V, judged per fidelity.
@@ -488,6 +494,11 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
             return Err(StudyError::NoMaps { dir: dir.clone() });
         }
     }
+    if let Some(dir) = &opts.networks_dir {
+        if crate::netreproduce::sweep_files(dir).is_empty() {
+            return Err(StudyError::NoNetworks { dir: dir.clone() });
+        }
+    }
     let jobs = jobs(&cases, &opts.fidelities)?;
     let compare = compare_jobs(&cases, &opts.fidelities)?;
     let mut specs = if opts.margins {
@@ -539,12 +550,19 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
         Some(dir) => verdict_maps(dir, progress),
         None => vec![],
     };
+    let networks = match &opts.networks_dir {
+        Some(dir) => crate::netreproduce::run_studies(dir, progress)?,
+        None => vec![],
+    };
+    let network_claims = crate::netreproduce::claims(&networks);
     Ok(Reproduction {
         runs,
         margins,
         claims,
         comparison,
         maps,
+        networks,
+        network_claims,
     })
 }
 
@@ -657,6 +675,28 @@ impl Reproduction {
                     },
                     "numbers": v.numbers,
                     "reason": v.reason,
+                })).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
+            "networks": self.networks.iter().map(|n| json!({
+                "name": n.name,
+                "sweep_file": n.file.display().to_string(),
+                "points": n.points,
+                "error": n.results.as_ref().err(),
+                "showcase": n.showcase.as_ref().map(|s| json!({
+                    "point": s.point,
+                    "values": s.values,
+                    "summary": s.result.as_ref().map(|r| r.summary.clone()).unwrap_or_else(|e| json!({"error": e})),
+                })),
+                "claims": self.network_claims.iter().filter(|c| c.study == n.name).map(|c| json!({
+                    "id": c.id, "statement": c.statement,
+                    "outcome": c.outcome.name(),
+                    "carries_over": match c.outcome {
+                        Outcome::Reproduced => Some(true),
+                        Outcome::NotReproduced => Some(false),
+                        Outcome::NotApplicable | Outcome::NotJudged => None,
+                    },
+                    "numbers": c.numbers,
+                    "reason": c.reason,
                 })).collect::<Vec<_>>(),
             })).collect::<Vec<_>>(),
             "scheme_comparison": self.comparison.iter().map(|c| json!({

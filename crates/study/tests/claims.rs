@@ -16,6 +16,7 @@ fn opts(cases_dir: PathBuf) -> Options {
         fidelities: vec![Fidelity::Phasor],
         margins: false,
         maps_dir: None,
+        networks_dir: None,
     }
 }
 
