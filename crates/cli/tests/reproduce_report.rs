@@ -28,11 +28,31 @@ const OUTPUTS: ReproduceOutputs = ReproduceOutputs {
     trace_interval_s: Some(gfmswing::commands::REPRODUCE_TRACE_INTERVAL_S),
 };
 
+/// A small network study (Kundur, 4 points of 2 s) in its own `networks-*.toml` file.
+fn network_study(dir: &Path) {
+    let base =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks/kundur-gfm-relays.toml");
+    std::fs::create_dir_all(dir).unwrap();
+    std::fs::write(
+        dir.join("networks-tiny.toml"),
+        format!(
+            "base = {:?}\nset = [\"solver.t_end_s=2\"]\n\
+             [[axes]]\nkind = 'list'\nfield = 'network.gfm_count'\nvalues = [0, 2]\n\
+             [[axes]]\nkind = 'list'\nfield = 'network.gfm.*.limiter.kind'\nvalues = ['none', 'variable']\n",
+            base.display().to_string()
+        ),
+    )
+    .unwrap();
+}
+
 #[test]
 fn reduced_reproduction_has_every_section() {
     let d = tempfile::tempdir().unwrap();
-    let rep =
-        reproduce_and_write(&opts(cases()), OUTPUTS, &d.path().join("rep"), NO_PROGRESS).unwrap();
+    let nets = d.path().join("nets");
+    network_study(&nets);
+    let mut o = opts(cases());
+    o.networks_dir = Some(nets);
+    let rep = reproduce_and_write(&o, OUTPUTS, &d.path().join("rep"), NO_PROGRESS).unwrap();
     assert_eq!(
         rep.runs.len(),
         16 + 9,
@@ -105,6 +125,23 @@ fn reduced_reproduction_has_every_section() {
         .unwrap()
         .len();
     assert!(page < 2_000_000, "index.html is {page} bytes");
+    // The network study: its three statements judged, its section with the showcase's
+    // one-line diagram, its entry in reproduction.json.
+    assert_eq!(rep.networks.len(), 1);
+    let ids: Vec<&str> = rep.network_claims.iter().map(|c| c.id).collect();
+    assert_eq!(ids, ["N-1", "N-2", "N-3"]);
+    assert!(rep.network_claims.iter().all(|c| !c.numbers.is_empty()));
+    let sc = rep.networks[0].showcase.as_ref().expect("a showcase point");
+    assert!(sc.result.is_ok());
+    let net = &html[html.find("id=\"networks\"").expect("networks section")..];
+    assert!(net.contains("networks-tiny") && net.contains("N-3"));
+    assert!(net.contains("<svg"), "the one-line diagram is inline");
+    let j: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.path().join("rep/reproduction.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(j["networks"][0]["points"], 4);
+    assert_eq!(j["networks"][0]["claims"].as_array().unwrap().len(), 3);
     // Claims are judged from the runs: A-1 holds (all three stable) under the phasor model.
     let a1 = rep.claims.iter().find(|c| c.id == "A-1").unwrap();
     assert_eq!(
@@ -143,4 +180,17 @@ fn case_names_are_escaped() {
             || html.contains("case-x&lt;b onmouseover=&quot;alert('x')&quot;&gt;&amp;"),
         "the name is shown escaped"
     );
+}
+
+/// `--networks` on a folder without network studies is refused before anything runs.
+#[test]
+fn networks_without_studies_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let mut o = opts(cases());
+    o.networks_dir = Some(d.path().to_path_buf());
+    let out = d.path().join("rep");
+    let e = reproduce_and_write(&o, OUTPUTS, &out, NO_PROGRESS).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("networks-*.toml"), "{e}");
+    assert!(!out.exists(), "nothing written");
 }

@@ -416,3 +416,49 @@ fn the_shipped_ieee39_case_with_gfms_and_relays_clears_its_line_fault_selectivel
     }
     assert!(r.run.stability.lost_at_s.iter().all(Option::is_none));
 }
+
+/// `[[network.layout]]` places buses for the one-line diagram; `network.gfm_count` takes the
+/// first k GFM entries; bad entries name their field.
+#[test]
+fn bus_coordinates_and_gfm_count_are_read_and_checked() {
+    let head = "[network]\nraw = \"kundur_v33.raw\"\ndyr = \"kundur.dyr\"\n";
+    let gfms = "[[network.gfm]]\nbus = 2\n[[network.gfm]]\nbus = 4\n";
+    let layout = "[[network.layout]]\nbus = 7\nx = 0.0\ny = 1.5\n[[network.layout]]\nbus = 8\nx = 2.0\ny = -1.0\n";
+    let sc = NetworkScenario::from_text(
+        "s.toml",
+        &format!("{head}{gfms}{layout}"),
+        Some(&cases()),
+        &[],
+    )
+    .unwrap();
+    let c = sc.coords.expect("coordinates");
+    assert_eq!(c.len(), 2);
+    assert_eq!(c[&7], (0.0, 1.5));
+    assert_eq!(c[&8], (2.0, -1.0));
+    assert_eq!(sc.devices.gfm.len(), 2);
+    let one = NetworkScenario::from_text(
+        "s.toml",
+        &format!("{head}gfm_count = 1\n{gfms}"),
+        Some(&cases()),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(one.devices.gfm.len(), 1);
+    assert_eq!(one.devices.gfm[0].id.bus, 2);
+    assert!(one.coords.is_none());
+    let e = err(&format!("{head}gfm_count = 3\n{gfms}"));
+    assert!(
+        e.contains("network.gfm_count") && e.contains("[0, 2]"),
+        "{e}"
+    );
+    let e = err(&format!("{head}[[network.layout]]\nbus = 7\nx = 0\ny = 0\n[[network.layout]]\nbus = 99\nx = 0\ny = 0\n"));
+    assert!(
+        e.contains("network.layout.1.bus") && e.contains("no bus 99"),
+        "{e}"
+    );
+    let e = err(&format!("{head}[[network.layout]]\nbus = 7\nx = 0\ny = 0\n[[network.layout]]\nbus = 7\nx = 1\ny = 0\n"));
+    assert!(
+        e.contains("network.layout.1.bus") && e.contains("placed twice"),
+        "{e}"
+    );
+}
