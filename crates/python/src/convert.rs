@@ -3,6 +3,7 @@
 
 use std::collections::HashMap;
 
+use gfmswing_store::relay_columns::TraceColumn;
 use gfmswing_study::table::{Column, Table};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
@@ -18,8 +19,28 @@ use serde_json::Value as Json;
 /// else `None`. The Python side (`gfmswing._frames`) turns this into a DataFrame or an
 /// Arrow table.
 pub fn columns(py: Python<'_>, table: Table) -> PyResult<Py<PyList>> {
+    trace_columns(
+        py,
+        table
+            .columns
+            .into_iter()
+            .map(|(n, c)| (n, TraceColumn::Plain(c)))
+            .collect(),
+    )
+}
+
+/// [`columns`] of columns whose text may come dictionary-encoded already (a run's trace,
+/// `gfmswing_store::run_files::run_trace_columns`): those go across as they are.
+pub fn trace_columns(py: Python<'_>, cols: Vec<(String, TraceColumn)>) -> PyResult<Py<PyList>> {
     let out = PyList::empty(py);
-    for (name, col) in table.columns {
+    for (name, col) in cols {
+        let col = match col {
+            TraceColumn::Dict(d) => {
+                out.append((name, "str", PyArray1::from_vec(py, d.codes), d.cats))?;
+                continue;
+            }
+            TraceColumn::Plain(c) => c,
+        };
         let item: Bound<'_, PyTuple> = match col {
             Column::F64(v) => {
                 (name, "f64", PyArray1::from_vec(py, v), py.None()).into_pyobject(py)?

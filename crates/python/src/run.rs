@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use gfmswing_relay::impedance;
 use gfmswing_store::relay_columns::push_relay_columns;
-use gfmswing_store::run_files::{run_trace_table, switching_sides};
+use gfmswing_store::run_files::{run_trace_columns, run_trace_table, switching_sides};
 use gfmswing_study::run::{run, RunResult};
 use gfmswing_study::scenario::Scenario;
 use gfmswing_study::table::{Column, Table};
@@ -110,8 +110,8 @@ impl PyRun {
     }
 
     fn trace_columns(&self, py: Python<'_>) -> PyResult<Py<PyList>> {
-        let t = py.allow_threads(|| run_trace_table(self.scenario(), &self.result));
-        columns(py, t)
+        let t = py.allow_threads(|| run_trace_columns(self.scenario(), &self.result));
+        crate::convert::trace_columns(py, t)
     }
 
     fn events_columns(&self, py: Python<'_>) -> PyResult<Py<PyList>> {

@@ -15,7 +15,7 @@ use gfmswing_study::table::{Column, Table};
 use gfmswing_study::Fidelity;
 
 use crate::events::write_scheme_events;
-pub use crate::relay_columns::push_relay_columns;
+pub use crate::relay_columns::{push_relay_columns, DictText, TraceColumn};
 pub use crate::table::write_table;
 use crate::{atomic_write, ensure_dir, write_json, StoreError};
 
@@ -44,29 +44,74 @@ pub fn waveform_table(tr: &Trace, f_nominal_hz: f64, samples_per_cycle: u32) -> 
 
 /// The trace as a table (the columns of `trace.csv` and `trace.parquet`).
 pub fn trace_table(tr: &Trace) -> Table {
+    crate::relay_columns::table_of(trace_columns(tr))
+}
+
+/// [`trace_table`]'s columns, `side` dictionary-encoded.
+pub fn trace_columns(tr: &Trace) -> Vec<(String, TraceColumn)> {
     let f = |g: &dyn Fn(usize) -> f64| Column::F64((0..tr.len()).map(g).collect());
-    let mut t = Table::default();
-    t.push("t_s", Column::F64(tr.t.clone()));
-    t.push("delta_deg", f(&|k| tr.delta[k].to_degrees()));
-    t.push("omega_pu", f(&|k| tr.omega0 + tr.dw[k]));
-    t.push("p_pu", Column::F64(tr.p.clone()));
-    t.push("i_pu", f(&|k| tr.i[k].norm()));
-    t.push("r_pu", f(&|k| tr.z_app(k).re));
-    t.push("x_pu", f(&|k| tr.z_app(k).im));
-    t.push("vi_r_pu", f(&|k| tr.z_vi[k].re));
-    t.push("vi_x_pu", f(&|k| tr.z_vi[k].im));
-    t.push("dv_pu", Column::F64(tr.dv.clone()));
-    t.push("vb_re_pu", f(&|k| tr.v_b[k].re));
-    t.push("vb_im_pu", f(&|k| tr.v_b[k].im));
-    t.push("i_re_pu", f(&|k| tr.i[k].re));
-    t.push("i_im_pu", f(&|k| tr.i[k].im));
-    t.push("theta_g_rad", Column::F64(tr.theta_g.clone()));
-    t.push(
-        "faulted",
-        Column::Bool(tr.faulted.iter().map(|&b| Some(b)).collect()),
-    );
-    t.push("side", Column::Text(switching_sides(&tr.t)));
-    t
+    let columns = [
+        ("t_s", Column::F64(tr.t.clone())),
+        ("delta_deg", f(&|k| tr.delta[k].to_degrees())),
+        ("omega_pu", f(&|k| tr.omega0 + tr.dw[k])),
+        ("p_pu", Column::F64(tr.p.clone())),
+        ("i_pu", f(&|k| tr.i[k].norm())),
+        ("r_pu", f(&|k| tr.z_app(k).re)),
+        ("x_pu", f(&|k| tr.z_app(k).im)),
+        ("vi_r_pu", f(&|k| tr.z_vi[k].re)),
+        ("vi_x_pu", f(&|k| tr.z_vi[k].im)),
+        ("dv_pu", Column::F64(tr.dv.clone())),
+        ("vb_re_pu", f(&|k| tr.v_b[k].re)),
+        ("vb_im_pu", f(&|k| tr.v_b[k].im)),
+        ("i_re_pu", f(&|k| tr.i[k].re)),
+        ("i_im_pu", f(&|k| tr.i[k].im)),
+        ("theta_g_rad", Column::F64(tr.theta_g.clone())),
+        (
+            "faulted",
+            Column::Bool(tr.faulted.iter().map(|&b| Some(b)).collect()),
+        ),
+    ];
+    let mut out: Vec<(String, TraceColumn)> = columns
+        .into_iter()
+        .map(|(n, c)| (n.to_string(), TraceColumn::Plain(c)))
+        .collect();
+    out.push(("side".into(), TraceColumn::Dict(side_codes(&tr.t))));
+    out
+}
+
+/// What a row is at a switching instant: the row before, the row after, neither.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Pre,
+    Post,
+    Neither,
+}
+
+fn sides(t: &[f64]) -> Vec<Side> {
+    let n = t.len();
+    (0..n)
+        .map(|k| {
+            if k + 1 < n && t[k + 1] == t[k] {
+                Side::Pre
+            } else if k > 0 && t[k - 1] == t[k] {
+                Side::Post
+            } else {
+                Side::Neither
+            }
+        })
+        .collect()
+}
+
+fn side_name(s: &Side) -> String {
+    match s {
+        Side::Pre => "pre".into(),
+        Side::Post => "post".into(),
+        Side::Neither => String::new(),
+    }
+}
+
+fn side_codes(t: &[f64]) -> DictText {
+    DictText::from_keys(&sides(t), side_name)
 }
 
 /// The `side` column: at a switching instant the trace holds two rows with the same time
@@ -74,18 +119,7 @@ pub fn trace_table(tr: &Trace) -> Table {
 /// other row is empty. `df[df.side != "pre"]` (keeping empty cells) gives strictly
 /// increasing times, as `np.interp` needs.
 pub fn switching_sides(t: &[f64]) -> Vec<String> {
-    let n = t.len();
-    (0..n)
-        .map(|k| {
-            if k + 1 < n && t[k + 1] == t[k] {
-                "pre".to_string()
-            } else if k > 0 && t[k - 1] == t[k] {
-                "post".to_string()
-            } else {
-                String::new()
-            }
-        })
-        .collect()
+    sides(t).iter().map(side_name).collect()
 }
 
 /// The trace of a finished run: [`trace_table`] and what the relay (its own scheme, the
@@ -97,16 +131,22 @@ pub fn switching_sides(t: &[f64]) -> Vec<String> {
 /// logged at or before the row's time (strictly before it on a `pre` row: the events at a
 /// switching instant come from the row after the switching).
 pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
+    crate::relay_columns::table_of(run_trace_columns(sc, r))
+}
+
+/// [`run_trace_table`]'s columns, the text ones dictionary-encoded (for the Python
+/// package, which makes them DataFrame columns without a `String` per row).
+pub fn run_trace_columns(sc: &Scenario, r: &RunResult) -> Vec<(String, TraceColumn)> {
     let tr = &r.trace;
-    let mut t = trace_table(tr);
-    let pre: Vec<bool> = switching_sides(&tr.t).iter().map(|s| s == "pre").collect();
+    let mut t = trace_columns(tr);
+    let pre: Vec<bool> = sides(&tr.t).iter().map(|s| *s == Side::Pre).collect();
     let z = match sc.fidelity {
         Fidelity::Emt => held_at(&r.relay.estimated, &tr.t, &pre),
         Fidelity::Phasor => (0..tr.len())
             .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
             .collect(),
     };
-    push_relay_columns(&mut t, &tr.t, &pre, &z, &r.relay.events);
+    t.extend(crate::relay_columns::relay_columns(&tr.t, &pre, &z, &r.relay.events));
     t
 }
 

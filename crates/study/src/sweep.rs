@@ -81,7 +81,7 @@ pub fn schema() -> Schema {
             Kind::Text,
             D::Required,
             "-",
-            "the base scenario file, relative to this file",
+            "the base scenario file, relative to this file: a SMIB scenario, or a network scenario (a `[network]` table: a network sweep, docs/sweeps.md)",
         ),
         Param::new(
             keys::SET,
@@ -131,7 +131,7 @@ pub fn schema() -> Schema {
             Kind::Text,
             D::Required,
             "-",
-            "the scenario field to vary, as for `--set` (array elements by index: `events.0.t_s`)",
+            "the scenario field to vary, as for `--set` (array elements by index: `events.0.t_s`; every element with `*`: `network.gfm.*.limiter.kind`)",
         )
     };
     let group = || {

@@ -16,10 +16,17 @@ Columns = List[Tuple[str, str, Any, Optional[Any]]]
 
 def _text_array(codes, cats):
     """A dictionary-encoded text column as pandas' ``string`` array: the distinct texts are
-    made an array once and taken by code (``-1``: missing), a copy of pointers in C, no work
-    per row in Python (``StringArray(objects)`` would check every row)."""
+    made an array once and taken by code (``-1``: missing), no work per row in Python
+    (``StringArray(objects)`` would check every row). With the Arrow-backed ``string``
+    (pandas' default storage when pyarrow is installed) the take is Arrow's, into the
+    array type ``string`` makes; otherwise pandas' take on the object-backed array."""
     import pandas as pd
 
+    if pd.StringDtype().storage == "pyarrow":
+        import pyarrow as pa
+
+        taken = pa.array(list(cats), pa.large_string()).take(pa.array(codes, mask=codes < 0))
+        return pd.arrays.ArrowStringArray(taken)
     return pd.array(list(cats), dtype="string").take(codes, allow_fill=True)
 
 
