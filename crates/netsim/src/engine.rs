@@ -22,6 +22,18 @@ type C = Complex64;
 /// Gauss–Seidel sweeps allowed for the GFMs' currents at one instant (N20).
 const MAX_SWEEPS: usize = 200;
 
+/// Sweeps in a row whose change grows before Gauss–Seidel is abandoned for Newton (N20).
+const GROWTH_SWEEPS: usize = 4;
+
+/// The accepted LU solution's confirming evaluation: largest change of a current, relative to
+/// `1 + max |I|`, for it to be the solution (N20a).
+const CONFIRM_TOL: f64 = 1e-12;
+
+/// Newton's method on the coupled limited equations (N20b): iterations, and the residual
+/// `max |I − L(I)|` relative to `1 + max |I|` at which it stops.
+const NEWTON_ITERATIONS: usize = 50;
+const NEWTON_TOL: f64 = 1e-13;
+
 #[derive(Debug, Clone)]
 struct Gfm {
     id: DeviceId,
@@ -664,8 +676,11 @@ impl Plant {
             }
         }
         // The GFMs' coupled unlimited equations solved at once (N20a): when every GFM's
-        // unlimited current is below where its limiter acts, that is the solution and the
-        // sweep below only confirms it; otherwise the sweeps start from the warm start.
+        // unlimited current is below where its limiter acts, that is the solution; without
+        // ZIP loads one evaluation of every limiter map confirms it (no sweeps: with strong
+        // coupling the sweeps' iteration diverges and would amplify the rounding), with them
+        // the sweeps below start from it; otherwise they start from the warm start.
+        let mut lu_accepted = false;
         if let Some(lu) = lin {
             let mut b: Vec<C> = lu
                 .gfm
@@ -692,58 +707,88 @@ impl Plant {
                 for (&g, i) in lu.gfm.iter().zip(b) {
                     ig[g] = i;
                 }
+                lu_accepted = true;
             }
         }
-        for sweep in 0..MAX_SWEEPS {
-            let mut worst = 0.0_f64;
+        let start = ig.clone();
+        let mut solved = false;
+        if lu_accepted && active.iter().all(|a| a.0 < ng) {
+            // The confirming evaluation (Jacobi: every map at the LU's currents).
+            let mut new_ig = ig.clone();
+            let (mut worst, mut size) = (0.0_f64, 0.0_f64);
+            for &(g, p) in &active {
+                let v = self.thevenin_v(red, &base, &active, &ig, g, p);
+                let (new, q) = self.unit_current(red, x, g, p, v, ig[g])?;
+                worst = worst.max((new - ig[g]).norm());
+                size = size.max(new.norm());
+                new_ig[g] = new;
+                if let Some(q) = q {
+                    qs[g] = q;
+                }
+            }
+            if worst <= CONFIRM_TOL * (1.0 + size) {
+                ig = new_ig;
+                solved = true;
+            }
+        }
+        // Block Gauss–Seidel, the fast path; abandoned for Newton's method when it does not
+        // converge or its change grows for `GROWTH_SWEEPS` sweeps in a row.
+        let mut gs_failure: Option<String> = None;
+        let mut last = f64::INFINITY;
+        let mut grew = 0;
+        let mut sweeps = 0;
+        let mut worst = 0.0_f64;
+        while !solved && sweeps < MAX_SWEEPS {
+            sweeps += 1;
+            worst = 0.0;
             let mut size = 0.0_f64;
             for &(g, p) in &active {
-                let mut v = base[p];
-                for &(h, ph) in &active {
-                    if h != g {
-                        v += red.z(p, ph) * ig[h];
+                let v = self.thevenin_v(red, &base, &active, &ig, g, p);
+                let (new, q) = match self.unit_current(red, x, g, p, v, ig[g]) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        gs_failure = Some(e);
+                        break;
                     }
-                }
-                if g >= ng {
-                    let l = &self.zip[g - ng];
-                    let zpp = red.z(p, p);
-                    let new = l.injection(v, zpp, v + zpp * ig[g]).ok_or_else(|| {
-                        format!(
-                            "load {} cannot draw its ZIP power: no network voltage at bus {} \
-                             solves it (the load is beyond what the network can deliver)",
-                            l.id, self.st.bus_number[l.bus]
-                        )
-                    })?;
-                    worst = worst.max((new - ig[g]).norm());
-                    size = size.max(new.norm());
-                    ig[g] = new;
-                    continue;
-                }
-                let d = &self.gfm[g];
-                let rot = cis(-x[d.s]);
-                let th = Thevenin {
-                    v: v * rot,
-                    z: (d.z_c + red.z(p, p)) * d.k,
                 };
-                let q = d
-                    .limiter
-                    .with_pi_state(C::new(d.e_ref, 0.0), th, x[d.s + 3]);
-                let new = q.i / rot * d.k;
                 worst = worst.max((new - ig[g]).norm());
                 size = size.max(new.norm());
                 ig[g] = new;
-                qs[g] = q;
+                if let Some(q) = q {
+                    qs[g] = q;
+                }
             }
-            if active.len() <= 1 || worst <= 1e-14 * (1.0 + size) {
+            if gs_failure.is_some() || !worst.is_finite() {
                 break;
             }
-            if sweep + 1 == MAX_SWEEPS {
-                return Err(format!(
-                    "the GFMs' currents (and the ZIP loads') did not converge in {MAX_SWEEPS} \
-                     Gauss–Seidel sweeps (last change {worst:.3e} pu): GFMs coupled more \
-                     strongly through the network than through their own impedance (give them a \
-                     coupling impedance z_c), or loads heavier than the network can carry"
-                ));
+            if active.len() <= 1 || worst <= 1e-14 * (1.0 + size) {
+                solved = true;
+                break;
+            }
+            grew = if worst > last { grew + 1 } else { 0 };
+            last = worst;
+            if grew >= GROWTH_SWEEPS {
+                break;
+            }
+        }
+        if !solved {
+            let (i_new, q_new) = self
+                .newton(red, x, &base, &active, &start)
+                .map_err(|why| match &gs_failure {
+                    Some(e) => e.clone(),
+                    None => format!(
+                        "the GFMs' currents (and the ZIP loads') did not converge: Gauss–Seidel \
+                         stopped after {sweeps} sweeps (last change {worst:.3e} pu) and Newton's \
+                         method failed ({why}): GFMs coupled more strongly through the network \
+                         than through their own impedance (give them a coupling impedance z_c), \
+                         or loads heavier than the network can carry"
+                    ),
+                })?;
+            ig = i_new;
+            for (g, q) in q_new.into_iter().enumerate() {
+                if let Some(q) = q {
+                    qs[g] = q;
+                }
             }
         }
         let mut i_port = inj;
@@ -762,6 +807,177 @@ impl Plant {
             i_port,
             v_port,
         })
+    }
+
+    /// The voltage unit `g` (at port `p`) sees from the rest of the network: the port
+    /// voltage without the units plus every other unit's current through `Z_PP` (N20).
+    #[inline]
+    fn thevenin_v(
+        &self,
+        red: &Reduced,
+        base: &[C],
+        active: &[(usize, usize)],
+        ig: &[C],
+        g: usize,
+        p: usize,
+    ) -> C {
+        let mut v = base[p];
+        for &(h, ph) in active {
+            if h != g {
+                v += red.z(p, ph) * ig[h];
+            }
+        }
+        v
+    }
+
+    /// Unit `g`'s current (system base, network frame) when the rest of the network gives
+    /// its port `p` the voltage `v` behind `Z_pp`: a GFM's limiter map (and its operating
+    /// point), or a ZIP load's injection warm-started at its current `cur` (N19a, N20).
+    fn unit_current(
+        &self,
+        red: &Reduced,
+        x: &[f64],
+        g: usize,
+        p: usize,
+        v: C,
+        cur: C,
+    ) -> Result<(C, Option<QsPoint>), String> {
+        let ng = self.gfm.len();
+        if g >= ng {
+            let l = &self.zip[g - ng];
+            let zpp = red.z(p, p);
+            let new = l.injection(v, zpp, v + zpp * cur).ok_or_else(|| {
+                format!(
+                    "load {} cannot draw its ZIP power: no network voltage at bus {} \
+                     solves it (the load is beyond what the network can deliver)",
+                    l.id, self.st.bus_number[l.bus]
+                )
+            })?;
+            return Ok((new, None));
+        }
+        let d = &self.gfm[g];
+        let rot = cis(-x[d.s]);
+        let th = Thevenin {
+            v: v * rot,
+            z: (d.z_c + red.z(p, p)) * d.k,
+        };
+        let q = d
+            .limiter
+            .with_pi_state(C::new(d.e_ref, 0.0), th, x[d.s + 3]);
+        Ok((q.i / rot * d.k, Some(q)))
+    }
+
+    /// The coupled limited equations `F(I) = I − L(I) = 0` over the `active` units (N20b),
+    /// by Newton's method from `start`: `L` maps each unit's Thevenin voltage to its current
+    /// (`unit_current`); its 2×2 real derivative with respect to that voltage by central
+    /// differences, composed with `Z_PP`, gives the dense Jacobian `1 − ∂L/∂I`; steps are
+    /// halved until `‖F‖₂` decreases. Returns the currents `L(I)` at the root and the GFMs'
+    /// operating points, or why it failed.
+    #[allow(clippy::type_complexity)]
+    fn newton(
+        &self,
+        red: &Reduced,
+        x: &[f64],
+        base: &[C],
+        active: &[(usize, usize)],
+        start: &[C],
+    ) -> Result<(Vec<C>, Vec<Option<QsPoint>>), String> {
+        let n = active.len();
+        let ng = self.gfm.len();
+        // The maps at `ig`: `L(I)`, the operating points, `‖F‖₂`, `max |F|`, `max |L|`.
+        let eval = |ig: &[C]| -> Result<(Vec<C>, Vec<Option<QsPoint>>, f64, f64, f64), String> {
+            let mut mapped = ig.to_vec();
+            let mut qs = vec![None; ng];
+            let (mut f2, mut finf, mut size) = (0.0_f64, 0.0_f64, 0.0_f64);
+            for &(g, p) in active {
+                let v = self.thevenin_v(red, base, active, ig, g, p);
+                let (new, q) = self.unit_current(red, x, g, p, v, ig[g])?;
+                if !(new.re.is_finite() && new.im.is_finite()) {
+                    return Err("a current is not finite".into());
+                }
+                let r = (ig[g] - new).norm();
+                f2 += r * r;
+                finf = finf.max(r);
+                size = size.max(new.norm());
+                mapped[g] = new;
+                if g < ng {
+                    qs[g] = q;
+                }
+            }
+            Ok((mapped, qs, f2.sqrt(), finf, size))
+        };
+        let mut ig = start.to_vec();
+        let (mut mapped, mut qs, mut f2, mut finf, mut size) = eval(&ig)?;
+        let dim = 2 * n;
+        let mut jac = vec![0.0; dim * dim];
+        let mut rhs = vec![0.0; dim];
+        for _ in 0..NEWTON_ITERATIONS {
+            if finf <= NEWTON_TOL * (1.0 + size) {
+                return Ok((mapped, qs));
+            }
+            // dL_a/dV_a (2×2 real) by central differences, then the Jacobian's block row a:
+            // 1 on the diagonal, −(dL_a/dV_a)·Z_ah elsewhere.
+            jac.iter_mut().for_each(|j| *j = 0.0);
+            for (ra, &(g, p)) in active.iter().enumerate() {
+                let v = self.thevenin_v(red, base, active, &ig, g, p);
+                let h = 1e-6 * v.norm().max(1.0);
+                let mut m = [[0.0; 2]; 2];
+                for (col, dv) in [C::new(h, 0.0), C::new(0.0, h)].into_iter().enumerate() {
+                    let up = self.unit_current(red, x, g, p, v + dv, ig[g])?.0;
+                    let dn = self.unit_current(red, x, g, p, v - dv, ig[g])?.0;
+                    let d = (up - dn) / (2.0 * h);
+                    m[0][col] = d.re;
+                    m[1][col] = d.im;
+                }
+                for (ca, &(hh, ph)) in active.iter().enumerate() {
+                    let (r0, c0) = (2 * ra, 2 * ca);
+                    if hh == g {
+                        jac[r0 * dim + c0] = 1.0;
+                        jac[(r0 + 1) * dim + c0 + 1] = 1.0;
+                        continue;
+                    }
+                    let z = red.z(p, ph);
+                    // dL = M · [[zr, −zi], [zi, zr]] · dI.
+                    for r in 0..2 {
+                        jac[(r0 + r) * dim + c0] = -(m[r][0] * z.re + m[r][1] * z.im);
+                        jac[(r0 + r) * dim + c0 + 1] = -(-m[r][0] * z.im + m[r][1] * z.re);
+                    }
+                }
+                let f = ig[g] - mapped[g];
+                rhs[2 * ra] = -f.re;
+                rhs[2 * ra + 1] = -f.im;
+            }
+            if !solve_dense(&mut jac, &mut rhs, dim) {
+                return Err("singular Jacobian".into());
+            }
+            // Backtracking on ‖F‖₂ (Armijo with a small slope factor).
+            let mut lambda = 1.0;
+            loop {
+                let mut trial = ig.clone();
+                for (ra, &(g, _)) in active.iter().enumerate() {
+                    trial[g] += C::new(rhs[2 * ra], rhs[2 * ra + 1]) * lambda;
+                }
+                if let Ok(e) = eval(&trial) {
+                    if e.2 <= (1.0 - 1e-4 * lambda) * f2 || e.3 <= NEWTON_TOL * (1.0 + e.4) {
+                        ig = trial;
+                        (mapped, qs, f2, finf, size) = e;
+                        break;
+                    }
+                }
+                lambda *= 0.5;
+                if lambda < 1e-6 {
+                    return Err(format!(
+                        "no step decreases the residual {finf:.3e} pu (a kink of a limiter)"
+                    ));
+                }
+            }
+        }
+        if finf <= NEWTON_TOL * (1.0 + size) {
+            return Ok((mapped, qs));
+        }
+        Err(format!(
+            "residual {finf:.3e} pu after {NEWTON_ITERATIONS} iterations"
+        ))
     }
 
     /// Rates at `x` with (`limited`) or without the limited integrators' clamps (N18).
@@ -1414,4 +1630,43 @@ impl GfmLu {
         }
         b.copy_from_slice(&y);
     }
+}
+
+/// Solve the dense real system `A x = b` (`A` row-major `n × n`, overwritten) in place by
+/// Gaussian elimination with partial pivoting; `false` when `A` is singular.
+fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for k in 0..n {
+        let Some(p) = (k..n).max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
+        else {
+            return false;
+        };
+        let d = a[p * n + k];
+        if d == 0.0 || !d.is_finite() {
+            return false;
+        }
+        if p != k {
+            for c in 0..n {
+                a.swap(k * n + c, p * n + c);
+            }
+            b.swap(k, p);
+        }
+        for r in k + 1..n {
+            let f = a[r * n + k] / d;
+            if f == 0.0 {
+                continue;
+            }
+            for c in k + 1..n {
+                a[r * n + c] -= f * a[k * n + c];
+            }
+            b[r] -= f * b[k];
+        }
+    }
+    for r in (0..n).rev() {
+        let mut s = b[r];
+        for c in r + 1..n {
+            s -= a[r * n + c] * b[c];
+        }
+        b[r] = s / a[r * n + r];
+    }
+    b.iter().all(|v| v.is_finite())
 }
