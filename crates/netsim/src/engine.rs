@@ -500,14 +500,16 @@ impl Plant {
             }
             plant.gfm[gi].limiter = lim;
         }
-        // The initial point reproduces the power flow (a check of N17).
+        // The initial point reproduces the power flow (a check of N17); below their
+        // limiters the GFMs' coupled equations are solved at once (N20a).
+        let lin = GfmLu::factor(&plant, &red, &inputs);
         let op = plant
             .operate(
                 &red,
                 &inputs,
                 &plant.x0,
                 &vec![C::default(); plant.gfm.len() + plant.zip.len()],
-                None,
+                lin.as_ref(),
             )
             .map_err(NetSimError::Network)?;
         for (gi, d) in devices.gfm.iter().enumerate() {
@@ -633,6 +635,20 @@ impl Plant {
         x: &[f64],
         warm: &[C],
         lin: Option<&GfmLu>,
+    ) -> Result<Op, String> {
+        self.operate_with(red, inp, x, warm, lin, true)
+    }
+
+    /// [`Plant::operate`], with Newton's fallback (N20b) or without it (`newton = false`:
+    /// Gauss–Seidel's failure is the error, as in the tests that show where it fails).
+    fn operate_with(
+        &self,
+        red: &Reduced,
+        inp: &Inputs,
+        x: &[f64],
+        warm: &[C],
+        lin: Option<&GfmLu>,
+        newton: bool,
     ) -> Result<Op, String> {
         let m = red.ports.len();
         let ng = self.gfm.len();
@@ -770,6 +786,14 @@ impl Plant {
             if grew >= GROWTH_SWEEPS {
                 break;
             }
+        }
+        if !solved && !newton {
+            return Err(gs_failure.unwrap_or_else(|| {
+                format!(
+                    "the GFMs' currents (and the ZIP loads') did not converge: Gauss–Seidel \
+                     stopped after {sweeps} sweeps (last change {worst:.3e} pu)"
+                )
+            }));
         }
         if !solved {
             let (i_new, q_new) = self
@@ -1669,4 +1693,161 @@ fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
         b[r] = s / a[r * n + r];
     }
     b.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::device::{GfmSpec, SgSpec};
+    use gfmswing_model::limiter::LimiterKind;
+    use gfmswing_model::system::LimiterSettings;
+    use gfmswing_network::{matpower, powerflow, read_file};
+    use std::path::Path;
+
+    /// IEEE 39 with its generators at `gfm_buses` GFMs under `kind` (1.3 times their
+    /// dispatch, `z_c = j0.1`), the others classical machines.
+    fn ieee39(gfm_buses: &[u32], kinds: &[LimiterKind]) -> Plant {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks/case39.m");
+        let net = read_file(&path, matpower::parse).unwrap().network;
+        let pf = powerflow::solve(
+            &net,
+            &powerflow::Options {
+                tolerance_pu: 1e-13,
+                ..powerflow::Options::default()
+            },
+        )
+        .unwrap();
+        let mut d = Devices::default();
+        for (gi, g) in net.generators.iter().enumerate() {
+            let s = C::new(pf.gen_p_pu[gi], pf.gen_q_pu[gi]).norm() * net.sbase_mva;
+            if gfm_buses.contains(&g.id.bus) {
+                d.gfm.push(GfmSpec {
+                    id: g.id.clone(),
+                    mbase_mva: 1.3 * s.max(10.0),
+                    apcl: Apcl::default(),
+                    limiter: GfmLimiter::Settings {
+                        kind: kinds[d.gfm.len() % kinds.len()],
+                        settings: LimiterSettings::table_one(),
+                    },
+                    z_c_pu: C::new(0.0, 0.1),
+                });
+            } else {
+                d.sg.push(SgSpec {
+                    id: g.id.clone(),
+                    mbase_mva: g.mbase_mva.max(s).max(100.0),
+                    h_s: 5.0,
+                    d_pu: 0.0,
+                    r_a_pu: 0.0,
+                    x_d_prime_pu: 0.3,
+                });
+            }
+        }
+        Plant::new(&net, &pf, &d, 60.0).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    const ALL: [u32; 10] = [30, 31, 32, 33, 34, 35, 36, 37, 38, 39];
+
+    /// One of each limiter, in turn (the order of `tests/coupled_gfms.rs`).
+    const KINDS: [LimiterKind; 6] = [
+        LimiterKind::Variable,
+        LimiterKind::Adaptive,
+        LimiterKind::Hybrid,
+        LimiterKind::SatCircular,
+        LimiterKind::SatD,
+        LimiterKind::SatQ,
+    ];
+
+    /// A fault of impedance `z` at bus 16 applied to the plant's initial inputs.
+    fn faulted(p: &Plant, z: C) -> (Inputs, Reduced, Option<GfmLu>) {
+        let mut inp = p.inputs0();
+        let mut x = p.x0.clone();
+        p.apply(
+            &Action::FaultOn {
+                key: 0,
+                at: FaultAt::Bus(16),
+                z,
+            },
+            &mut inp,
+            &mut x,
+        )
+        .unwrap();
+        let red = Reduced::build(&p.st, &inp.topo, &p.taps(&inp), &p.column_taps()).unwrap();
+        let lin = GfmLu::factor(p, &red, &inp);
+        (inp, red, lin)
+    }
+
+    /// `max_g |I_g − L_g(I)|` over the GFMs in service, each GFM's limiter map evaluated
+    /// anew on the Thevenin it sees in the solution (`V_g − Z_gg I_g`, from the port
+    /// voltages `op` reports), and the largest current.
+    fn residual(p: &Plant, red: &Reduced, x: &[f64], op: &Op) -> (f64, f64) {
+        let (mut worst, mut size) = (0.0_f64, 0.0_f64);
+        for (g, d) in p.gfm.iter().enumerate() {
+            let pt = red.port_of_tap[g];
+            let rot = cis(-x[d.s]);
+            let th = Thevenin {
+                v: (op.v_port[pt] - red.z(pt, pt) * op.ig[g]) * rot,
+                z: (d.z_c + red.z(pt, pt)) * d.k,
+            };
+            let q = d.limiter.with_pi_state(C::new(d.e_ref, 0.0), th, x[d.s + 3]);
+            worst = worst.max((q.i / rot * d.k - op.ig[g]).norm());
+            worst = worst.max((q.i - op.qs[g].i).norm() * d.k);
+            size = size.max(op.ig[g].norm());
+        }
+        (worst, size)
+    }
+
+    /// Ten GFMs under limiters of every kind at the healthy initial point, from zero
+    /// currents without the LU (as `Plant::new` solved it before N20a applied there):
+    /// block Gauss–Seidel alone oscillates; Newton's fallback solves it and the currents
+    /// satisfy every GFM's limiter map.
+    #[test]
+    fn newton_solves_the_coupled_gfms_gauss_seidel_cannot() {
+        let p = ieee39(&ALL, &KINDS);
+        let zero = vec![C::default(); p.gfm.len()];
+        let inp = p.inputs0();
+        let red = Reduced::build(&p.st, &inp.topo, &p.taps(&inp), &p.column_taps()).unwrap();
+        let Err(e) = p.operate_with(&red, &inp, &p.x0, &zero, None, false) else {
+            panic!("Gauss–Seidel alone converged here: the test shows nothing")
+        };
+        assert!(e.contains("Gauss–Seidel"), "{e}");
+        let op = p
+            .operate(&red, &inp, &p.x0, &zero, None)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let (worst, _) = residual(&p, &red, &p.x0, &op);
+        assert!(worst < 1e-9, "limiter-map residual {worst:.3e} pu");
+    }
+
+    /// Ten unlimited GFMs at a bolted fault at bus 16: the LU solution is accepted after one
+    /// confirming evaluation, and it satisfies every GFM's equation to rounding.
+    #[test]
+    fn the_accepted_lu_solution_satisfies_every_gfm() {
+        let p = ieee39(&ALL, &[LimiterKind::None]);
+        let (inp, red, lin) = faulted(&p, C::default());
+        assert!(lin.is_some());
+        let warm = vec![C::default(); p.gfm.len()];
+        let op = p
+            .operate_with(&red, &inp, &p.x0, &warm, lin.as_ref(), false)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let (worst, size) = residual(&p, &red, &p.x0, &op);
+        assert!(size > 1.0);
+        assert!(worst < 1e-12 * (1.0 + size), "residual {worst:.3e} pu");
+    }
+
+    /// The dense solve of Newton's step: a 3×3 system that needs pivoting, and a singular
+    /// matrix refused.
+    #[test]
+    fn the_dense_solve_solves_and_refuses_a_singular_matrix() {
+        let mut a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        let mut b = vec![4.0, 1.0, 5.0];
+        assert!(solve_dense(&mut a, &mut b, 3));
+        // x = (1, 1.5, 2) − check A x = b with the original A.
+        let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        for r in 0..3 {
+            let s: f64 = (0..3).map(|c| a0[r * 3 + c] * b[c]).sum();
+            assert!((s - [4.0, 1.0, 5.0][r]).abs() < 1e-14, "{b:?}");
+        }
+        let mut sing = vec![1.0, 2.0, 2.0, 4.0];
+        let mut b2 = vec![1.0, 1.0];
+        assert!(!solve_dense(&mut sing, &mut b2, 2));
+    }
 }

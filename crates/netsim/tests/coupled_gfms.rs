@@ -12,9 +12,9 @@ use gfmswing_model::apcl::Apcl;
 use gfmswing_model::limiter::LimiterKind;
 use gfmswing_model::system::LimiterSettings;
 use gfmswing_netsim::{
-    DeviceKind, Devices, FaultAt, GfmLimiter, GfmSpec, NetEvent, NetRun, Plant, RunOptions,
+    DeviceKind, Devices, Ends, FaultAt, GfmLimiter, GfmSpec, NetEvent, NetRun, Plant, RunOptions,
 };
-use gfmswing_network::{matpower, powerflow, read_file, Network};
+use gfmswing_network::{dyr, matpower, powerflow, raw, read_file, BranchId, Network};
 use num_complex::Complex64 as C;
 
 const T_FAULT: f64 = 0.5;
@@ -90,6 +90,19 @@ fn faulted(t: &[f64], k: usize) -> bool {
 /// branches, shunts, constant-impedance loads and the fault take. Also the largest current
 /// seen, for scale.
 fn worst_kcl(net: &Network, pf: &powerflow::Solution, d: &Devices, r: &NetRun) -> (f64, f64) {
+    worst_kcl_except(net, pf, d, r, &[], None)
+}
+
+/// [`worst_kcl`] at the buses not in `skip`, without branch `cut` (a faulted line: its
+/// sections and open ends are the engine's, not modelled here).
+fn worst_kcl_except(
+    net: &Network,
+    pf: &powerflow::Solution,
+    d: &Devices,
+    r: &NetRun,
+    skip: &[u32],
+    cut: Option<&BranchId>,
+) -> (f64, f64) {
     let idx = net.bus_index();
     let nb = net.buses.len();
     let nd = r.trace.devices.len();
@@ -107,15 +120,21 @@ fn worst_kcl(net: &Network, pf: &powerflow::Solution, d: &Devices, r: &NetRun) -
     for k in 0..r.trace.t.len() {
         let v = &r.trace.v[k * nb..(k + 1) * nb];
         let mut mis: Vec<C> = (0..nb).map(|b| -y_bus[b] * v[b]).collect();
-        if faulted(&r.trace.t, k) {
+        if cut.is_none() && faulted(&r.trace.t, k) {
             let b = idx[&FAULT_BUS];
             mis[b] -= v[b] / Z_F;
         }
         for br in net.branches.iter().filter(|br| br.in_service) {
+            if Some(&br.id) == cut {
+                continue;
+            }
             let [ff, ft, tf, tt] = br.admittances();
             let (f, t) = (idx[&br.id.from], idx[&br.id.to]);
             mis[f] -= ff * v[f] + ft * v[t];
             mis[t] -= tf * v[f] + tt * v[t];
+        }
+        for b in skip {
+            mis[idx[b]] = C::default();
         }
         for (j, (id, kind)) in r.trace.devices.iter().enumerate() {
             assert_eq!(*kind, DeviceKind::Gfm);
@@ -196,4 +215,74 @@ fn ten_limited_gfms_are_solved_by_newton_and_satisfy_kcl() {
     let i_th = LimiterSettings::table_one().i_th;
     let top = r.trace.i_pu.iter().fold(0.0_f64, |m, &i| m.max(i));
     assert!(top > i_th, "largest current {top} pu, I_th {i_th} pu");
+}
+
+
+/// Kundur's two-area system with all four machines GFMs (their DYR bases, the study's default
+/// `z_c = 0.16∠88.57°`), under `kind`; a bolted fault at 90 % of tie line 7-8 #2 from 0.5 s,
+/// its bus-8 end opened at 0.95 s and its bus-7 end at 1.45 s (the breakers of
+/// `cases/networks/kundur-gfm-relays.toml` with `breaker_time_s = 0.45`).
+fn kundur_run(kind: LimiterKind) -> (Network, powerflow::Solution, Devices, NetRun) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/networks");
+    let net = read_file(&dir.join("kundur_v33.raw"), raw::parse)
+        .unwrap()
+        .network;
+    let machines = read_file(&dir.join("kundur.dyr"), dyr::parse)
+        .unwrap()
+        .classical_machines(&net)
+        .unwrap();
+    let pf = pf(&net);
+    let mut d = Devices::default();
+    for g in net.generators.iter() {
+        let m = machines.iter().find(|m| m.machine == g.id).unwrap();
+        d.gfm.push(GfmSpec {
+            id: g.id.clone(),
+            mbase_mva: m.mbase_mva,
+            apcl: Apcl::default(),
+            limiter: GfmLimiter::Settings {
+                kind,
+                settings: LimiterSettings::table_one(),
+            },
+            z_c_pu: C::from_polar(0.16, 88.57_f64.to_radians()),
+        });
+    }
+    let line = tie();
+    let ev = [NetEvent::Fault {
+        t_s: 0.5,
+        at: FaultAt::Branch { id: line.clone(), m: 0.9 },
+        z_f_pu: C::default(),
+        duration_s: None,
+        clear: vec![(line.clone(), Ends::To, 0.95), (line, Ends::From, 1.45)],
+    }];
+    let r = Plant::new(&net, &pf, &d, 60.0)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .run(&ev, &RunOptions::new(3.0, 0.005))
+        .unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+    (net, pf, d, r)
+}
+
+fn tie() -> BranchId {
+    BranchId {
+        from: 7,
+        to: 8,
+        ckt: "2".into(),
+    }
+}
+
+/// Kundur with four limited GFMs through the tie-line fault: the solution satisfies KCL at
+/// every bus away from the faulted line, at every row. (With the relays of
+/// `kundur-gfm-relays.toml` also opening 6-7 and 10-9, the CLI's run of this fault hands
+/// thousands of stages to Newton's method, 1–5 iterations each; without them, as here,
+/// Gauss–Seidel converges.)
+#[test]
+fn kundur_with_four_limited_gfms_runs_through_a_tie_line_fault() {
+    for kind in [LimiterKind::Variable, LimiterKind::Adaptive, LimiterKind::Hybrid] {
+        let (net, pf, d, r) = kundur_run(kind);
+        assert!(r.trace.t.last().unwrap() >= &(3.0 - 1e-12));
+        let (worst, scale) = worst_kcl_except(&net, &pf, &d, &r, &[7, 8], Some(&tie()));
+        assert!(worst < 1e-10, "{kind:?}: KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)");
+        let i_th = LimiterSettings::table_one().i_th;
+        let top = r.trace.i_pu.iter().fold(0.0_f64, |m, &i| m.max(i));
+        assert!(top > i_th, "{kind:?}: largest current {top} pu, I_th {i_th} pu");
+    }
 }
