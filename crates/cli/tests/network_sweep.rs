@@ -68,7 +68,11 @@ fn a_network_sweep_row_is_the_run_of_its_scenario() {
     assert!(s.is_network());
     assert_eq!(s.len(), 8);
     let t = run_sweep(&s, Some(2), NO_PROGRESS).unwrap();
-    assert!(texts(&t, "error").iter().all(String::is_empty), "{:?}", texts(&t, "error"));
+    assert!(
+        texts(&t, "error").iter().all(String::is_empty),
+        "{:?}",
+        texts(&t, "error")
+    );
     for i in 0..s.len() {
         let sc = s.network_at(i).unwrap();
         // The wildcard axis set every GFM entry, whatever gfm_count keeps.
@@ -84,7 +88,11 @@ fn a_network_sweep_row_is_the_run_of_its_scenario() {
         let r = run_network(&sc).unwrap();
         let count = |v: NetVerdict| r.relays.iter().filter(|x| x.verdict == v).count() as i64;
         for v in NetVerdict::ALL {
-            assert_eq!(ints(&t, &format!("relays.{}", v.as_str()))[i], count(v), "point {i} {v:?}");
+            assert_eq!(
+                ints(&t, &format!("relays.{}", v.as_str()))[i],
+                count(v),
+                "point {i} {v:?}"
+            );
         }
         assert_eq!(ints(&t, "relays")[i], 16);
         let mis: Vec<&str> = r
@@ -96,9 +104,15 @@ fn a_network_sweep_row_is_the_run_of_its_scenario() {
         assert_eq!(texts(&t, "misoperating")[i], mis.join(";"));
         assert_eq!(
             ints(&t, "breakers_opened")[i],
-            r.relays.iter().filter(|x| x.report.breaker_open_s.is_some()).count() as i64
+            r.relays
+                .iter()
+                .filter(|x| x.report.breaker_open_s.is_some())
+                .count() as i64
         );
-        assert_eq!(floats(&t, "ibr_share")[i], r.summary["ibr_share"].as_f64().unwrap());
+        assert_eq!(
+            floats(&t, "ibr_share")[i],
+            r.summary["ibr_share"].as_f64().unwrap()
+        );
     }
     // The IBR share: one GFM at bus 2 (700 MW of the 2 800 MW scheduled, the slack's share
     // grows with the losses) and all four.
@@ -145,21 +159,37 @@ fn network_sweep_results_do_not_depend_on_threads_or_shards() {
 fn what_a_network_sweep_cannot_take_is_refused_by_field() {
     let e = sweep("margins = [{ param = 'events.0.m', lo = 0.1, hi = 0.9 }]\n").unwrap_err();
     assert_eq!(e.exit_code(), 2);
-    assert!(e.to_string().contains("margins are not computed in network sweeps"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("margins are not computed in network sweeps"),
+        "{e}"
+    );
     // gfm_count beyond the entries: at the point, named.
-    let s = sweep("[[axes]]\nkind = 'list'\nfield = 'network.gfm_count'\nvalues = [2, 5]\n").unwrap();
+    let s =
+        sweep("[[axes]]\nkind = 'list'\nfield = 'network.gfm_count'\nvalues = [2, 5]\n").unwrap();
     let t = run_sweep(&s, Some(1), NO_PROGRESS).unwrap();
     let err = texts(&t, "error");
     assert!(err[0].is_empty(), "{}", err[0]);
-    assert!(err[1].contains("network.gfm_count") && err[1].contains("[0, 4]"), "{}", err[1]);
+    assert!(
+        err[1].contains("network.gfm_count") && err[1].contains("[0, 4]"),
+        "{}",
+        err[1]
+    );
     // A wildcard over an array the base has no entries in.
-    let e = sweep("[[axes]]\nkind = 'list'\nfield = 'network.sg.*.h_s'\nvalues = [3.0]\n").unwrap_err();
+    let e =
+        sweep("[[axes]]\nkind = 'list'\nfield = 'network.sg.*.h_s'\nvalues = [3.0]\n").unwrap_err();
     assert!(e.to_string().contains("no elements in this array"), "{e}");
     // A value out of the field's range fails when the file is read.
-    let e = sweep("[[axes]]\nkind = 'list'\nfield = 'network.gfm.*.limiter.kind'\nvalues = ['bogus']\n")
-        .unwrap_err();
+    let e = sweep(
+        "[[axes]]\nkind = 'list'\nfield = 'network.gfm.*.limiter.kind'\nvalues = ['bogus']\n",
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("limiter.kind"), "{e}");
     // A SMIB-only accessor says why.
     let s = sweep(AXES).unwrap();
-    assert!(s.scenario_at(0).unwrap_err().to_string().contains("network scenario"));
+    assert!(s
+        .scenario_at(0)
+        .unwrap_err()
+        .to_string()
+        .contains("network scenario"));
 }

@@ -796,18 +796,18 @@ impl Plant {
             }));
         }
         if !solved {
-            let (i_new, q_new) = self
-                .newton(red, x, &base, &active, &start)
-                .map_err(|why| match &gs_failure {
-                    Some(e) => e.clone(),
-                    None => format!(
+            let (i_new, q_new) =
+                self.newton(red, x, &base, &active, &start)
+                    .map_err(|why| match &gs_failure {
+                        Some(e) => e.clone(),
+                        None => format!(
                         "the GFMs' currents (and the ZIP loads') did not converge: Gauss–Seidel \
                          stopped after {sweeps} sweeps (last change {worst:.3e} pu) and Newton's \
                          method failed ({why}): GFMs coupled more strongly through the network \
                          than through their own impedance (give them a coupling impedance z_c), \
                          or loads heavier than the network can carry"
                     ),
-                })?;
+                    })?;
             ig = i_new;
             for (g, q) in q_new.into_iter().enumerate() {
                 if let Some(q) = q {
@@ -1788,7 +1788,9 @@ mod tests {
                 v: (op.v_port[pt] - red.z(pt, pt) * op.ig[g]) * rot,
                 z: (d.z_c + red.z(pt, pt)) * d.k,
             };
-            let q = d.limiter.with_pi_state(C::new(d.e_ref, 0.0), th, x[d.s + 3]);
+            let q = d
+                .limiter
+                .with_pi_state(C::new(d.e_ref, 0.0), th, x[d.s + 3]);
             worst = worst.max((q.i / rot * d.k - op.ig[g]).norm());
             worst = worst.max((q.i - op.qs[g].i).norm() * d.k);
             size = size.max(op.ig[g].norm());
@@ -1815,6 +1817,7 @@ mod tests {
             .unwrap_or_else(|e| panic!("{e}"));
         let (worst, _) = residual(&p, &red, &p.x0, &op);
         assert!(worst < 1e-9, "limiter-map residual {worst:.3e} pu");
+        eprintln!("{e}; limiter-map residual {worst:.3e} pu");
     }
 
     /// Ten unlimited GFMs at a bolted fault at bus 16: the LU solution is accepted after one
@@ -1831,6 +1834,7 @@ mod tests {
         let (worst, size) = residual(&p, &red, &p.x0, &op);
         assert!(size > 1.0);
         assert!(worst < 1e-12 * (1.0 + size), "residual {worst:.3e} pu");
+        eprintln!("accepted LU: residual {worst:.3e} pu, largest current {size:.3} pu");
     }
 
     /// The dense solve of Newton's step: a 3×3 system that needs pivoting, and a singular

@@ -109,8 +109,13 @@ fn worst_kcl_except(
     let mut y_bus = vec![C::default(); nb];
     for l in net.loads.iter().filter(|l| l.in_service) {
         let b = idx[&l.id.bus];
-        let s = C::new(l.p_pu + l.ip_pu * pf.vm_pu[b] + l.yp_pu * pf.vm_pu[b].powi(2), 0.0)
-            + C::new(0.0, l.q_pu + l.iq_pu * pf.vm_pu[b] + l.yq_pu * pf.vm_pu[b].powi(2));
+        let s = C::new(
+            l.p_pu + l.ip_pu * pf.vm_pu[b] + l.yp_pu * pf.vm_pu[b].powi(2),
+            0.0,
+        ) + C::new(
+            0.0,
+            l.q_pu + l.iq_pu * pf.vm_pu[b] + l.yq_pu * pf.vm_pu[b].powi(2),
+        );
         y_bus[b] += s.conj() / pf.vm_pu[b].powi(2);
     }
     for s in net.shunts.iter().filter(|s| s.in_service) {
@@ -164,7 +169,10 @@ fn ten_unlimited_gfms_satisfy_kcl_and_their_device_equation() {
     assert!(r.trace.t.last().unwrap() >= &(2.0 - 1e-12));
     let (worst, scale) = worst_kcl(&net, &pf, &d, &r);
     assert!(scale > 5.0, "largest current {scale} pu");
-    assert!(worst < 1e-10, "KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)");
+    assert!(
+        worst < 1e-10,
+        "KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)"
+    );
     // The device equation: V + z_c I = E_ref∠δ.
     let idx = net.bus_index();
     let (nb, nd) = (net.buses.len(), r.trace.devices.len());
@@ -187,6 +195,9 @@ fn ten_unlimited_gfms_satisfy_kcl_and_their_device_equation() {
         }
     }
     assert!(worst_e < 1e-10, "device equation mismatch {worst_e:.3e} pu");
+    eprintln!(
+        "unlimited: KCL {worst:.3e} pu (largest current {scale:.3} pu), device {worst_e:.3e} pu"
+    );
 }
 
 /// Ten GFMs under acting current limiters of every kind (variable, adaptive, hybrid and the
@@ -210,13 +221,16 @@ fn ten_limited_gfms_are_solved_by_newton_and_satisfy_kcl() {
     let r = run(&net, &d, 2.0);
     assert!(r.trace.t.last().unwrap() >= &(2.0 - 1e-12));
     let (worst, scale) = worst_kcl(&net, &pf, &d, &r);
-    assert!(worst < 1e-10, "KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)");
+    assert!(
+        worst < 1e-10,
+        "KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)"
+    );
+    eprintln!("limited: KCL {worst:.3e} pu (largest current {scale:.3} pu)");
     // Some limiter acted: a GFM's current on its own base reached I_th.
     let i_th = LimiterSettings::table_one().i_th;
     let top = r.trace.i_pu.iter().fold(0.0_f64, |m, &i| m.max(i));
     assert!(top > i_th, "largest current {top} pu, I_th {i_th} pu");
 }
-
 
 /// Kundur's two-area system with all four machines GFMs (their DYR bases, the study's default
 /// `z_c = 0.16∠88.57°`), under `kind`; a bolted fault at 90 % of tie line 7-8 #2 from 0.5 s,
@@ -249,7 +263,10 @@ fn kundur_run(kind: LimiterKind) -> (Network, powerflow::Solution, Devices, NetR
     let line = tie();
     let ev = [NetEvent::Fault {
         t_s: 0.5,
-        at: FaultAt::Branch { id: line.clone(), m: 0.9 },
+        at: FaultAt::Branch {
+            id: line.clone(),
+            m: 0.9,
+        },
         z_f_pu: C::default(),
         duration_s: None,
         clear: vec![(line.clone(), Ends::To, 0.95), (line, Ends::From, 1.45)],
@@ -276,13 +293,23 @@ fn tie() -> BranchId {
 /// Gauss–Seidel converges.)
 #[test]
 fn kundur_with_four_limited_gfms_runs_through_a_tie_line_fault() {
-    for kind in [LimiterKind::Variable, LimiterKind::Adaptive, LimiterKind::Hybrid] {
+    for kind in [
+        LimiterKind::Variable,
+        LimiterKind::Adaptive,
+        LimiterKind::Hybrid,
+    ] {
         let (net, pf, d, r) = kundur_run(kind);
         assert!(r.trace.t.last().unwrap() >= &(3.0 - 1e-12));
         let (worst, scale) = worst_kcl_except(&net, &pf, &d, &r, &[7, 8], Some(&tie()));
-        assert!(worst < 1e-10, "{kind:?}: KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)");
+        assert!(
+            worst < 1e-10,
+            "{kind:?}: KCL mismatch {worst:.3e} pu (largest current {scale:.3} pu)"
+        );
         let i_th = LimiterSettings::table_one().i_th;
         let top = r.trace.i_pu.iter().fold(0.0_f64, |m, &i| m.max(i));
-        assert!(top > i_th, "{kind:?}: largest current {top} pu, I_th {i_th} pu");
+        assert!(
+            top > i_th,
+            "{kind:?}: largest current {top} pu, I_th {i_th} pu"
+        );
     }
 }
