@@ -157,7 +157,7 @@ mpc.branch = [
     };
     let centre =
         |closed: &dyn Fn(&BranchId, f64) -> bool| electrical_centre(&net, &[1, 2], &t, &v, closed);
-    assert_eq!(centre(&|_, _| true), [line.clone()]);
+    assert_eq!(centre(&|_, _| true), std::slice::from_ref(&line));
     assert!(centre(&|_, _| false).is_empty());
     // Open over rows 10–20 (the crossing at 18 unseen), reclosed at 21 at −210° = +150°:
     // it falls 140° to +10°, never reaching ±180°.

@@ -97,15 +97,21 @@ pub fn relay_columns(
     vec![
         (
             "relay_r_pu".into(),
-            plain(Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.re)).collect())),
+            plain(Column::F64(
+                z.iter().map(|z| z.map_or(f64::NAN, |z| z.re)).collect(),
+            )),
         ),
         (
             "relay_x_pu".into(),
-            plain(Column::F64(z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect())),
+            plain(Column::F64(
+                z.iter().map(|z| z.map_or(f64::NAN, |z| z.im)).collect(),
+            )),
         ),
         (
             "relay_region".into(),
-            TraceColumn::Dict(DictText::from_keys(&states, |s| s.region_name().to_string())),
+            TraceColumn::Dict(DictText::from_keys(&states, |s| {
+                s.region_name().to_string()
+            })),
         ),
         (
             "relay_psb".into(),

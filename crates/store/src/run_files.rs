@@ -146,7 +146,12 @@ pub fn run_trace_columns(sc: &Scenario, r: &RunResult) -> Vec<(String, TraceColu
             .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
             .collect(),
     };
-    t.extend(crate::relay_columns::relay_columns(&tr.t, &pre, &z, &r.relay.events));
+    t.extend(crate::relay_columns::relay_columns(
+        &tr.t,
+        &pre,
+        &z,
+        &r.relay.events,
+    ));
     t
 }
 

@@ -489,6 +489,9 @@ fn event_variants() -> Vec<Variant> {
     ]
 }
 
+/// Bus coordinates: bus number → (x, y).
+pub type Coords = BTreeMap<u32, (f64, f64)>;
+
 /// A validated network scenario.
 #[derive(Debug, Clone)]
 pub struct NetworkScenario {
@@ -509,7 +512,7 @@ pub struct NetworkScenario {
     /// The relays (`relays`, `[[relays]]`, `[relay]`), if any.
     pub relays: Option<crate::netrelays::RelayPlan>,
     /// Bus coordinates for the one-line diagram (`[[network.layout]]`), if given.
-    pub coords: Option<BTreeMap<u32, (f64, f64)>>,
+    pub coords: Option<Coords>,
     pub powerflow: powerflow::Options,
     pub resolved: Resolved,
 }
@@ -741,7 +744,7 @@ fn load_model(r: &Resolved) -> Result<LoadModel, StudyError> {
 fn coordinates(
     r: &Resolved,
     net: &Network,
-) -> Result<Option<BTreeMap<u32, (f64, f64)>>, StudyError> {
+) -> Result<Option<Coords>, StudyError> {
     let entries = r.array(LAYOUT);
     if entries.is_empty() {
         return Ok(None);
@@ -783,7 +786,7 @@ fn gfm_entries(r: &Resolved) -> Result<&[Resolved], StudyError> {
                     "{k} GFMs asked for, {} [[network.gfm]] entries given",
                     all.len()
                 ),
-                &format!("[0, {}]", all.len()),
+                format!("[0, {}]", all.len()),
             )
             .into()),
     }

@@ -25,6 +25,8 @@ def _text_array(codes, cats):
     if pd.StringDtype().storage == "pyarrow":
         import pyarrow as pa
 
+        if not cats:  # every cell missing (a column of empty texts)
+            return pd.arrays.ArrowStringArray(pa.nulls(len(codes), pa.large_string()))
         taken = pa.array(list(cats), pa.large_string()).take(pa.array(codes, mask=codes < 0))
         return pd.arrays.ArrowStringArray(taken)
     return pd.array(list(cats), dtype="string").take(codes, allow_fill=True)
