@@ -605,11 +605,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 say!("{:4} {}", c.id, v.join(", "));
             }
             for c in &rep.network_claims {
-                let outcome = match c.outcome {
-                    gfmswing_study::reproduce::Outcome::Reproduced => "carries over",
-                    gfmswing_study::reproduce::Outcome::NotReproduced => "does not carry over",
-                    o => o.label(),
-                };
+                let outcome = c.outcome.label();
                 match &c.reason {
                     Some(why) => say!("{:4} {}: {outcome} ({why})", c.id, c.study),
                     None => say!("{:4} {}: {outcome}", c.id, c.study),

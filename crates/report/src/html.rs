@@ -426,12 +426,14 @@ fn maps_section(rep: &Reproduction, svgs: &[Result<String, String>]) -> Markup {
 }
 
 /// What a network statement's outcome says of the paper's conclusion.
-fn carries(o: Outcome) -> (&'static str, &'static str) {
-    match o {
-        Outcome::Reproduced => ("carries over", "ok"),
-        Outcome::NotReproduced => ("does not carry over", "bad"),
-        Outcome::NotApplicable | Outcome::NotJudged => ("not judged", "na"),
-    }
+fn carries(o: gfmswing_study::netreproduce::Outcome) -> (&'static str, &'static str) {
+    use gfmswing_study::netreproduce::Outcome as O;
+    let class = match o {
+        O::CarriesOver => "ok",
+        O::DoesNotCarryOver => "bad",
+        O::NotJudged => "na",
+    };
+    (o.label(), class)
 }
 
 /// `reproduce --networks`: per network study its statements, the mis-operation tally per

@@ -23,7 +23,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::network::{run_network, NetworkRunResult, NetworkScenario};
-use crate::reproduce::Outcome;
 use crate::sweep::{run_sweep, Sweep};
 use crate::table::{Column, Table};
 use crate::{Progress, StudyError};
@@ -54,13 +53,40 @@ pub struct Showcase {
     pub result: Result<Box<NetworkRunResult>, String>,
 }
 
+/// Whether a paper's conclusion carries over to a grid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    CarriesOver,
+    DoesNotCarryOver,
+    /// The points it needs are missing or failed (the reason says which).
+    NotJudged,
+}
+
+impl Outcome {
+    /// In `reproduction.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::CarriesOver => "carries_over",
+            Outcome::DoesNotCarryOver => "does_not_carry_over",
+            Outcome::NotJudged => "not_judged",
+        }
+    }
+    /// As a person reads it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Outcome::CarriesOver => "carries over",
+            Outcome::DoesNotCarryOver => "does not carry over",
+            Outcome::NotJudged => "not judged",
+        }
+    }
+}
+
 /// One statement judged on one study.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NetClaim {
     pub id: &'static str,
     pub statement: &'static str,
     pub study: String,
-    /// `Reproduced`: the paper's conclusion carries over to this grid.
     pub outcome: Outcome,
     pub numbers: String,
     pub reason: Option<String>,
@@ -317,18 +343,18 @@ pub fn claims(studies: &[NetworkStudy]) -> Vec<NetClaim> {
         out.push(match (none, vi.iter().map(|x| x.1).reduce(f64::max)) {
             (Some(n), Some(v)) => {
                 if v > n {
-                    mk(0, Outcome::Reproduced, numbers, None)
+                    mk(0, Outcome::CarriesOver, numbers, None)
                 } else if v == 0.0 && n == 0.0 {
                     mk(
                         0,
-                        Outcome::NotReproduced,
+                        Outcome::DoesNotCarryOver,
                         numbers,
                         Some("no relay mis-operates at any point with GFMs, limited or not".into()),
                     )
                 } else {
                     mk(
                         0,
-                        Outcome::NotReproduced,
+                        Outcome::DoesNotCarryOver,
                         numbers,
                         Some(format!(
                             "no VI limiter mis-operates more often than none ({} ≤ {})",
@@ -351,11 +377,11 @@ pub fn claims(studies: &[NetworkStudy]) -> Vec<NetClaim> {
         out.push(match (share("variable"), share("adaptive"), share("none")) {
             (Some(v), Some(a), Some(n)) => {
                 if v >= a && a >= n && v > n {
-                    mk(1, Outcome::Reproduced, numbers, None)
+                    mk(1, Outcome::CarriesOver, numbers, None)
                 } else {
                     mk(
                         1,
-                        Outcome::NotReproduced,
+                        Outcome::DoesNotCarryOver,
                         numbers,
                         Some(format!(
                             "variable {}, adaptive {}, none {}: not ordered variable ≥ adaptive ≥ none with variable > none",
@@ -400,11 +426,11 @@ pub fn claims(studies: &[NetworkStudy]) -> Vec<NetClaim> {
         out.push(match (zero.misop_share(), top.misop_share(), max_g > 0) {
             (Some(z), Some(h), true) => {
                 if h > z {
-                    mk(2, Outcome::Reproduced, numbers, None)
+                    mk(2, Outcome::CarriesOver, numbers, None)
                 } else {
                     mk(
                         2,
-                        Outcome::NotReproduced,
+                        Outcome::DoesNotCarryOver,
                         numbers,
                         Some(format!(
                             "{} at {max_g} GFMs ≤ {} with none",
@@ -496,7 +522,7 @@ mod tests {
             ("adaptive", 2, 0, true, ""),
             ("adaptive", 2, 0, true, "diverged"),
         ];
-        assert_eq!(outcomes(&base)[0], Outcome::Reproduced);
+        assert_eq!(outcomes(&base)[0], Outcome::CarriesOver);
         let c = &claims(&[study(table(&base))])[0];
         assert!(c.numbers.contains("none 1/2 (50 %)"), "{}", c.numbers);
         assert!(c.numbers.contains("variable 2/2 (100 %)"), "{}", c.numbers);
@@ -507,7 +533,7 @@ mod tests {
         );
         let mut same = base;
         same[5].2 = 0;
-        assert_eq!(outcomes(&same)[0], Outcome::NotReproduced);
+        assert_eq!(outcomes(&same)[0], Outcome::DoesNotCarryOver);
         // No unlimited GFM points: not judged.
         let no_none: Vec<_> = base.iter().copied().filter(|r| r.0 != "none").collect();
         assert_eq!(outcomes(&no_none)[0], Outcome::NotJudged);
@@ -524,17 +550,20 @@ mod tests {
             ]
         };
         // stable = false is a loss.
-        assert_eq!(outcomes(&rows(false, true, true))[1], Outcome::Reproduced);
-        assert_eq!(outcomes(&rows(false, false, true))[1], Outcome::Reproduced);
+        assert_eq!(outcomes(&rows(false, true, true))[1], Outcome::CarriesOver);
+        assert_eq!(outcomes(&rows(false, false, true))[1], Outcome::CarriesOver);
         assert_eq!(
             outcomes(&rows(true, false, true))[1],
-            Outcome::NotReproduced
+            Outcome::DoesNotCarryOver
         );
         assert_eq!(
             outcomes(&rows(false, false, false))[1],
-            Outcome::NotReproduced
+            Outcome::DoesNotCarryOver
         );
-        assert_eq!(outcomes(&rows(true, true, true))[1], Outcome::NotReproduced);
+        assert_eq!(
+            outcomes(&rows(true, true, true))[1],
+            Outcome::DoesNotCarryOver
+        );
     }
 
     /// N-3: the highest GFM count's mis-operating share against the GFM-free points'.
@@ -546,7 +575,7 @@ mod tests {
             ("none", 4, 1, true, ""),
             ("none", 4, 2, true, ""),
         ];
-        assert_eq!(outcomes(&rows)[2], Outcome::Reproduced);
+        assert_eq!(outcomes(&rows)[2], Outcome::CarriesOver);
         let c = &claims(&[study(table(&rows))])[2];
         assert!(
             c.numbers.contains("no GFM 1/2 (50 %)") && c.numbers.contains("4 GFMs 2/2 (100 %)"),
@@ -555,14 +584,14 @@ mod tests {
         );
         let mut r = rows;
         r[3].2 = 0;
-        assert_eq!(outcomes(&r)[2], Outcome::NotReproduced);
+        assert_eq!(outcomes(&r)[2], Outcome::DoesNotCarryOver);
         let only_zero = [("none", 0, 0, true, "")];
         assert_eq!(outcomes(&only_zero)[2], Outcome::NotJudged);
         // A count whose points all failed is passed over for the next one down.
         let mut f = rows.to_vec();
         f.push(("none", 6, 0, true, "diverged"));
         let c = &claims(&[study(table(&f))])[2];
-        assert_eq!(c.outcome, Outcome::Reproduced);
+        assert_eq!(c.outcome, Outcome::CarriesOver);
         assert!(c.numbers.contains("4 GFMs 2/2"), "{}", c.numbers);
     }
 }

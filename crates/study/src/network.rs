@@ -741,10 +741,7 @@ fn load_model(r: &Resolved) -> Result<LoadModel, StudyError> {
 }
 
 /// `[[network.layout]]`: each bus of the network at most once.
-fn coordinates(
-    r: &Resolved,
-    net: &Network,
-) -> Result<Option<Coords>, StudyError> {
+fn coordinates(r: &Resolved, net: &Network) -> Result<Option<Coords>, StudyError> {
     let entries = r.array(LAYOUT);
     if entries.is_empty() {
         return Ok(None);

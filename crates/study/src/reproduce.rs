@@ -691,9 +691,9 @@ impl Reproduction {
                     "id": c.id, "statement": c.statement,
                     "outcome": c.outcome.name(),
                     "carries_over": match c.outcome {
-                        Outcome::Reproduced => Some(true),
-                        Outcome::NotReproduced => Some(false),
-                        Outcome::NotApplicable | Outcome::NotJudged => None,
+                        crate::netreproduce::Outcome::CarriesOver => Some(true),
+                        crate::netreproduce::Outcome::DoesNotCarryOver => Some(false),
+                        crate::netreproduce::Outcome::NotJudged => None,
                     },
                     "numbers": c.numbers,
                     "reason": c.reason,
