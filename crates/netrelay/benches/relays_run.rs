@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use gfmswing_netrelay::rules::{by_rule, Rules};
-use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays};
+use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, Sources};
 use gfmswing_netsim::{Devices, FaultAt, NetEvent, Plant, RunOptions, SgSpec};
 use gfmswing_network::{matpower, powerflow, read_file, Network};
 use gfmswing_relay::RelaySettings;
@@ -49,6 +49,7 @@ fn ieee39(trips: bool) -> Case {
         f_nominal_hz: 60.0,
         ..RelaySettings::default()
     };
+    let sources = Sources::new(&net, &pf, Rules::default().source_x_pu).unwrap();
     let relays = all_lines(&net)
         .into_iter()
         .map(|at| {
@@ -56,6 +57,7 @@ fn ieee39(trips: bool) -> Case {
                 &net,
                 &at,
                 end_power(&net, &pf, &at),
+                sources.pair(&net, &at),
                 &base,
                 &Rules::default(),
             )

@@ -1,7 +1,7 @@
 //! Settings by rule (docs/network-relays.md §2): a relay's zones and blinders from the line
 //! it protects, its neighbours and its load, as utilities set them. Each rule is named;
 //! every value can be overridden per relay. The relay's other settings (delays, scheme,
-//! ΔT_PSB, clock) come from the `[relay]` defaults.
+//! clock) come from the `[relay]` defaults.
 //!
 //! Zones (directional mho along the line angle θ = arg Z_L; IEEE Std C37.113-2015, the
 //! guide for protective relay applications to transmission lines, §5):
@@ -23,6 +23,19 @@
 //!   encroaches on the swing detector);
 //! * INN: Table I's proportion to MID, `R_INN = (0.25/0.61)·R_MID`;
 //! * forward and reverse reaches: Table I's proportions to the Z3 reach.
+//!
+//! ΔT_PSB (the OUT→MID timer; PSRC WG D6 2005: shorter than the time the fastest swing to
+//! be detected takes from the outer to the inner blinder), on the two-source equivalent
+//! `Z_T = Z_S + Z_L + Z_R` (`crate::sources`) with equal source voltages, whose swing locus
+//! is the perpendicular bisector of `Z_T`, at `d_b = R_b·sin θ` from the centre where it
+//! crosses a blinder of R intercept `R_b` (blinders parallel to the line angle):
+//! * `δ_b = 180° − 2·atan(2·d_b/|Z_T|)`, the angle between the sources there (eq. P1);
+//! * `ΔT = k·(δ_MID − δ_OUT)/(360°·f_slip,max)`, the OUT→MID crossing time at the largest
+//!   slip frequency to be detected, `f_slip,max = 4 Hz` (the low end of the 4–7 Hz the
+//!   literature gives for the fastest swings), times the safety factor `k = 0.8` (eq. P2);
+//! * at least one nominal cycle and three processing intervals (a full-cycle phasor
+//!   estimate takes a cycle to follow a fault: a shorter timer could take a fault for a
+//!   swing); when the floor wins, a warning gives the fastest slip the timer still detects.
 
 use gfmswing_network::{BranchKind, Network};
 use gfmswing_relay::{BlinderSettings, RelaySettings, ZoneId};
@@ -45,6 +58,17 @@ pub struct Rules {
     pub out_of_load: f64,
     pub out_max_of_mid: f64,
     pub out_min_of_mid: f64,
+    /// `f_slip,max` of eq. P2, Hz.
+    pub slip_max_hz: f64,
+    /// The safety factor `k` of eq. P2.
+    pub psb_timer_safety: f64,
+    /// The floor of ΔT_PSB: this many nominal cycles …
+    pub psb_min_cycles: f64,
+    /// … and this many processing intervals.
+    pub psb_min_intervals: f64,
+    /// The source reactance of a generator without one in its file (MATPOWER), pu on its
+    /// `MBASE` (`crate::sources`).
+    pub source_x_pu: f64,
 }
 
 impl Default for Rules {
@@ -61,6 +85,11 @@ impl Default for Rules {
             out_of_load: 0.9,
             out_max_of_mid: 2.0,
             out_min_of_mid: 1.1,
+            slip_max_hz: 4.0,
+            psb_timer_safety: 0.8,
+            psb_min_cycles: 1.0,
+            psb_min_intervals: 3.0,
+            source_x_pu: 0.3,
         }
     }
 }
@@ -88,13 +117,29 @@ fn z_series(net: &Network, at: &RelayAt) -> Option<Complex64> {
         .map(|b| Complex64::new(b.r_pu, b.x_pu))
 }
 
+/// The angle between the two sources where the swing locus of a two-source equivalent of
+/// total impedance `|Z_T|` = `z_total` crosses a blinder `d` from the electrical centre:
+/// `δ = 180° − 2·atan(2d/|Z_T|)` (eq. P1), radians.
+pub fn swing_angle_at(d: f64, z_total: f64) -> f64 {
+    std::f64::consts::PI - 2.0 * (2.0 * d / z_total).atan()
+}
+
+/// ΔT_PSB before its floor: `k·(δ_MID − δ_OUT)/(2π·f_slip,max)` (eq. P2) for blinders at
+/// `d_mid < d_out` from the centre, seconds.
+pub fn psb_crossing_timer(d_out: f64, d_mid: f64, z_total: f64, slip_hz: f64, k: f64) -> f64 {
+    let dd = swing_angle_at(d_mid, z_total) - swing_angle_at(d_out, z_total);
+    k * dd / (2.0 * std::f64::consts::PI * slip_hz)
+}
+
 /// `base` with the zones and blinders set by `rules` for a relay `at` whose end carries
-/// `s0` (the power-flow power into the branch there, pu); returns the settings, what each
-/// rule gave, and warnings.
+/// `s0` (the power-flow power into the branch there, pu), and ΔT_PSB from its source
+/// impedances `sources = (Z_S, Z_R)` (`crate::sources::Sources::pair`; `None`: ΔT_PSB
+/// stays `base`'s); returns the settings, what each rule gave, and warnings.
 pub fn by_rule(
     net: &Network,
     at: &RelayAt,
     s0: Complex64,
+    sources: Option<(Complex64, Complex64)>,
     base: &RelaySettings,
     rules: &Rules,
 ) -> Result<(RelaySettings, Vec<SetBy>, Vec<String>), String> {
@@ -269,5 +314,70 @@ pub fn by_rule(
             rule: format!("Table I's {rev}/1.20 × Z3"),
         });
     }
+    if let Some((zs, zr)) = sources {
+        let (dt, why) = psb_timer(r_out, r_mid, theta, zs + z_l + zr, &s, rules);
+        if let Some(w) = why.1 {
+            warnings.push(format!("relay {id}: {w}"));
+        }
+        s.psb_delta_t_cycles = dt * s.f_nominal_hz;
+        used.push(SetBy {
+            setting: PSB_TIMER.into(),
+            value: dt,
+            rule: why.0,
+        });
+    }
     Ok((s, used, warnings))
+}
+
+/// The setting name of ΔT_PSB in `SetBy` records (seconds).
+pub const PSB_TIMER: &str = "psb.delta_t_s";
+
+/// ΔT_PSB by eqs. P1–P2 and its floor (module docs) for OUT and MID at `r_out`, `r_mid`
+/// (R intercepts along `theta`) and the two-source total `z_t`: seconds, the rule in words,
+/// and a warning when the floor wins.
+fn psb_timer(
+    r_out: f64,
+    r_mid: f64,
+    theta: f64,
+    z_t: Complex64,
+    s: &RelaySettings,
+    rules: &Rules,
+) -> (f64, (String, Option<String>)) {
+    let (d_out, d_mid) = (r_out * theta.sin(), r_mid * theta.sin());
+    let (zt, f, k) = (z_t.norm(), rules.slip_max_hz, rules.psb_timer_safety);
+    let crossing = psb_crossing_timer(d_out, d_mid, zt, f, k);
+    let floor = (rules.psb_min_cycles / s.f_nominal_hz)
+        .max(rules.psb_min_intervals * s.processing_interval_s);
+    let (d1, d2) = (
+        swing_angle_at(d_out, zt).to_degrees(),
+        swing_angle_at(d_mid, zt).to_degrees(),
+    );
+    let why = format!(
+        "{k} × (δ_MID − δ_OUT)/(360° × {f} Hz) = {k} × ({d2:.2}° − {d1:.2}°)/(360° × {f})          with δ = 180° − 2·atan(2·R·sin θ/|Z_S + Z_L + Z_R| = {zt:.5})"
+    );
+    if crossing.is_finite() && crossing >= floor {
+        (crossing, (why, None))
+    } else {
+        // The fastest slip a timer at the floor still detects: eq. P2 solved for f_slip.
+        let f_max = if floor > 0.0 && crossing.is_finite() {
+            f * crossing / floor
+        } else {
+            0.0
+        };
+        let warn = format!(
+            "the fastest swing to be detected ({f} Hz) crosses OUT→MID in {:.1} ms × {k},              under the timer's floor {:.1} ms: ΔT_PSB at the floor detects slips up to              {f_max:.2} Hz (widen OUT to detect faster ones)",
+            1e3 * crossing / k,
+            1e3 * floor
+        );
+        (
+            floor,
+            (
+                format!(
+                    "the floor max({} cycle, {} × processing interval); {why}",
+                    rules.psb_min_cycles, rules.psb_min_intervals
+                ),
+                Some(warn),
+            ),
+        )
+    }
 }

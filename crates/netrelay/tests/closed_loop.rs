@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_netrelay::rules::{by_rule, Rules};
-use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, RelayAt};
+use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, RelayAt, Sources};
 use gfmswing_netsim::{Devices, FaultAt, NetEvent, Plant, RunOptions};
 use gfmswing_network::{dyr, powerflow, raw, read_file, BranchEnd, BranchId, Network};
 use gfmswing_relay::{EventKind, RelaySettings, ZoneId};
@@ -82,6 +82,7 @@ fn zone_reaches_by_rule_match_the_hand_computed_values() {
         &net,
         &at,
         C::new(0.0, 0.0),
+        None,
         &RelaySettings::default(),
         &Rules::default(),
     )
@@ -109,6 +110,7 @@ fn zone_reaches_by_rule_match_the_hand_computed_values() {
         &net,
         &at,
         C::new(4.0, 0.0),
+        None,
         &RelaySettings::default(),
         &Rules::default(),
     )
@@ -125,6 +127,7 @@ fn zone_reaches_by_rule_match_the_hand_computed_values() {
         &net,
         &at,
         C::new(3.0, 4.0),
+        None,
         &RelaySettings::default(),
         &Rules::default(),
     )
@@ -149,6 +152,7 @@ fn kundur_closed_loop(
         f_nominal_hz: 60.0,
         ..RelaySettings::default()
     };
+    let sources = Sources::new(&net, &pf, Rules::default().source_x_pu).unwrap();
     let relays: Vec<NetRelay> = all_lines(&net)
         .into_iter()
         .map(|at| {
@@ -156,6 +160,7 @@ fn kundur_closed_loop(
                 &net,
                 &at,
                 end_power(&net, &pf, &at),
+                sources.pair(&net, &at),
                 &base,
                 &Rules::default(),
             )

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use gfmswing_netrelay::rules::{by_rule, Rules};
-use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, RelayReport};
+use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, RelayReport, Sources};
 use gfmswing_netsim::{Devices, FaultAt, NetEvent, Plant, RunOptions, SgSpec};
 use gfmswing_network::{dyr, powerflow, raw, read_file, BranchId, Network};
 use gfmswing_relay::{Evaluation, RelaySettings, SchemeKind};
@@ -53,6 +53,7 @@ fn run(
         ..RelaySettings::default()
     }
     .with_scheme(scheme);
+    let sources = Sources::new(&net, &pf, Rules::default().source_x_pu).unwrap();
     let relays = all_lines(&net)
         .into_iter()
         .map(|at| {
@@ -60,6 +61,7 @@ fn run(
                 &net,
                 &at,
                 end_power(&net, &pf, &at),
+                sources.pair(&net, &at),
                 &base,
                 &Rules::default(),
             )

@@ -108,6 +108,7 @@ fn relays(net: &Network) -> Vec<(RelayAt, RelaySettings)> {
                 net,
                 &at,
                 end_power(net, &pf, &at),
+                None,
                 &RelaySettings::default(),
                 &Rules::default(),
             )

@@ -3,10 +3,10 @@
 //! `breaker_time_s`, `reclose_s`, `by_rule`), placements checked against the network when
 //! the scenario is read, settings by rule built from the power flow when it runs.
 
-use gfmswing_netrelay::rules::{by_rule, Rules, SetBy};
+use gfmswing_netrelay::rules::{by_rule, Rules, SetBy, PSB_TIMER};
 use gfmswing_netrelay::{
     all_lines, electrical_centre, end_power, net_verdict, FaultWindow, NetRelay, NetTruth,
-    NetVerdict, RelayAt, RelayReport,
+    NetVerdict, RelayAt, RelayReport, Sources,
 };
 use gfmswing_netsim::{FaultAt, NetEvent, NetRun};
 use gfmswing_network::{BranchEnd, BranchId, Network, Solution};
@@ -35,6 +35,9 @@ const REACH_FIELDS: [&str; 6] = [
     "middle_pu",
     "inner_pu",
 ];
+
+/// The `[[relays]]` field overriding ΔT_PSB (seconds).
+const DELTA_T_PSB: &str = "delta_t_psb_s";
 
 /// The top-level and `[relay]` fields of a network scenario.
 pub fn params() -> Vec<Param> {
@@ -118,6 +121,13 @@ pub fn element_params() -> Vec<Param> {
             "unset: relay.reclose_s",
         ),
         Param::new("by_rule", Kind::Bool, D::Unset, "-", "unset: relay.by_rule"),
+        Param::new(
+            DELTA_T_PSB,
+            Kind::positive(10.0),
+            D::Unset,
+            "s",
+            "ΔT_PSB, the OUT→MID timer (unset: by rule from the fastest swing, or relay.psb.delta_t_cycles)",
+        ),
     ];
     let docs = [
         "zone 1 reach (unset: by rule or [relay])",
@@ -144,6 +154,8 @@ pub struct RelayEntry {
     pub by_rule: bool,
     /// Overrides, `(field of REACH_FIELDS, value)`.
     pub overrides: Vec<(&'static str, f64)>,
+    /// ΔT_PSB given, seconds.
+    pub delta_t_psb_s: Option<f64>,
 }
 
 /// The relays of a scenario.
@@ -222,6 +234,7 @@ pub fn plan(
         reclose_s: r.opt_f64(RECLOSE),
         by_rule: r.bool(BY_RULE),
         overrides: Vec::new(),
+        delta_t_psb_s: None,
     };
     let mut entries: Vec<RelayEntry> = if all {
         all_lines(net).into_iter().map(default).collect()
@@ -283,6 +296,7 @@ pub fn plan(
             .iter()
             .filter_map(|f| e.opt_f64(f).map(|v| (*f, v)))
             .collect();
+        entry.delta_t_psb_s = e.opt_f64(DELTA_T_PSB);
         // An override replaces the all_lines relay at the same place.
         match entries.iter().position(|x| x.at == at) {
             Some(i) if all && !overridden.contains(&i) => {
@@ -319,18 +333,35 @@ pub fn plan(
 /// Build every relay of `plan` on `net` with its power flow `pf`: settings by rule (or the
 /// base), the scheme and the overrides applied, the blinders' nesting checked.
 pub fn build(plan: &RelayPlan, net: &Network, pf: &Solution) -> Result<Vec<BuiltRelay>, String> {
+    // The source impedances for ΔT_PSB by rule, once for every relay.
+    let sources = if plan.entries.iter().any(|e| e.by_rule) {
+        Some(Sources::new(net, pf, plan.rules.source_x_pu)?)
+    } else {
+        None
+    };
     plan.entries
         .iter()
         .map(|e| {
             let id = e.at.id();
-            let (mut s, mut set_by, warnings) = if e.by_rule {
-                by_rule(
+            let (mut s, mut set_by, mut warnings) = if e.by_rule {
+                let pair = sources.as_ref().and_then(|x| x.pair(net, &e.at));
+                let mut w = Vec::new();
+                if pair.is_none() {
+                    w.push(format!(
+                        "relay {id}: no source behind an end of its line: ΔT_PSB is the \
+                         [relay] value"
+                    ));
+                }
+                let (s, u, mut w2) = by_rule(
                     net,
                     &e.at,
                     end_power(net, pf, &e.at),
+                    pair,
                     &plan.base,
                     &plan.rules,
-                )?
+                )?;
+                w.append(&mut w2);
+                (s, u, w)
             } else {
                 (plan.base.clone(), Vec::new(), Vec::new())
             };
@@ -357,6 +388,16 @@ pub fn build(plan: &RelayPlan, net: &Network, pf: &Solution) -> Result<Vec<Built
                     value: v,
                     rule: "given ([[relays]])".into(),
                 });
+            }
+            if let Some(v) = e.delta_t_psb_s {
+                s.psb_delta_t_cycles = v * s.f_nominal_hz;
+                set_by.retain(|u| u.setting != PSB_TIMER);
+                set_by.push(SetBy {
+                    setting: PSB_TIMER.into(),
+                    value: v,
+                    rule: "given ([[relays]])".into(),
+                });
+                warnings.retain(|w| !w.contains("ΔT_PSB"));
             }
             let (i, m, o) = (s.inner.right_pu, s.middle.right_pu, s.outer.right_pu);
             if !(i < m && m < o) {

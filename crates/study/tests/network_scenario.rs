@@ -291,6 +291,7 @@ to = 8
 ckt = '2'
 trips_breaker = false
 z1_pu = 0.05
+delta_t_psb_s = 0.045
 [[events]]
 kind = 'fault'
 branch = { from = 7, to = 8, ckt = '1' }
@@ -306,6 +307,7 @@ t_s = 0.2
     let e = plan.entries.iter().find(|e| e.at.id() == "9-8#2").unwrap();
     assert!(!e.trips_breaker);
     assert_eq!(e.overrides, [("z1_pu", 0.05)]);
+    assert_eq!(e.delta_t_psb_s, Some(0.045));
     let r = run_network(&sc).unwrap_or_else(|e| panic!("{e}"));
     let relays = r.summary["relays"].as_array().unwrap();
     assert_eq!(relays.len(), 16);
@@ -334,6 +336,30 @@ t_s = 0.2
         .set_by
         .iter()
         .any(|u| u.setting == "zones.Z1.reach_pu" && u.rule.starts_with("given")));
+    // ΔT_PSB: given for that relay (0.045 s = 2.7 cycles at 60 Hz), by rule for the others,
+    // recorded for relays.json (`set_by`).
+    assert!((built.relay.settings.psb_delta_t_cycles - 2.7).abs() < 1e-12);
+    let timer = |b: &gfmswing_study::netrelays::BuiltRelay| {
+        b.set_by
+            .iter()
+            .find(|u| u.setting == "psb.delta_t_s")
+            .cloned()
+            .unwrap()
+    };
+    assert_eq!(timer(built).rule, "given ([[relays]])");
+    assert_eq!(timer(built).value, 0.045);
+    let other = &r
+        .relays
+        .iter()
+        .find(|x| x.report.id == "7-8#1")
+        .unwrap()
+        .built;
+    let t = timer(other);
+    assert!(
+        t.rule.contains("δ_MID − δ_OUT") && t.value >= 1.0 / 60.0,
+        "{t:?}"
+    );
+    assert!((other.relay.settings.psb_delta_t_s() - t.value).abs() < 1e-15);
 }
 
 #[test]
