@@ -9,8 +9,9 @@
 //! Event-driven evaluation (the default, [`Evaluation::EventDriven`]): a relay whose
 //! impedance at an instant is within its margin of the impedance at the last instant it was
 //! evaluated (`Relay::margin`: a lower bound on the distance to every boundary it tests),
-//! with no timer running out before the instant (`Relay::next_deadline`), would change
-//! nothing there, so its logic is not run; the result is the same event log as evaluating
+//! with no timer running out before the instant (`Relay::next_deadline`), and, memory-
+//! polarised, a voltage within its margin of the memory threshold (`Relay::voltage_margin`),
+//! would change nothing there, so its logic is not run (its memory still sees the voltage); the result is the same event log as evaluating
 //! every instant (tested), at a fraction of the cost.
 
 use gfmswing_netsim::{Ends, NetEvent, Observer, Snapshot};
@@ -59,6 +60,9 @@ struct Live {
     /// The measurement at the last evaluated instant, its margin and the relay's next
     /// deadline then (`None`: evaluate the next instant).
     reference: Option<(Option<Complex64>, f64, f64)>,
+    /// The voltage at the last evaluated instant and its margin to the memory threshold
+    /// (`Relay::voltage_margin`; `+∞` when self-polarised).
+    v_reference: (Complex64, f64),
     measurements: Vec<(f64, Option<Complex64>)>,
 }
 
@@ -117,6 +121,7 @@ impl NetRelays {
                 breaker_ops: Vec::new(),
                 rearmed: false,
                 reference: None,
+                v_reference: (Complex64::default(), f64::INFINITY),
                 measurements: Vec::new(),
             });
         }
@@ -190,13 +195,18 @@ impl Observer for NetRelays {
                             (Some(a), Some(b)) => (b - a).norm_sqr() < margin * margin,
                             _ => false,
                         }
+                        && (l.v_reference.1 == f64::INFINITY
+                            || (v - l.v_reference.0).norm_sqr() < l.v_reference.1 * l.v_reference.1)
                 });
             if quiet {
+                // The memory sees every instant's voltage, as when every instant is evaluated.
+                l.relay.remember(v);
                 self.skipped += 1;
                 continue;
             }
             self.evaluated += 1;
             l.relay.step_vi(s.t_s, v, i);
+            l.v_reference = (v, l.relay.voltage_margin(v));
             let deadline = l.relay.next_deadline();
             l.reference = (deadline > f64::NEG_INFINITY)
                 .then(|| (z, z.map_or(f64::INFINITY, |z| l.relay.margin(z)), deadline));

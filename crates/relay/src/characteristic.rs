@@ -46,6 +46,44 @@ impl std::fmt::Display for ReachReading {
     }
 }
 
+/// How the mho zones are polarised (`polarisation`; docs/relay.md §3.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Polarisation {
+    /// By the measured voltage itself: the circle through the origin (eq. R1). A bolted
+    /// fault at the relay's bus (`V = 0`, `Z = 0`) is on it, whatever its direction.
+    #[serde(rename = "self")]
+    SelfPolarised,
+    /// By the positive-sequence memory voltage while the measured voltage is below
+    /// `memory_below_pu` (eq. R5), by the voltage itself otherwise (then identical to
+    /// `SelfPolarised`).
+    Memory,
+}
+
+impl gfmswing_params::Choice for Polarisation {
+    const NAMES: &'static [&'static str] = &["self", "memory"];
+    fn name(self) -> &'static str {
+        match self {
+            Polarisation::SelfPolarised => "self",
+            Polarisation::Memory => "memory",
+        }
+    }
+    fn parse(s: &str) -> Option<Polarisation> {
+        [Polarisation::SelfPolarised, Polarisation::Memory]
+            .into_iter()
+            .find(|p| p.name() == s)
+    }
+}
+
+/// The mho's phase comparator with a polarising voltage (eq. R5): with the operating
+/// signal `S_op = I·Z_r − V` and the polarising one `S_pol = V_pol`, operate when
+/// `Re(S_op·S_pol*) ≥ 0`. With `V_pol = V` it is eq. R1 times `|I|²` (the self-polarised
+/// circle); with the pre-fault voltage it tells a forward fault at the relay's bus
+/// (`V = 0`: `Re(I·Z_r·V_pol*) > 0`) from a reverse one (`< 0`).
+pub fn mho_operates(reach: Complex64, v: Complex64, i: Complex64, v_pol: Complex64) -> bool {
+    ((i * reach - v) * v_pol.conj()).re >= 0.0
+}
+
 /// A closed region of the impedance plane.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Characteristic {
@@ -86,6 +124,17 @@ impl Characteristic {
             Characteristic::Quad { .. } => {
                 let (rb, s, [r_left, r_right, x_rev, x_fwd], _) = self.quad_reading(z);
                 rb >= r_left && rb <= r_right && s >= x_rev && s <= x_fwd
+            }
+        }
+    }
+
+    /// Is the measurement `(v, i)` inside when polarised by `v_pol` (eq. R5 for a mho;
+    /// a quadrilateral has no polariser: `Z = V/I` inside it, eq. R4)?
+    pub fn contains_polarised(&self, v: Complex64, i: Complex64, v_pol: Complex64) -> bool {
+        match *self {
+            Characteristic::Mho { reach } => mho_operates(reach, v, i, v_pol),
+            Characteristic::Quad { .. } => {
+                crate::frontend::impedance(v, i).is_some_and(|z| self.contains(z))
             }
         }
     }
@@ -259,6 +308,32 @@ mod tests {
             !m.contains(Complex64::new(0.0, -0.01)),
             "directional: no reverse reach"
         );
+    }
+
+    #[test]
+    fn memory_polarised_mho_tells_a_forward_bolted_fault_at_the_bus_from_a_reverse_one() {
+        // Z_r = 0.48∠84.29°, pre-fault voltage 1∠0°, V = 0 (a bolted fault at the bus).
+        let zr = Complex64::from_polar(0.48, 84.29f64.to_radians());
+        let (v, v_mem) = (Complex64::default(), Complex64::new(1.0, 0.0));
+        // Forward: the current into the line lags the pre-fault voltage by ~90° (I = −j):
+        // Re(−j·Z_r) = 0.48·cos(−5.71°) = +0.4776 ≥ 0: operates.
+        let fwd = Complex64::new(0.0, -1.0);
+        assert!((((fwd * zr - v) * v_mem.conj()).re - 0.477_618).abs() < 1e-5);
+        assert!(mho_operates(zr, v, fwd, v_mem));
+        // Reverse: the current flows out of the line into the bus (I = +j): −0.4776 < 0.
+        let rev = Complex64::new(0.0, 1.0);
+        assert!(!mho_operates(zr, v, rev, v_mem));
+        // Self-polarised (V_pol = V = 0) both are on the boundary, inside: today's trip of
+        // every relay at a faulted bus.
+        assert!(mho_operates(zr, v, fwd, v) && mho_operates(zr, v, rev, v));
+        // With V_pol = V the comparator is the circle of eq. R1 (times |I|²): a point just
+        // inside and one just outside the reach along the angle.
+        let i = Complex64::from_polar(2.0, 0.3);
+        for (k, inside) in [(0.99, true), (1.01, false)] {
+            let v = zr * k * i;
+            assert_eq!(mho_operates(zr, v, i, v), inside, "{k}");
+            assert_eq!(Characteristic::Mho { reach: zr }.contains(v / i), inside);
+        }
     }
 
     #[test]

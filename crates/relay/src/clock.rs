@@ -18,6 +18,10 @@
 //!    between consecutive probes (how far the path may stray between them) and `m` the
 //!    relay's distance to its nearest boundary ([`Relay::margin`], exact for circles and
 //!    lines). No measurement (`None`) at `z_ref` and at every probe keeps everything too.
+//!    A memory-polarised relay also needs the voltage to keep its side of the memory
+//!    threshold: the same test on the voltage phasor against [`Relay::voltage_margin`];
+//!    the voltage at the run's last instant then refreshes its memory ([`Relay::remember`]),
+//!    as evaluating every instant would.
 //!
 //! Runs are tried at a length that doubles after a success and halves after a failure
 //! (at least [`MIN_RUN`] instants); after a failure the next [`MIN_RUN`] instants are
@@ -70,6 +74,8 @@ pub struct ClockedRelay {
     next: u64,
     /// The measurement at the last evaluated instant (`None`: nothing evaluated yet).
     z_ref: Option<Option<Complex64>>,
+    /// The voltage there.
+    v_ref: Complex64,
     run: u64,
     one_by_one: u64,
     stats: ClockStats,
@@ -85,6 +91,7 @@ impl ClockedRelay {
             mode,
             next: 0,
             z_ref: None,
+            v_ref: Complex64::default(),
             run: MIN_RUN,
             one_by_one: 0,
             stats: ClockStats::default(),
@@ -193,6 +200,7 @@ impl ClockedRelay {
         let t = self.time(self.next);
         self.relay.step_vi(t, v, i);
         self.z_ref = Some(impedance(v, i));
+        self.v_ref = v;
         self.stats.evaluated += 1;
         self.one_by_one = self.one_by_one.saturating_sub(1);
         self.next += 1;
@@ -211,11 +219,26 @@ impl ClockedRelay {
         let probes = [a, a + n / 4, a + n / 2, a + 3 * n / 4, b];
         let first = measure(self.time(a));
         let mut zs = [impedance(first.0, first.1), None, None, None, None];
-        for (z, &k) in zs.iter_mut().zip(&probes).skip(1) {
+        let mut vs = [first.0; 5];
+        for ((z, vp), &k) in zs.iter_mut().zip(vs.iter_mut()).zip(&probes).skip(1) {
             let (v, i) = measure(self.time(k));
             *z = impedance(v, i);
+            *vp = v;
         }
         self.stats.probes += 5;
+        let v_margin = self.relay.voltage_margin(self.v_ref);
+        if v_margin < f64::INFINITY {
+            let (mut far, mut gap, mut prev) = (0.0_f64, 0.0_f64, self.v_ref);
+            for v in vs {
+                far = far.max((v - self.v_ref).norm());
+                gap = gap.max((v - prev).norm());
+                prev = v;
+            }
+            // Not `<` on NaN: a non-finite voltage is evaluated.
+            if !(far + gap < v_margin) {
+                return Err(first);
+            }
+        }
         let ok = match z_ref {
             None => zs.iter().all(Option::is_none),
             Some(zr) => {
@@ -236,6 +259,7 @@ impl ClockedRelay {
             }
         };
         if ok {
+            self.relay.remember(vs[4]);
             Ok(())
         } else {
             Err(first)
@@ -261,6 +285,7 @@ impl ClockedRelay {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::characteristic::{Characteristic, Polarisation};
     use crate::settings::SchemeKind;
     use proptest::prelude::*;
     use std::f64::consts::PI;
@@ -273,6 +298,12 @@ mod tests {
         drift: Complex64,
         a: [(f64, f64, f64); 2],
         jump: Option<(f64, Complex64)>,
+        /// From `t0` for `dt`: both phasors times `0.02·e^{jφ}` (the voltage below the memory
+        /// threshold at an unchanged impedance, the current turned).
+        dip: Option<(f64, f64, f64)>,
+        /// Both phasors turn at this rate, rad/s (the impedance does not see it; a memory
+        /// of an older voltage points elsewhere).
+        rot: f64,
     }
 
     impl Path {
@@ -286,7 +317,14 @@ mod tests {
                     z += dz;
                 }
             }
-            (z, Complex64::new(1.0, 0.0))
+            let turn = Complex64::from_polar(1.0, self.rot * t);
+            match self.dip {
+                Some((t0, dt, phi)) if t >= t0 && t < t0 + dt => {
+                    let g = Complex64::from_polar(0.02, phi) * turn;
+                    (z * g, g)
+                }
+                _ => (z * turn, turn),
+            }
         }
     }
 
@@ -327,12 +365,17 @@ mod tests {
             jump in proptest::option::of((0.2f64..2.5, -0.8f64..0.8, -0.8f64..0.8)),
             cuts in proptest::collection::vec(0.0005f64..0.4, 1..40),
             scheme in 0usize..4,
+            memory in proptest::bool::ANY,
+            rot in 0.0f64..20.0,
+            dip in proptest::option::of((0.1f64..2.5, 0.001f64..0.5, 0.0f64..(2.0 * PI))),
         ) {
             let path = Path {
                 c: Complex64::new(cr, cx),
                 drift: Complex64::new(dr, dx),
                 a: [(a1, w1, p1), (a2, w2, p2)],
                 jump: jump.map(|(t, r, x)| (t, Complex64::new(r, x))),
+                dip,
+                rot,
             };
             let mut ends = Vec::new();
             let mut t = 0.0;
@@ -341,8 +384,11 @@ mod tests {
                 ends.push(t);
             }
             ends.push(t + 1.0);
-            let s = settings([SchemeKind::ThreeStep, SchemeKind::Concentric,
-                SchemeKind::Continuous, SchemeKind::Scv][scheme]);
+            let s = RelaySettings {
+                polarisation: if memory { Polarisation::Memory } else { Polarisation::SelfPolarised },
+                ..settings([SchemeKind::ThreeStep, SchemeKind::Concentric,
+                    SchemeKind::Continuous, SchemeKind::Scv][scheme])
+            };
             let (every, _) = run(&s, &path, &ends, Evaluation::EveryInstant);
             let (driven, _) = run(&s, &path, &ends, Evaluation::EventDriven);
             prop_assert_eq!(&driven.events, &every.events);
@@ -357,6 +403,8 @@ mod tests {
             drift: Complex64::new(0.0, 0.0),
             a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
             jump: None,
+            dip: None,
+            rot: 0.0,
         };
         let ends: Vec<f64> = (1..=20).map(f64::from).collect();
         let s = settings(SchemeKind::ThreeStep);
@@ -387,6 +435,8 @@ mod tests {
             drift: Complex64::new(0.0, 0.0),
             a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
             jump: Some((0.3, inside - Complex64::new(2.5, 0.3))),
+            dip: None,
+            rot: 0.0,
         };
         let ends = [0.1, 0.3, 5.0];
         let (every, _) = run(&s, &path, &ends, Evaluation::EveryInstant);
@@ -395,6 +445,42 @@ mod tests {
         let trip = driven.first_trip_s.expect("Z2 trips");
         assert!((trip - 0.8).abs() < 1e-9, "{trip}");
         assert!(st.skipped > 4000, "{st:?}");
+    }
+
+    #[test]
+    fn a_skipped_run_refreshes_the_memory_voltage_as_every_instant_would() {
+        // A load point far from every boundary with both phasors turning at 1 rad/s (the
+        // impedance stands still, the voltage does not), then at 1.0 s a 20-ms dip to 2 %
+        // with the current turned by φ: zone 1's memory comparator is then
+        // Re(w·e^{j(φ + Δ)}) with w = (Z_r − Z)·Z*, Δ the angle the voltage turned since the
+        // memory was taken. φ puts it 0.05 rad on the non-operating side for the memory of
+        // the instant before the dip (Δ = 1 mrad, 21 mrad at the dip's end); the memory of
+        // the last evaluated instant (0.49 s older here: Δ ≈ 0.49 rad) would operate.
+        let z = Complex64::new(2.2, 0.4);
+        let s = RelaySettings {
+            polarisation: Polarisation::Memory,
+            ..settings(SchemeKind::ThreeStep)
+        };
+        let zr = s.zones[0].characteristic();
+        let Characteristic::Mho { reach } = zr else {
+            unreachable!()
+        };
+        let w = (reach - z) * z.conj();
+        let phi = -PI / 2.0 - 0.05 - w.arg();
+        let path = Path {
+            c: z,
+            drift: Complex64::new(0.0, 0.0),
+            a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
+            jump: None,
+            dip: Some((1.0, 0.02, phi)),
+            rot: 1.0,
+        };
+        let ends = [0.9, 1.0, 3.0];
+        let (every, _) = run(&s, &path, &ends, Evaluation::EveryInstant);
+        let (driven, st) = run(&s, &path, &ends, Evaluation::EventDriven);
+        assert_eq!(driven.events, every.events);
+        assert!(every.zone_trips.is_empty(), "{:?}", every.events);
+        assert!(st.skipped > 1000, "{st:?}");
     }
 
     #[test]

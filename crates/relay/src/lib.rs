@@ -46,7 +46,9 @@ pub mod state;
 pub mod verdict;
 mod zones;
 
-pub use characteristic::{blinder_resistance, Characteristic, ReachReading};
+pub use characteristic::{
+    blinder_resistance, mho_operates, Characteristic, Polarisation, ReachReading,
+};
 pub use clock::{ClockedRelay, Evaluation};
 pub use event::{events_csv, Element, EventKind, Level, RelayEvent, ZoneId};
 pub use frontend::{

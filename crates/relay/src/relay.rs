@@ -9,11 +9,12 @@
 use num_complex::Complex64;
 use serde::Serialize;
 
+use crate::characteristic::Polarisation;
 use crate::event::{Element, EventKind, Level, RelayEvent, ZoneId};
 use crate::frontend::{impedance, sample_count, FrontEnd, SampledRecord};
 use crate::scheme::{Regions, SwingScheme};
 use crate::settings::RelaySettings;
-use crate::zones::Zone;
+use crate::zones::{Operating, Zone};
 
 /// The relay's behaviour over one record.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -80,6 +81,10 @@ pub struct Relay {
     events: Vec<RelayEvent>,
     last_t: f64,
     psb: bool,
+    polarisation: Polarisation,
+    memory_below_pu: f64,
+    /// The last voltage at or above `memory_below_pu` (memory polarisation).
+    memory: Option<Complex64>,
 }
 
 impl Relay {
@@ -91,6 +96,9 @@ impl Relay {
             events: Vec::new(),
             last_t: f64::NEG_INFINITY,
             psb: false,
+            polarisation: settings.polarisation,
+            memory_below_pu: settings.memory_below_pu,
+            memory: None,
         }
     }
 
@@ -119,8 +127,64 @@ impl Relay {
         let obs = self.regions.observe(t_s, z, vi, &mut self.events);
         let out = self.scheme.step(&obs, &mut self.events);
         self.psb = out.psb;
+        let op = self.operating(z, vi);
         for zone in &mut self.zones {
-            zone.step(t_s, z, out.psb, &mut self.events);
+            zone.step_on(t_s, op, out.psb, &mut self.events);
+        }
+    }
+
+    /// What the zones compare at this step (docs/relay.md §3.1): the impedance, unless
+    /// memory-polarised with the voltage below the threshold; a healthy voltage refreshes
+    /// the memory.
+    fn operating(&mut self, z: Option<Complex64>, vi: Option<(Complex64, Complex64)>) -> Operating {
+        match (self.polarisation, vi) {
+            (Polarisation::Memory, Some((v, i))) => {
+                if v.norm() >= self.memory_below_pu {
+                    self.memory = Some(v);
+                    Operating::Impedance(z)
+                } else {
+                    Operating::Memory {
+                        z,
+                        v,
+                        i,
+                        v_pol: self.memory,
+                    }
+                }
+            }
+            (Polarisation::Memory, None) | (Polarisation::SelfPolarised, _) => {
+                Operating::Impedance(z)
+            }
+        }
+    }
+
+    /// Feed the memory a voltage seen at an instant the relay's logic was not run (the
+    /// event-driven clock skipped it): the memory is then what evaluating every instant
+    /// would hold. No effect unless memory-polarised.
+    #[inline]
+    pub fn remember(&mut self, v: Complex64) {
+        if self.polarisation == Polarisation::Memory
+            && v.re.is_finite()
+            && v.im.is_finite()
+            && v.norm() >= self.memory_below_pu
+        {
+            self.memory = Some(v);
+        }
+    }
+
+    /// How far the voltage at `v` is from the memory threshold, as a bound for skipping
+    /// instants (a voltage closer than this to `v` keeps the zones' polarisation): `+∞`
+    /// when self-polarised; `0` below the threshold (memory in use: evaluate every instant).
+    pub fn voltage_margin(&self, v: Complex64) -> f64 {
+        match self.polarisation {
+            Polarisation::SelfPolarised => f64::INFINITY,
+            Polarisation::Memory => {
+                let m = v.norm() - self.memory_below_pu;
+                if m > 0.0 {
+                    m
+                } else {
+                    0.0
+                }
+            }
         }
     }
 
@@ -275,6 +339,36 @@ mod tests {
         };
         assert_eq!(run(false), [ZoneId::Z1]);
         assert_eq!(run(true), [ZoneId::Z1, ZoneId::Z1]);
+    }
+
+    #[test]
+    fn memory_polarised_zone_1_trips_on_a_forward_bolted_fault_at_the_bus_only() {
+        // Load at V = 1, I = 0.8∠−10°, then a bolted fault at the bus (V = 0) with the
+        // current into the line (forward, lagging the memory by ~85°) or out of it.
+        let run = |polarisation, i_fault: Complex64| {
+            let s = RelaySettings {
+                polarisation,
+                ..RelaySettings::default()
+            };
+            let mut r = Relay::new(&s);
+            let v0 = Complex64::new(1.0, 0.0);
+            r.step_vi(0.0, v0, Complex64::from_polar(0.8, -0.17));
+            r.step_vi(0.1, Complex64::default(), i_fault);
+            r.step_vi(0.101, Complex64::new(0.0, 1e-4), i_fault);
+            r.finish().zone_trips
+        };
+        let fwd = Complex64::from_polar(4.0, -85f64.to_radians());
+        let rev = -fwd;
+        assert_eq!(run(Polarisation::Memory, fwd), [ZoneId::Z1]);
+        assert!(run(Polarisation::Memory, rev).is_empty());
+        assert_eq!(run(Polarisation::SelfPolarised, rev), [ZoneId::Z1]);
+        // No healthy voltage seen yet: no memory, no operation.
+        let mut r = Relay::new(&RelaySettings {
+            polarisation: Polarisation::Memory,
+            ..RelaySettings::default()
+        });
+        r.step_vi(0.0, Complex64::default(), fwd);
+        assert!(r.finish().zone_trips.is_empty());
     }
 
     #[test]

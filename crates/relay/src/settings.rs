@@ -4,7 +4,7 @@
 use gfmswing_params::{Choice, ConfigError, Kind, Param, Resolved, Schema};
 use serde::Serialize;
 
-use crate::characteristic::{Characteristic, ReachReading};
+use crate::characteristic::{Characteristic, Polarisation, ReachReading};
 use crate::event::{Level, ZoneId};
 
 /// One distance zone (directional mho).
@@ -426,6 +426,10 @@ pub struct RelaySettings {
     /// The phasor path's clock: the relay looks at `k·processing_interval_s`, fed the
     /// engine's dense output (docs/relay.md §2.5).
     pub processing_interval_s: f64,
+    /// How the mho zones are polarised (docs/relay.md §3.1).
+    pub polarisation: Polarisation,
+    /// Memory polarisation takes over below this positive-sequence voltage, pu.
+    pub memory_below_pu: f64,
 }
 
 // The relay's own fields (the zones, blinder levels and schemes have their own tables). Their
@@ -435,6 +439,8 @@ gfmswing_params::declare! {
     RelaySettings at {
         f_nominal_hz: Kind::float(10.0, 1000.0), "Hz", "nominal frequency: sets the cycle for ΔT_PSB and the DFT window";
         processing_interval_s: Kind::Float { min: 1e-5, max: 0.02, min_exclusive: false, max_exclusive: false }, "s", "phasor path: the relay's own clock, it looks at k·processing_interval_s whatever the integrator's steps (default 1 ms = 1/20 cycle at 50 Hz: the paper's relay rate and the sampled path's default; numerical relays process every 1/4–1/20 cycle; docs/relay.md §2.5)";
+        polarisation: Kind::Choice(Polarisation::NAMES), "-", "mho zones polarised by the measured voltage (self: a bolted fault at the bus is on every zone's circle) or by the pre-fault memory voltage while the voltage is below memory_below_pu (memory; docs/relay.md §3.1)";
+        memory_below_pu: Kind::Float { min: 0.0, max: 1.0, min_exclusive: false, max_exclusive: false }, "pu", "memory polarisation: the zones use the last voltage at or above this while the measured one is below it";
         blinder_angle_deg = "blinders.angle_deg": Kind::Float { min: 1.0, max: 179.0, min_exclusive: false, max_exclusive: false }, "deg", "δ_BLD: angle of the right and left blinders";
         reach_reading = "blinders.reach_reading": Kind::Choice(ReachReading::NAMES), "-", "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle";
         scheme = "psb.scheme": Kind::Choice(SchemeKind::NAMES), "-", "power-swing scheme: three_step (the paper's), concentric, continuous, scv (docs/relay.md §4)";
@@ -528,6 +534,8 @@ impl Default for RelaySettings {
             filter: PhasorFilter::Dft,
             processing_interval_samples: 1,
             processing_interval_s: 0.001,
+            polarisation: Polarisation::SelfPolarised,
+            memory_below_pu: 0.1,
         }
     }
 }
@@ -841,6 +849,7 @@ mod tests {
         names_round_trip(&[TripOn::WayOut, TripOn::WayIn]);
         names_round_trip(&[PhasorFilter::Dft, PhasorFilter::Cosine]);
         names_round_trip(&[ReachReading::Reactance, ReachReading::AlongAngle]);
+        names_round_trip(&[Polarisation::SelfPolarised, Polarisation::Memory]);
         names_round_trip(&Level::ALL);
         let regions = Level::ALL.map(ScvRegion::Inside);
         names_round_trip(&[regions[0], regions[1], regions[2], ScvRegion::Everywhere]);

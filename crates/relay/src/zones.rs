@@ -2,8 +2,10 @@
 //!
 //! Per enabled zone, at every step (after the swing scheme):
 //!
-//! 1. **Pickup / dropout.** The zone is picked up while `Z` is inside its mho (eq. R1); the
-//!    transitions are logged `pickup` / `dropout`. No measurement is outside.
+//! 1. **Pickup / dropout.** The zone is picked up while `Z` is inside its mho (eq. R1), or,
+//!    memory-polarised below the memory threshold, while the comparator with the memory
+//!    voltage operates (eq. R5; docs/relay.md §3.1); the transitions are logged `pickup` /
+//!    `dropout`. No measurement is outside, and so is a low voltage with no memory yet.
 //! 2. **Timer.** The delay timer starts at pickup.
 //! 3. **Blocking.** While PSB is asserted and the zone is `blocked_by_psb`, the zone cannot
 //!    trip and its timer is *held reset*: it restarts from zero at the first step at which
@@ -22,6 +24,20 @@ use crate::characteristic::Characteristic;
 use crate::event::{log, Element, EventKind, RelayEvent};
 use crate::scheme::TIME_EPS_S;
 use crate::settings::ZoneSettings;
+
+/// What a zone's comparator is given at a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Operating {
+    /// The impedance, self-polarised (eq. R1).
+    Impedance(Option<Complex64>),
+    /// The phasors and the memory voltage (`None`: none yet), memory-polarised (eq. R5).
+    Memory {
+        z: Option<Complex64>,
+        v: Complex64,
+        i: Complex64,
+        v_pol: Option<Complex64>,
+    },
+}
 
 /// One zone's settings and state.
 #[derive(Debug, Clone)]
@@ -58,7 +74,7 @@ impl Zone {
         self.tripped_at
     }
 
-    #[inline]
+    #[cfg(test)]
     pub(crate) fn step(
         &mut self,
         t: f64,
@@ -66,7 +82,24 @@ impl Zone {
         psb: bool,
         events: &mut Vec<RelayEvent>,
     ) {
-        let inside = z.is_some_and(|z| self.mho.contains(z));
+        self.step_on(t, Operating::Impedance(z), psb, events);
+    }
+
+    /// [`Zone::step`] on what the comparator is given.
+    #[inline]
+    pub(crate) fn step_on(
+        &mut self,
+        t: f64,
+        op: Operating,
+        psb: bool,
+        events: &mut Vec<RelayEvent>,
+    ) {
+        let inside = match op {
+            Operating::Impedance(z) => z.is_some_and(|z| self.mho.contains(z)),
+            Operating::Memory { z, v, i, v_pol } => {
+                z.is_some() && v_pol.is_some_and(|vp| self.mho.contains_polarised(v, i, vp))
+            }
+        };
         if inside != self.picked_up {
             self.picked_up = inside;
             if inside {
