@@ -1,8 +1,8 @@
 //! The relays evaluated event-driven give the event logs and breaker operations of the
 //! relays evaluated at every instant, closed loop (trips change the network, so any
 //! difference would also change the run), on Kundur with a fault cleared by its own relays
-//! and reclosed onto, and on a large swing, under the three-step, concentric and continuous
-//! schemes.
+//! and reclosed onto, on a large swing, and on a bolted fault at the relays' own bus, under
+//! the three-step, concentric and continuous schemes, self- and memory-polarised.
 
 use std::path::{Path, PathBuf};
 
@@ -10,7 +10,7 @@ use gfmswing_netrelay::rules::{by_rule, Rules};
 use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, RelayReport, Sources};
 use gfmswing_netsim::{Devices, FaultAt, NetEvent, Plant, RunOptions, SgSpec};
 use gfmswing_network::{dyr, powerflow, raw, read_file, BranchId, Network};
-use gfmswing_relay::{Evaluation, RelaySettings, SchemeKind};
+use gfmswing_relay::{Evaluation, Polarisation, RelaySettings, SchemeKind};
 use num_complex::Complex64 as C;
 
 fn case(name: &str) -> PathBuf {
@@ -41,6 +41,7 @@ fn kundur() -> (Network, Devices) {
 
 fn run(
     scheme: SchemeKind,
+    polarisation: Polarisation,
     fault: NetEvent,
     trips: bool,
     mode: Evaluation,
@@ -50,6 +51,7 @@ fn run(
     let plant = Plant::new(&net, &pf, &devices, 60.0).unwrap();
     let base = RelaySettings {
         f_nominal_hz: 60.0,
+        polarisation,
         ..RelaySettings::default()
     }
     .with_scheme(scheme);
@@ -116,6 +118,14 @@ fn event_driven_relays_give_every_instants_logs_closed_loop() {
             duration_s: Some(0.35),
             clear: vec![],
         },
+        // A bolted fault at bus 7, the relays' own bus there: V = 0, the memory polarises.
+        NetEvent::Fault {
+            t_s: 0.2,
+            at: FaultAt::Bus(7),
+            z_f_pu: C::default(),
+            duration_s: Some(0.25),
+            clear: vec![],
+        },
     ];
     let mut total = (0, 0);
     for scheme in [
@@ -125,13 +135,15 @@ fn event_driven_relays_give_every_instants_logs_closed_loop() {
     ] {
         for (k, f) in faults.iter().enumerate() {
             for trips in [false, true] {
-                let what = format!("{scheme:?}, fault {k}, trips {trips}");
-                let (a, da, _) = run(scheme, f.clone(), trips, Evaluation::EveryInstant);
-                let (b, db, c) = run(scheme, f.clone(), trips, Evaluation::EventDriven);
-                same(&a, &b, &what);
-                assert_eq!(da, db, "{what}: the runs");
-                total.0 += c.0;
-                total.1 += c.1;
+                for pol in [Polarisation::SelfPolarised, Polarisation::Memory] {
+                    let what = format!("{scheme:?}, fault {k}, trips {trips}, {pol:?}");
+                    let (a, da, _) = run(scheme, pol, f.clone(), trips, Evaluation::EveryInstant);
+                    let (b, db, c) = run(scheme, pol, f.clone(), trips, Evaluation::EventDriven);
+                    same(&a, &b, &what);
+                    assert_eq!(da, db, "{what}: the runs");
+                    total.0 += c.0;
+                    total.1 += c.1;
+                }
             }
         }
     }

@@ -367,8 +367,22 @@ mod tests {
             scheme in 0usize..4,
             memory in proptest::bool::ANY,
             rot in 0.0f64..20.0,
-            dip in proptest::option::of((0.1f64..2.5, 0.001f64..0.5, 0.0f64..(2.0 * PI))),
+            dip in proptest::option::of((0usize..40, 1usize..10, 0.0f64..(2.0 * PI))),
         ) {
+            let mut ends = Vec::new();
+            let mut t = 0.0;
+            for c in cuts {
+                t += c;
+                ends.push(t);
+            }
+            ends.push(t + 1.0);
+            // A dip (a fault and its clearing) starts and ends at span ends, as the engine's
+            // switching does: the probes see a path continuous inside a span.
+            let n = ends.len();
+            let dip = dip.map(|(i, j, phi)| {
+                let (a, b) = (ends[i.min(n - 1)], ends[(i + j).min(n - 1)]);
+                (a, b - a, phi)
+            });
             let path = Path {
                 c: Complex64::new(cr, cx),
                 drift: Complex64::new(dr, dx),
@@ -377,13 +391,6 @@ mod tests {
                 dip,
                 rot,
             };
-            let mut ends = Vec::new();
-            let mut t = 0.0;
-            for c in cuts {
-                t += c;
-                ends.push(t);
-            }
-            ends.push(t + 1.0);
             let s = RelaySettings {
                 polarisation: if memory { Polarisation::Memory } else { Polarisation::SelfPolarised },
                 ..settings([SchemeKind::ThreeStep, SchemeKind::Concentric,

@@ -12,6 +12,7 @@ use serde::Serialize;
 use crate::characteristic::Polarisation;
 use crate::event::{Element, EventKind, Level, RelayEvent, ZoneId};
 use crate::frontend::{impedance, sample_count, FrontEnd, SampledRecord};
+use crate::scheme::TIME_EPS_S;
 use crate::scheme::{Regions, SwingScheme};
 use crate::settings::RelaySettings;
 use crate::zones::{Operating, Zone};
@@ -85,6 +86,10 @@ pub struct Relay {
     memory_below_pu: f64,
     /// The last voltage at or above `memory_below_pu` (memory polarisation).
     memory: Option<Complex64>,
+    /// How long the memory polarises after the voltage fell below the threshold, s.
+    memory_s: f64,
+    /// Since when the voltage has been below the threshold.
+    low_since: Option<f64>,
 }
 
 impl Relay {
@@ -99,6 +104,8 @@ impl Relay {
             polarisation: settings.polarisation,
             memory_below_pu: settings.memory_below_pu,
             memory: None,
+            memory_s: settings.memory_cycles / settings.f_nominal_hz,
+            low_since: None,
         }
     }
 
@@ -127,28 +134,37 @@ impl Relay {
         let obs = self.regions.observe(t_s, z, vi, &mut self.events);
         let out = self.scheme.step(&obs, &mut self.events);
         self.psb = out.psb;
-        let op = self.operating(z, vi);
+        let op = self.operating(t_s, z, vi);
         for zone in &mut self.zones {
             zone.step_on(t_s, op, out.psb, &mut self.events);
         }
     }
 
-    /// What the zones compare at this step (docs/relay.md §3.1): the impedance, unless
-    /// memory-polarised with the voltage below the threshold; a healthy voltage refreshes
+    /// What the zones compare at step `t` (docs/relay.md §3.1): the impedance, unless
+    /// memory-polarised with the voltage below the threshold: then the memory for
+    /// `memory_cycles`, after which the zones hold their state. A healthy voltage refreshes
     /// the memory.
-    fn operating(&mut self, z: Option<Complex64>, vi: Option<(Complex64, Complex64)>) -> Operating {
+    fn operating(
+        &mut self,
+        t: f64,
+        z: Option<Complex64>,
+        vi: Option<(Complex64, Complex64)>,
+    ) -> Operating {
         match (self.polarisation, vi) {
             (Polarisation::Memory, Some((v, i))) => {
                 if v.norm() >= self.memory_below_pu {
                     self.memory = Some(v);
+                    self.low_since = None;
                     Operating::Impedance(z)
-                } else {
+                } else if t - *self.low_since.get_or_insert(t) <= self.memory_s + TIME_EPS_S {
                     Operating::Memory {
                         z,
                         v,
                         i,
                         v_pol: self.memory,
                     }
+                } else {
+                    Operating::Hold
                 }
             }
             (Polarisation::Memory, None) | (Polarisation::SelfPolarised, _) => {
@@ -168,6 +184,7 @@ impl Relay {
             && v.norm() >= self.memory_below_pu
         {
             self.memory = Some(v);
+            self.low_since = None;
         }
     }
 
@@ -362,6 +379,40 @@ mod tests {
         assert_eq!(run(Polarisation::Memory, fwd), [ZoneId::Z1]);
         assert!(run(Polarisation::Memory, rev).is_empty());
         assert_eq!(run(Polarisation::SelfPolarised, rev), [ZoneId::Z1]);
+        // After 10 cycles (0.2 s at 50 Hz) of low voltage the memory has expired: the zones
+        // hold their state, so a reverse fault whose current has turned forward since (the
+        // frozen memory no longer tells the direction) picks up nothing.
+        let mut r = Relay::new(&RelaySettings {
+            polarisation: Polarisation::Memory,
+            ..RelaySettings::default()
+        });
+        r.step_vi(
+            0.0,
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.8, -0.17),
+        );
+        r.step_vi(0.1, Complex64::default(), rev);
+        r.step_vi(0.299, Complex64::default(), rev);
+        r.step_vi(0.301, Complex64::default(), fwd);
+        let zone_events = r
+            .events()
+            .iter()
+            .filter(|e| matches!(e.element, Element::Zone(_)))
+            .count();
+        assert_eq!(zone_events, 0, "{:?}", r.events());
+        // Within the memory the same turn would have picked up zone 1.
+        let mut r = Relay::new(&RelaySettings {
+            polarisation: Polarisation::Memory,
+            ..RelaySettings::default()
+        });
+        r.step_vi(
+            0.0,
+            Complex64::new(1.0, 0.0),
+            Complex64::from_polar(0.8, -0.17),
+        );
+        r.step_vi(0.1, Complex64::default(), rev);
+        r.step_vi(0.299, Complex64::default(), fwd);
+        assert_eq!(r.finish().zone_trips, [ZoneId::Z1]);
         // No healthy voltage seen yet: no memory, no operation.
         let mut r = Relay::new(&RelaySettings {
             polarisation: Polarisation::Memory,

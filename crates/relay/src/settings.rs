@@ -428,8 +428,10 @@ pub struct RelaySettings {
     pub processing_interval_s: f64,
     /// How the mho zones are polarised (docs/relay.md §3.1).
     pub polarisation: Polarisation,
-    /// Memory polarisation takes over below this positive-sequence voltage, pu.
+    /// Memory polarisation takes over below this positive-sequence voltage, pu …
     pub memory_below_pu: f64,
+    /// … for this long, after which the zones hold their state while the voltage stays low.
+    pub memory_cycles: f64,
 }
 
 // The relay's own fields (the zones, blinder levels and schemes have their own tables). Their
@@ -441,6 +443,7 @@ gfmswing_params::declare! {
         processing_interval_s: Kind::Float { min: 1e-5, max: 0.02, min_exclusive: false, max_exclusive: false }, "s", "phasor path: the relay's own clock, it looks at k·processing_interval_s whatever the integrator's steps (default 1 ms = 1/20 cycle at 50 Hz: the paper's relay rate and the sampled path's default; numerical relays process every 1/4–1/20 cycle; docs/relay.md §2.5)";
         polarisation: Kind::Choice(Polarisation::NAMES), "-", "mho zones polarised by the measured voltage (self: a bolted fault at the bus is on every zone's circle) or by the pre-fault memory voltage while the voltage is below memory_below_pu (memory; docs/relay.md §3.1)";
         memory_below_pu: Kind::Float { min: 0.0, max: 1.0, min_exclusive: false, max_exclusive: false }, "pu", "memory polarisation: the zones use the last voltage at or above this while the measured one is below it";
+        memory_cycles: Kind::positive(1000.0), "cycles", "memory polarisation: how long the memory polarises after the voltage fell below memory_below_pu; then the zones hold their state until it recovers (GE UR-series 'memory duration', default 10 cycles)";
         blinder_angle_deg = "blinders.angle_deg": Kind::Float { min: 1.0, max: 179.0, min_exclusive: false, max_exclusive: false }, "deg", "δ_BLD: angle of the right and left blinders";
         reach_reading = "blinders.reach_reading": Kind::Choice(ReachReading::NAMES), "-", "how FWD/REV reaches are read: reactance lines X = FWD, X = REV, or distances along the blinder angle";
         scheme = "psb.scheme": Kind::Choice(SchemeKind::NAMES), "-", "power-swing scheme: three_step (the paper's), concentric, continuous, scv (docs/relay.md §4)";
@@ -536,6 +539,7 @@ impl Default for RelaySettings {
             processing_interval_s: 0.001,
             polarisation: Polarisation::SelfPolarised,
             memory_below_pu: 0.1,
+            memory_cycles: 10.0,
         }
     }
 }

@@ -5,7 +5,8 @@
 //! 1. **Pickup / dropout.** The zone is picked up while `Z` is inside its mho (eq. R1), or,
 //!    memory-polarised below the memory threshold, while the comparator with the memory
 //!    voltage operates (eq. R5; docs/relay.md §3.1); the transitions are logged `pickup` /
-//!    `dropout`. No measurement is outside, and so is a low voltage with no memory yet.
+//!    `dropout`. No measurement is outside, and so is a low voltage with no memory yet;
+//!    once the memory has expired with the voltage still low, every zone keeps its state.
 //! 2. **Timer.** The delay timer starts at pickup.
 //! 3. **Blocking.** While PSB is asserted and the zone is `blocked_by_psb`, the zone cannot
 //!    trip and its timer is *held reset*: it restarts from zero at the first step at which
@@ -37,6 +38,8 @@ pub(crate) enum Operating {
         i: Complex64,
         v_pol: Option<Complex64>,
     },
+    /// The memory has expired with the voltage still low: every zone keeps its pickup.
+    Hold,
 }
 
 /// One zone's settings and state.
@@ -99,6 +102,7 @@ impl Zone {
             Operating::Memory { z, v, i, v_pol } => {
                 z.is_some() && v_pol.is_some_and(|vp| self.mho.contains_polarised(v, i, vp))
             }
+            Operating::Hold => self.picked_up,
         };
         if inside != self.picked_up {
             self.picked_up = inside;

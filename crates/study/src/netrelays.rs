@@ -12,7 +12,7 @@ use gfmswing_netsim::{FaultAt, NetEvent, NetRun};
 use gfmswing_network::{BranchEnd, BranchId, Network, Solution};
 use gfmswing_params::{Choice, ConfigError, Default as D, Kind, Param, Resolved};
 
-use gfmswing_relay::{RelaySettings, SchemeKind, ZoneId};
+use gfmswing_relay::{Polarisation, RelaySettings, SchemeKind, ZoneId};
 use serde_json::{json, Value as Json};
 
 pub const RELAYS: &str = "relays";
@@ -24,6 +24,7 @@ const BREAKER: &str = "relay.breaker_time_s";
 const RECLOSE: &str = "relay.reclose_s";
 const BY_RULE: &str = "relay.by_rule";
 const F_NOMINAL: &str = "relay.f_nominal_hz";
+const POLARISATION: &str = "relay.polarisation";
 
 /// The `[[relays]]` fields overriding zone reaches and blinder R intercepts (the setting each
 /// overrides: `setting_of`).
@@ -212,6 +213,11 @@ pub fn plan(
         return Ok(None);
     }
     let mut base = RelaySettings::from_resolved(r, "relay")?;
+    // Network relays are memory-polarised unless the scenario says otherwise
+    // (docs/network-relays.md §3): a bolted fault at a relay's own bus has V = 0.
+    if !r.is_given(POLARISATION) {
+        base.polarisation = Polarisation::Memory;
+    }
     if r.is_given(F_NOMINAL) {
         if base.f_nominal_hz != f_nominal_hz {
             return Err(r.invalid(

@@ -442,3 +442,71 @@ fn the_shipped_ieee39_case_with_gfms_and_relays_clears_its_line_fault_selectivel
     }
     assert!(r.run.stability.lost_at_s.iter().all(Option::is_none));
 }
+
+/// docs/network-relays.md §7: a bolted fault *at* bus 16 of the shipped IEEE 39 case. With
+/// V = 0 at their bus, self-polarised relays see Z = 0, on every mho circle through the
+/// origin: the five relays at bus 16, which all look away from the fault into their lines,
+/// tripped in zone 1. Memory-polarised (the network default), none of them trips; the
+/// relays at the lines' far ends see the fault forward, beyond their zone 1, and clear it
+/// in zone 2.
+#[test]
+fn a_bolted_fault_at_a_bus_trips_no_relay_there_looking_away_from_it() {
+    let text = std::fs::read_to_string(cases().join("ieee39-gfm-relays.toml")).unwrap();
+    let head = text.split("[[events]]").next().unwrap();
+    let run = |polarisation: &str| {
+        let text = format!(
+            "{}\npolarisation = '{polarisation}'\n{}[[events]]\nkind = 'fault'\nbus = 16\nt_s = 0.25\n",
+            head.split("[solver]").next().unwrap(),
+            "[solver]\nt_end_s = 1.5\n"
+        );
+        let sc = NetworkScenario::from_text("bus16.toml", &text, Some(&cases()), &[])
+            .unwrap_or_else(|e| panic!("{e}"));
+        run_network(&sc).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let at_16 = |id: &str| id.starts_with("16-");
+    let r = run("memory");
+    assert_eq!(r.relays.iter().filter(|x| at_16(&x.report.id)).count(), 5);
+    for x in &r.relays {
+        let id = &x.report.id;
+        let trips = &x.report.outcome.zone_trips;
+        if at_16(id) {
+            assert!(trips.is_empty(), "{id}: {:?}", x.report.outcome.events);
+        } else {
+            assert!(
+                !trips.contains(&gfmswing_relay::ZoneId::Z1),
+                "{id}: {trips:?}"
+            );
+        }
+    }
+    // The far ends of bus 16's lines clear the fault in zone 2 (its 0.5-s delay).
+    let far: Vec<_> = r
+        .relays
+        .iter()
+        .filter(|x| x.report.at.remote() == 16)
+        .collect();
+    assert_eq!(far.len(), 5);
+    for x in far {
+        assert_eq!(
+            x.report.outcome.zone_trips.first(),
+            Some(&gfmswing_relay::ZoneId::Z2),
+            "{}",
+            x.report.id
+        );
+        assert!(
+            (x.report.outcome.first_trip_s.unwrap() - 0.75).abs() < 1e-9,
+            "{}",
+            x.report.id
+        );
+    }
+    // Self-polarised, as before: all five at bus 16 trip in zone 1 at the fault's instant.
+    let r = run("self");
+    for x in r.relays.iter().filter(|x| at_16(&x.report.id)) {
+        assert_eq!(
+            x.report.outcome.zone_trips.first(),
+            Some(&gfmswing_relay::ZoneId::Z1),
+            "{}",
+            x.report.id
+        );
+        assert_eq!(x.report.outcome.first_trip_s, Some(0.25), "{}", x.report.id);
+    }
+}
