@@ -1,8 +1,10 @@
 //! Network runs with relays at every line end, one core:
 //! `cargo bench -j 1 -p gfmswing-netrelay --bench relays_run`. IEEE 39 (MATPOWER case39,
 //! every generator a classical machine: H = 5 s, X′d = 0.3 pu on max(PMAX, 100 MVA)), a
-//! relay at both ends of its 34 lines set by rule, 20 s with a bolted fault at the first
-//! load bus cleared after 0.1 s, relays every 1 ms, trace rows every 10 ms. Reading the
+//! relay at both ends of its 34 lines set by rule (ΔT_PSB included, memory-polarised, as a
+//! network scenario sets them), 20 s with a bolted fault at the first load bus cleared after
+//! 0.1 s, relays every 1 ms, trace rows every 10 ms; and the same run with an observer on
+//! the relays' clock that looks at nothing (the engine's cost of the instants). Reading the
 //! file, the power flow, the settings and the initialisation are not timed.
 
 use std::path::Path;
@@ -11,7 +13,7 @@ use gfmswing_netrelay::rules::{by_rule, Rules};
 use gfmswing_netrelay::{all_lines, end_power, NetRelay, NetRelays, Sources};
 use gfmswing_netsim::{Devices, FaultAt, NetEvent, Plant, RunOptions, SgSpec};
 use gfmswing_network::{matpower, powerflow, read_file, Network};
-use gfmswing_relay::RelaySettings;
+use gfmswing_relay::{Polarisation, RelaySettings};
 use num_complex::Complex64;
 
 fn main() {
@@ -45,8 +47,10 @@ fn ieee39(trips: bool) -> Case {
         });
     }
     let plant = Plant::new(&net, &pf, &d, 60.0).unwrap();
+    // As a network scenario sets them: memory-polarised, ΔT_PSB by rule.
     let base = RelaySettings {
         f_nominal_hz: 60.0,
+        polarisation: Polarisation::Memory,
         ..RelaySettings::default()
     };
     let sources = Sources::new(&net, &pf, Rules::default().source_x_pu).unwrap();
@@ -101,6 +105,30 @@ fn ieee39_relays_at_every_line_end(bencher: divan::Bencher, trips_breaker: bool)
             .run_observed(&c.events, &opts(), Some(&mut obs))
             .unwrap();
         (run, obs.finish())
+    });
+}
+
+/// An observer on the relays' clock that looks at nothing: what the engine spends on the
+/// instants themselves (the state at the instant, the network solution, the node voltages).
+struct Null;
+
+impl gfmswing_netsim::Observer for Null {
+    fn interval_s(&self) -> f64 {
+        0.001
+    }
+    fn observe(&mut self, _: &gfmswing_netsim::Snapshot<'_>) -> Vec<NetEvent> {
+        Vec::new()
+    }
+}
+
+#[divan::bench]
+fn ieee39_observer_that_looks_at_nothing(bencher: divan::Bencher) {
+    let c = ieee39(false);
+    bencher.bench(|| {
+        let mut obs = Null;
+        c.plant
+            .run_observed(&c.events, &opts(), Some(&mut obs))
+            .unwrap()
     });
 }
 

@@ -981,21 +981,37 @@ impl Plant {
             let mut on_step = |d: &DenseStep<Vec<f64>>| {
                 let mut t1 = d.t0 + d.h;
                 if let Some(o) = obs_cell.borrow_mut().as_deref_mut() {
-                    while obs_t(obs_k) <= t1 + OBS_EPS * obs_dt
-                        && obs_t(obs_k) < te - OBS_EPS * obs_dt
+                    // The instants of this step, looked at on demand (`Observer::observe_span`).
+                    let mut k_end = obs_k;
+                    while obs_t(k_end) <= t1 + OBS_EPS * obs_dt
+                        && obs_t(k_end) < te - OBS_EPS * obs_dt
                     {
-                        let tk = obs_t(obs_k);
-                        obs_k += 1;
-                        let xk = d.at(tk);
-                        let w = warm_c.borrow().clone();
-                        let opk = match self.operate(&red, &inp, &xk, &w, lin.as_ref()) {
-                            Ok(op) => op,
-                            Err(e) => {
-                                failure.borrow_mut().get_or_insert((tk, e));
-                                return false;
-                            }
+                        k_end += 1;
+                    }
+                    while obs_k < k_end {
+                        let warm_now = warm_c.borrow();
+                        let mut span = StepInstants {
+                            plant: self,
+                            red: &red,
+                            inp: &inp,
+                            lin: lin.as_ref(),
+                            warm: &warm_now,
+                            dense: d,
+                            dt: obs_dt,
+                            range: (obs_k, k_end),
+                            failure: None,
                         };
-                        let ev = self.observe(o, &red, &inp, tk, &opk);
+                        let (next, ev) = o.observe_span(&mut span);
+                        let failed = span.failure.take();
+                        drop(warm_now);
+                        if let Some(f) = failed {
+                            failure.borrow_mut().get_or_insert(f);
+                            return false;
+                        }
+                        // At least one instant is consumed (a misbehaving observer cannot
+                        // hold the run).
+                        obs_k = next.clamp(obs_k + 1, k_end);
+                        let tk = obs_t(obs_k - 1);
                         if !ev.is_empty() {
                             let first = ev
                                 .iter()
@@ -1123,6 +1139,28 @@ impl Plant {
             actions.insert(pos, (t, a));
         }
         at_now
+    }
+
+    /// The snapshot at `t` (N25) from the network solution `op`, given to `f`.
+    fn snapshot_then(
+        &self,
+        red: &Reduced,
+        inp: &Inputs,
+        t: f64,
+        op: &Op,
+        f: &mut dyn FnMut(&Snapshot<'_>),
+    ) {
+        let v = red.node_voltages(&op.i_port);
+        let snap = Snapshot {
+            t_s: t,
+            v_bus: &v[..self.st.n_bus()],
+            v_node: &v,
+            ends: &red.ends,
+            closed: &inp.topo.closed,
+            branch_ids: &self.branch_ids,
+            branch_buses: &self.branch_buses,
+        };
+        f(&snap);
     }
 
     /// What the observer sees at `t` (N25): bus voltages and branch-end currents from the
@@ -1413,5 +1451,51 @@ impl GfmLu {
             y[r] /= self.lu[r * n + r];
         }
         b.copy_from_slice(&y);
+    }
+}
+
+/// The observer's instants within one dense step (`Observer::observe_span`): the state at an
+/// instant from the step's dense output, the network solved there on demand.
+struct StepInstants<'a> {
+    plant: &'a Plant,
+    red: &'a Reduced,
+    inp: &'a Inputs,
+    lin: Option<&'a GfmLu>,
+    warm: &'a [C],
+    dense: &'a DenseStep<Vec<f64>>,
+    dt: f64,
+    range: (u64, u64),
+    /// Where and why the network could not be solved.
+    failure: Option<(f64, String)>,
+}
+
+impl crate::observe::Instants for StepInstants<'_> {
+    fn range(&self) -> (u64, u64) {
+        self.range
+    }
+
+    fn time(&self, k: u64) -> f64 {
+        k as f64 * self.dt
+    }
+
+    fn look(&mut self, k: u64, f: &mut dyn FnMut(&Snapshot<'_>)) -> bool {
+        if self.failure.is_some() || !(self.range.0..self.range.1).contains(&k) {
+            return false;
+        }
+        let tk = self.time(k);
+        let xk = self.dense.at(tk);
+        match self
+            .plant
+            .operate(self.red, self.inp, &xk, self.warm, self.lin)
+        {
+            Ok(op) => {
+                self.plant.snapshot_then(self.red, self.inp, tk, &op, f);
+                true
+            }
+            Err(e) => {
+                self.failure = Some((tk, e));
+                false
+            }
+        }
     }
 }

@@ -16,7 +16,7 @@ pub use device::{
 };
 pub use engine::{NetRun, NetTrace, Plant, RunOptions, Stability};
 pub use event::{Ends, FaultAt, NetEvent};
-pub use observe::{Observer, Snapshot};
+pub use observe::{Instants, Observer, Snapshot};
 
 /// Why a network study cannot run.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -36,6 +36,19 @@ impl Snapshot<'_> {
     }
 }
 
+/// The observer's instants `range().0 .. range().1` within one step of the integration,
+/// over which the network moves smoothly (no event inside): the engine solves the network at
+/// an instant only when the observer looks at it.
+pub trait Instants {
+    /// The instants' indices on the observer's clock, `first..end`.
+    fn range(&self) -> (u64, u64);
+    /// The time of instant `k`, s.
+    fn time(&self, k: u64) -> f64;
+    /// Look at instant `k` of the range: `f` gets its snapshot. False (and `f` not called)
+    /// outside the range or when the network cannot be solved there (the run stops).
+    fn look(&mut self, k: u64, f: &mut dyn FnMut(&Snapshot<'_>)) -> bool;
+}
+
 /// A device that looks at the network at `k·interval_s` (k = 0, 1, …). At an instant that
 /// coincides with an event the observer sees the network after the event.
 pub trait Observer {
@@ -43,4 +56,23 @@ pub trait Observer {
     fn interval_s(&self) -> f64;
     /// Look at one instant; return the events to schedule, each at or after `snap.t_s`.
     fn observe(&mut self, snap: &Snapshot<'_>) -> Vec<NetEvent>;
+    /// Take the instants of one integration step, in order, and return the first instant
+    /// not taken and the events scheduled by the last one taken (an observer stops at the
+    /// first instant that schedules events: the engine may have to cut the step there). An
+    /// observer may take instants without looking at them when it can tell that nothing
+    /// would change there. By default every instant is looked at with
+    /// [`Observer::observe`].
+    fn observe_span(&mut self, span: &mut dyn Instants) -> (u64, Vec<NetEvent>) {
+        let (first, end) = span.range();
+        for k in first..end {
+            let mut ev = Vec::new();
+            if !span.look(k, &mut |s| ev = self.observe(s)) {
+                return (k, Vec::new());
+            }
+            if !ev.is_empty() {
+                return (k + 1, ev);
+            }
+        }
+        (end, Vec::new())
+    }
 }

@@ -152,7 +152,7 @@ impl Relay {
     ) -> Operating {
         match (self.polarisation, vi) {
             (Polarisation::Memory, Some((v, i))) => {
-                if v.norm() >= self.memory_below_pu {
+                if v.norm_sqr() >= self.memory_below_pu * self.memory_below_pu {
                     self.memory = Some(v);
                     self.low_since = None;
                     Operating::Impedance(z)
@@ -181,7 +181,7 @@ impl Relay {
         if self.polarisation == Polarisation::Memory
             && v.re.is_finite()
             && v.im.is_finite()
-            && v.norm() >= self.memory_below_pu
+            && v.norm_sqr() >= self.memory_below_pu * self.memory_below_pu
         {
             self.memory = Some(v);
             self.low_since = None;
