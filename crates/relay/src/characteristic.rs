@@ -145,7 +145,11 @@ impl Characteristic {
     /// [`Characteristic::contains`] (the event-driven relay's certificate, docs/relay.md §5.1).
     pub fn boundary_distance(&self, z: Complex64) -> f64 {
         match *self {
-            Characteristic::Mho { reach } => ((z - reach / 2.0).norm() - reach.norm() / 2.0).abs(),
+            // √(|·|²) rather than `norm` (hypot): the margin is evaluated at every relay
+            // evaluation, and hypot's overflow care is not needed at impedance magnitudes.
+            Characteristic::Mho { reach } => {
+                ((z - reach / 2.0).norm_sqr().sqrt() - reach.norm_sqr().sqrt() / 2.0).abs()
+            }
             Characteristic::Quad { .. } => {
                 let (rb, s, [r_left, r_right, x_rev, x_fwd], angle_rad) = self.quad_reading(z);
                 // r_b = R − X·cot θ: a line r_b = c lies |r_b − c|·sin θ from z.

@@ -39,6 +39,7 @@ pub const MAX_IMPEDANCE: f64 = 1e9;
 
 /// The impedance `Z = V/I` (eq. F2), or `None` if the current is zero or too small
 /// (`|Z| ≥` [`MAX_IMPEDANCE`]) or any input is not finite. Never returns NaN.
+#[inline]
 pub fn impedance(v: Complex64, i: Complex64) -> Option<Complex64> {
     // v·i*/|i|²: one division.
     let inv = 1.0 / i.norm_sqr();

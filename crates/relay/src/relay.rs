@@ -195,7 +195,7 @@ impl Relay {
         match self.polarisation {
             Polarisation::SelfPolarised => f64::INFINITY,
             Polarisation::Memory => {
-                let m = v.norm() - self.memory_below_pu;
+                let m = v.norm_sqr().sqrt() - self.memory_below_pu;
                 if m > 0.0 {
                     m
                 } else {
