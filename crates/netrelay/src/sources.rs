@@ -63,7 +63,7 @@ impl Sources {
             }
         }
         let mut entries = Vec::with_capacity(y.val.len() + n);
-        for i in 0..n {
+        for (i, &d) in diag.iter().enumerate() {
             if !pf.energised[i] {
                 entries.push(Triplet::new(i, i, C::new(1.0, 0.0)));
                 continue;
@@ -71,7 +71,7 @@ impl Sources {
             // Every row holds its diagonal entry (`Ybus`), which takes the sources.
             for (k, v) in y.row(i) {
                 if pf.energised[k] {
-                    let v = if k == i { v + diag[i] } else { v };
+                    let v = if k == i { v + d } else { v };
                     entries.push(Triplet::new(i, k, v));
                 }
             }

@@ -234,8 +234,9 @@ impl ClockedRelay {
                 gap = gap.max((v - prev).norm());
                 prev = v;
             }
-            // Not `<` on NaN: a non-finite voltage is evaluated.
-            if !(far + gap < v_margin) {
+            // A non-finite voltage (NaN: not `<`) is evaluated.
+            let keeps = far + gap < v_margin;
+            if !keeps {
                 return Err(first);
             }
         }
