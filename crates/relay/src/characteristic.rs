@@ -134,7 +134,7 @@ impl Characteristic {
         match *self {
             Characteristic::Mho { reach } => mho_operates(reach, v, i, v_pol),
             Characteristic::Quad { .. } => {
-                crate::frontend::impedance(v, i).is_some_and(|z| self.contains(z))
+                crate::impedance::impedance(v, i).is_some_and(|z| self.contains(z))
             }
         }
     }

@@ -33,23 +33,7 @@ pub const A: Complex64 = Complex64::new(-0.5, 0.866_025_403_784_438_6);
 /// `run_samples` produce; longer spans are truncated (10⁸ samples is 28 h at 1 kHz).
 pub const MAX_SAMPLES: usize = 100_000_000;
 
-/// Impedances of larger magnitude than this are treated as "no measurement" (the current is
-/// too small for the ratio to mean anything).
-pub const MAX_IMPEDANCE: f64 = 1e9;
-
-/// The impedance `Z = V/I` (eq. F2), or `None` if the current is zero or too small
-/// (`|Z| ≥` [`MAX_IMPEDANCE`]) or any input is not finite. Never returns NaN.
-#[inline]
-pub fn impedance(v: Complex64, i: Complex64) -> Option<Complex64> {
-    // v·i*/|i|²: one division.
-    let inv = 1.0 / i.norm_sqr();
-    let z = Complex64::new(
-        (v.re * i.re + v.im * i.im) * inv,
-        (v.im * i.re - v.re * i.im) * inv,
-    );
-    let ok = z.re.is_finite() && z.im.is_finite() && z.norm_sqr() < MAX_IMPEDANCE * MAX_IMPEDANCE;
-    ok.then_some(z)
-}
+pub use crate::impedance::{impedance, MAX_IMPEDANCE};
 
 /// Positive-sequence phasor `X1 = (Xa + a·Xb + a²·Xc)/3` (eq. F7).
 pub fn positive_sequence(xa: Complex64, xb: Complex64, xc: Complex64) -> Complex64 {

@@ -39,6 +39,7 @@ pub mod characteristic;
 pub mod clock;
 pub mod event;
 pub mod frontend;
+pub mod impedance;
 pub mod relay;
 pub mod scheme;
 pub mod settings;
