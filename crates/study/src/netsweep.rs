@@ -9,7 +9,7 @@
 
 use gfmswing_netrelay::NetVerdict;
 
-use crate::network::{ibr_share, run_network, NetworkScenario};
+use crate::network::{ibr_share, run_network_with, NetworkScenario};
 use crate::table::{Column, Table};
 
 /// What one network point gave (the parts that go into its row).
@@ -61,7 +61,7 @@ impl NetPoint {
 
 /// Run one network point.
 pub fn evaluate(sc: &NetworkScenario) -> Result<NetPoint, String> {
-    let r = run_network(sc).map_err(|e| e.to_string())?;
+    let r = run_network_with(sc, false).map_err(|e| e.to_string())?;
     let st = &r.run.stability;
     let mut by_verdict = [0usize; 7];
     let mut misoperating = Vec::new();

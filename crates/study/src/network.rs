@@ -1170,6 +1170,16 @@ pub const STABILITY_DEFINITION: &str = "a device has lost synchronism when its i
 
 /// Run a network scenario: power flow, initialisation, dynamics, summary.
 pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError> {
+    run_network_with(sc, true)
+}
+
+/// [`run_network`], with each relay's impedance at every instant recorded
+/// (`relay_measurements`, the R-X figures) only if `measurements` (a sweep point needs none:
+/// 68 relays over 10 s are 680 000 samples).
+pub fn run_network_with(
+    sc: &NetworkScenario,
+    measurements: bool,
+) -> Result<NetworkRunResult, StudyError> {
     let pf = powerflow::solve(&sc.network, &sc.powerflow)?;
     let plant = Plant::with_loads(&sc.network, &pf, &sc.devices, sc.f_nominal_hz, sc.loads)?;
     let (run, relays) = match &sc.relays {
@@ -1182,7 +1192,7 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
                 &sc.network,
                 built.iter().map(|b| b.relay.clone()).collect(),
                 plan.base.processing_interval_s,
-                true,
+                measurements,
             )
             .map_err(|m| StudyError::NetSim(Box::new(gfmswing_netsim::NetSimError::Device(m))))?;
             let run = plant.run_observed(&sc.events, &sc.options, Some(&mut obs))?;
