@@ -183,7 +183,6 @@ pub fn electrical_centre(
         return Vec::new();
     }
     let rows = v.len() / nb;
-    let t_row = t;
     let col = |bus: u32| buses.iter().position(|&b| b == bus);
     let mut out = Vec::new();
     for br in net
@@ -198,7 +197,7 @@ pub fn electrical_centre(
         let mut last = 0.0;
         let mut passed = false;
         for k in 0..rows {
-            if !t_row.get(k).is_none_or(|&tk| closed(&br.id, tk)) {
+            if !t.get(k).is_none_or(|&tk| closed(&br.id, tk)) {
                 unwrapped = None;
                 continue;
             }

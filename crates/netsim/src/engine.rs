@@ -971,7 +971,7 @@ impl Plant {
                 rhs[2 * ra] = -f.re;
                 rhs[2 * ra + 1] = -f.im;
             }
-            if !solve_dense(&mut jac, &mut rhs, dim) {
+            if !solve_dense(&jac, &mut rhs, dim) {
                 return Err("singular Jacobian".into());
             }
             // Backtracking on ‖F‖₂ (Armijo with a small slope factor).
@@ -1627,8 +1627,7 @@ impl Plant {
 /// topology, over the GFMs in service.
 struct GfmLu {
     gfm: Vec<usize>,
-    lu: Vec<C>,
-    piv: Vec<usize>,
+    lu: DenseLu<C>,
 }
 
 impl GfmLu {
@@ -1648,11 +1647,62 @@ impl GfmLu {
             }
             a[r * n + r] += plant.gfm[g].z_c;
         }
+        Some(GfmLu {
+            gfm,
+            lu: DenseLu::factor(a, n)?,
+        })
+    }
+
+    /// Solve `A x = b` in place.
+    fn solve(&self, b: &mut [C]) {
+        self.lu.solve(b);
+    }
+}
+
+/// What a dense LU factorises over: real or complex numbers.
+trait Scalar:
+    Copy
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
+    + std::ops::SubAssign
+    + std::ops::DivAssign
+{
+    /// The size partial pivoting compares.
+    fn magnitude(self) -> f64;
+}
+
+impl Scalar for f64 {
+    fn magnitude(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl Scalar for C {
+    fn magnitude(self) -> f64 {
+        self.norm()
+    }
+}
+
+/// The LU factors, with partial pivoting, of a dense row-major `n × n` matrix.
+struct DenseLu<T> {
+    n: usize,
+    lu: Vec<T>,
+    piv: Vec<usize>,
+}
+
+impl<T: Scalar> DenseLu<T> {
+    /// `None` for a singular matrix (a zero or non-finite pivot).
+    fn factor(mut a: Vec<T>, n: usize) -> Option<DenseLu<T>> {
         let mut piv: Vec<usize> = (0..n).collect();
         for k in 0..n {
-            let p = (k..n).max_by(|&i, &j| a[i * n + k].norm().total_cmp(&a[j * n + k].norm()))?;
+            let p = (k..n).max_by(|&i, &j| {
+                a[i * n + k]
+                    .magnitude()
+                    .total_cmp(&a[j * n + k].magnitude())
+            })?;
             let d = a[p * n + k];
-            if d.norm() == 0.0 || !d.norm().is_finite() {
+            if d.magnitude() == 0.0 || !d.magnitude().is_finite() {
                 return None;
             }
             if p != k {
@@ -1670,13 +1720,13 @@ impl GfmLu {
                 }
             }
         }
-        Some(GfmLu { gfm, lu: a, piv })
+        Some(DenseLu { n, lu: a, piv })
     }
 
     /// Solve `A x = b` in place.
-    fn solve(&self, b: &mut [C]) {
-        let n = self.gfm.len();
-        let mut y: Vec<C> = self.piv.iter().map(|&p| b[p]).collect();
+    fn solve(&self, b: &mut [T]) {
+        let n = self.n;
+        let mut y: Vec<T> = self.piv.iter().map(|&p| b[p]).collect();
         for r in 0..n {
             for c in 0..r {
                 let v = y[c];
@@ -1740,42 +1790,13 @@ impl crate::observe::Instants for StepInstants<'_> {
     }
 }
 
-/// Solve the dense real system `A x = b` (`A` row-major `n × n`, overwritten) in place by
-/// Gaussian elimination with partial pivoting; `false` when `A` is singular.
-fn solve_dense(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    for k in 0..n {
-        let Some(p) = (k..n).max_by(|&i, &j| a[i * n + k].abs().total_cmp(&a[j * n + k].abs()))
-        else {
-            return false;
-        };
-        let d = a[p * n + k];
-        if d == 0.0 || !d.is_finite() {
-            return false;
-        }
-        if p != k {
-            for c in 0..n {
-                a.swap(k * n + c, p * n + c);
-            }
-            b.swap(k, p);
-        }
-        for r in k + 1..n {
-            let f = a[r * n + k] / d;
-            if f == 0.0 {
-                continue;
-            }
-            for c in k + 1..n {
-                a[r * n + c] -= f * a[k * n + c];
-            }
-            b[r] -= f * b[k];
-        }
-    }
-    for r in (0..n).rev() {
-        let mut s = b[r];
-        for c in r + 1..n {
-            s -= a[r * n + c] * b[c];
-        }
-        b[r] = s / a[r * n + r];
-    }
+/// Solve the dense real system `A x = b` (`A` row-major `n × n`) in place ([`DenseLu`]);
+/// `false` when `A` is singular or the solution is not finite.
+fn solve_dense(a: &[f64], b: &mut [f64], n: usize) -> bool {
+    let Some(lu) = DenseLu::factor(a.to_vec(), n) else {
+        return false;
+    };
+    lu.solve(b);
     b.iter().all(|v| v.is_finite())
 }
 
@@ -1925,17 +1946,17 @@ mod tests {
     /// matrix refused.
     #[test]
     fn the_dense_solve_solves_and_refuses_a_singular_matrix() {
-        let mut a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
+        let a = vec![0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
         let mut b = vec![4.0, 1.0, 5.0];
-        assert!(solve_dense(&mut a, &mut b, 3));
+        assert!(solve_dense(&a, &mut b, 3));
         // x = (1, 1.5, 2) − check A x = b with the original A.
         let a0 = [0.0, 2.0, 1.0, 1.0, 1.0, 0.0, 3.0, 0.0, 1.0];
         for r in 0..3 {
             let s: f64 = (0..3).map(|c| a0[r * 3 + c] * b[c]).sum();
             assert!((s - [4.0, 1.0, 5.0][r]).abs() < 1e-14, "{b:?}");
         }
-        let mut sing = vec![1.0, 2.0, 2.0, 4.0];
+        let sing = vec![1.0, 2.0, 2.0, 4.0];
         let mut b2 = vec![1.0, 1.0];
-        assert!(!solve_dense(&mut sing, &mut b2, 2));
+        assert!(!solve_dense(&sing, &mut b2, 2));
     }
 }

@@ -29,7 +29,8 @@ impl Value {
             Value::List(items) => Json::Array(items.iter().map(|(r, _)| r.to_json()).collect()),
         }
     }
-    fn describe(&self) -> String {
+    /// The value as a TOML file writes it (`0.25`, `"variable"`, `true`; a list as its size).
+    pub fn describe(&self) -> String {
         match self {
             Value::Float(x) => format!("{x}"),
             Value::Int(x) => format!("{x}"),
@@ -477,7 +478,8 @@ pub enum RawValue {
 }
 
 impl RawValue {
-    fn describe(&self) -> String {
+    /// The value as a TOML file writes it (`0.25`, `"variable"`, `true`; a list as its size).
+    pub fn describe(&self) -> String {
         match self {
             RawValue::Float(x) => format!("the number {x}"),
             RawValue::Int(x) => format!("the integer {x}"),

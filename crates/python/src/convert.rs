@@ -1,9 +1,7 @@
 //! Values between Rust and Python: tables as columns (NumPy arrays handed over without a
 //! copy), JSON as Python objects, Python values as TOML (scenario dicts, overrides).
 
-use std::collections::HashMap;
-
-use gfmswing_store::relay_columns::TraceColumn;
+use gfmswing_store::relay_columns::{DictText, TraceColumn};
 use gfmswing_study::table::{Column, Table};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
@@ -34,60 +32,32 @@ pub fn columns(py: Python<'_>, table: Table) -> PyResult<Py<PyList>> {
 pub fn trace_columns(py: Python<'_>, cols: Vec<(String, TraceColumn)>) -> PyResult<Py<PyList>> {
     let out = PyList::empty(py);
     for (name, col) in cols {
-        let col = match col {
-            TraceColumn::Dict(d) => {
-                out.append((name, "str", PyArray1::from_vec(py, d.codes), d.cats))?;
-                continue;
-            }
-            TraceColumn::Plain(c) => c,
-        };
         let item: Bound<'_, PyTuple> = match col {
-            Column::F64(v) => {
+            // Dictionary-encoded: few distinct texts (regions, sides, verdicts), so Python
+            // makes one object per distinct text, not one per row.
+            TraceColumn::Dict(d) => {
+                (name, "str", PyArray1::from_vec(py, d.codes), d.cats).into_pyobject(py)?
+            }
+            TraceColumn::Plain(Column::Text(v)) => {
+                let d = DictText::from_keys(&v, String::clone);
+                (name, "str", PyArray1::from_vec(py, d.codes), d.cats).into_pyobject(py)?
+            }
+            TraceColumn::Plain(Column::F64(v)) => {
                 (name, "f64", PyArray1::from_vec(py, v), py.None()).into_pyobject(py)?
             }
-            Column::I64(v) => {
+            TraceColumn::Plain(Column::I64(v)) => {
                 let mask = v.iter().any(Option::is_none).then(|| {
                     PyArray1::from_vec(py, v.iter().map(Option::is_none).collect::<Vec<bool>>())
                 });
                 let vals: Vec<i64> = v.into_iter().map(|x| x.unwrap_or(0)).collect();
                 (name, "i64", PyArray1::from_vec(py, vals), mask).into_pyobject(py)?
             }
-            Column::Bool(v) => {
+            TraceColumn::Plain(Column::Bool(v)) => {
                 let mask = v.iter().any(Option::is_none).then(|| {
                     PyArray1::from_vec(py, v.iter().map(Option::is_none).collect::<Vec<bool>>())
                 });
                 let vals: Vec<bool> = v.into_iter().map(|x| x.unwrap_or(false)).collect();
                 (name, "bool", PyArray1::from_vec(py, vals), mask).into_pyobject(py)?
-            }
-            Column::Text(v) => {
-                // Dictionary-encoded: few distinct texts (regions, sides, verdicts), so
-                // Python makes one object per distinct text, not one per row.
-                // A trace's texts come in long runs (a region held for seconds), so the
-                // previous row's code is tried before the hash map.
-                let mut cats: Vec<String> = Vec::new();
-                let mut index: HashMap<String, i32> = HashMap::new();
-                let mut last: Option<(usize, i32)> = None;
-                let codes: Vec<i32> = (0..v.len())
-                    .map(|k| {
-                        let s = &v[k];
-                        if s.is_empty() {
-                            return -1;
-                        }
-                        if let Some((j, code)) = last {
-                            if v[j] == *s {
-                                return code;
-                            }
-                        }
-                        let next = cats.len() as i32;
-                        let code = *index.entry(s.clone()).or_insert_with(|| {
-                            cats.push(s.clone());
-                            next
-                        });
-                        last = Some((k, code));
-                        code
-                    })
-                    .collect();
-                (name, "str", PyArray1::from_vec(py, codes), cats).into_pyobject(py)?
             }
         };
         out.append(item)?;

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use gfmswing_relay::impedance;
 use gfmswing_store::relay_columns::push_relay_columns;
-use gfmswing_store::run_files::{run_trace_columns, run_trace_table, switching_sides};
+use gfmswing_store::run_files::{pre_switching, run_trace_columns, run_trace_table};
 use gfmswing_study::run::{run, RunResult};
 use gfmswing_study::scenario::Scenario;
 use gfmswing_study::table::{Column, Table};
@@ -58,10 +58,7 @@ fn measurements(sc: &Scenario, r: &RunResult) -> Table {
     let (times, pre, z) = match sc.fidelity {
         Fidelity::Phasor => (
             tr.t.clone(),
-            switching_sides(&tr.t)
-                .iter()
-                .map(|s| s == "pre")
-                .collect::<Vec<bool>>(),
+            pre_switching(&tr.t),
             (0..tr.len())
                 .map(|k| impedance(tr.v_b[k], tr.i_line[k]))
                 .collect::<Vec<_>>(),

@@ -362,14 +362,20 @@ mod tests {
     fn memory_polarised_zone_1_trips_on_a_forward_bolted_fault_at_the_bus_only() {
         // Load at V = 1, I = 0.8∠−10°, then a bolted fault at the bus (V = 0) with the
         // current into the line (forward, lagging the memory by ~85°) or out of it.
-        let run = |polarisation, i_fault: Complex64| {
-            let s = RelaySettings {
+        let loaded = |polarisation| {
+            let mut r = Relay::new(&RelaySettings {
                 polarisation,
                 ..RelaySettings::default()
-            };
-            let mut r = Relay::new(&s);
-            let v0 = Complex64::new(1.0, 0.0);
-            r.step_vi(0.0, v0, Complex64::from_polar(0.8, -0.17));
+            });
+            r.step_vi(
+                0.0,
+                Complex64::new(1.0, 0.0),
+                Complex64::from_polar(0.8, -0.17),
+            );
+            r
+        };
+        let run = |polarisation, i_fault: Complex64| {
+            let mut r = loaded(polarisation);
             r.step_vi(0.1, Complex64::default(), i_fault);
             r.step_vi(0.101, Complex64::new(0.0, 1e-4), i_fault);
             r.finish().zone_trips
@@ -382,15 +388,7 @@ mod tests {
         // After 10 cycles (0.2 s at 50 Hz) of low voltage the memory has expired: the zones
         // hold their state, so a reverse fault whose current has turned forward since (the
         // frozen memory no longer tells the direction) picks up nothing.
-        let mut r = Relay::new(&RelaySettings {
-            polarisation: Polarisation::Memory,
-            ..RelaySettings::default()
-        });
-        r.step_vi(
-            0.0,
-            Complex64::new(1.0, 0.0),
-            Complex64::from_polar(0.8, -0.17),
-        );
+        let mut r = loaded(Polarisation::Memory);
         r.step_vi(0.1, Complex64::default(), rev);
         r.step_vi(0.299, Complex64::default(), rev);
         r.step_vi(0.301, Complex64::default(), fwd);
@@ -401,15 +399,7 @@ mod tests {
             .count();
         assert_eq!(zone_events, 0, "{:?}", r.events());
         // Within the memory the same turn would have picked up zone 1.
-        let mut r = Relay::new(&RelaySettings {
-            polarisation: Polarisation::Memory,
-            ..RelaySettings::default()
-        });
-        r.step_vi(
-            0.0,
-            Complex64::new(1.0, 0.0),
-            Complex64::from_polar(0.8, -0.17),
-        );
+        let mut r = loaded(Polarisation::Memory);
         r.step_vi(0.1, Complex64::default(), rev);
         r.step_vi(0.299, Complex64::default(), fwd);
         assert_eq!(r.finish().zone_trips, [ZoneId::Z1]);

@@ -2,6 +2,8 @@
 //! `relay_x_pu`, `relay_region`, `relay_psb`, `relay_pickup`, `relay_trips`;
 //! docs/outputs.md), written the same way for both.
 
+use std::collections::HashMap;
+
 use gfmswing_relay::state::{join_names, states_at};
 use gfmswing_relay::{Element, ZoneId};
 use gfmswing_study::table::{Column, Table};
@@ -13,21 +15,23 @@ use gfmswing_study::table::{Column, Table};
 pub struct DictText {
     pub codes: Vec<i32>,
     pub cats: Vec<String>,
+    /// The code of each text of `cats`.
+    index: HashMap<String, i32>,
 }
 
 impl DictText {
-    /// The code of `text` (made by `make` the first time it is seen; `""` is `-1`).
+    /// The code of `text` (a new text joins `cats`; `""` is `-1`).
     fn code_of(&mut self, text: &str) -> i32 {
         if text.is_empty() {
             return -1;
         }
-        match self.cats.iter().position(|c| c == text) {
-            Some(k) => k as i32,
-            None => {
-                self.cats.push(text.to_string());
-                self.cats.len() as i32 - 1
-            }
+        if let Some(&k) = self.index.get(text) {
+            return k;
         }
+        let k = self.cats.len() as i32;
+        self.cats.push(text.to_string());
+        self.index.insert(text.to_string(), k);
+        k
     }
 
     /// One row per item of `keys`, its text `text(key)`, computed only where the key

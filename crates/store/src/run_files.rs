@@ -75,11 +75,17 @@ pub fn trace_columns(tr: &Trace) -> Vec<(String, TraceColumn)> {
         .into_iter()
         .map(|(n, c)| (n.to_string(), TraceColumn::Plain(c)))
         .collect();
-    out.push(("side".into(), TraceColumn::Dict(side_codes(&tr.t))));
+    out.push((
+        "side".into(),
+        TraceColumn::Dict(DictText::from_keys(&sides(&tr.t), side_name)),
+    ));
     out
 }
 
-/// What a row is at a switching instant: the row before, the row after, neither.
+/// What a row is at a switching instant: the trace holds two rows with the same time stamp,
+/// the state just before the switching (`pre`) and just after it (`post`); every other row
+/// is neither (an empty `side` cell). `df[df.side != "pre"]` (keeping empty cells) gives
+/// strictly increasing times, as `np.interp` needs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
     Pre,
@@ -110,16 +116,9 @@ fn side_name(s: &Side) -> String {
     }
 }
 
-fn side_codes(t: &[f64]) -> DictText {
-    DictText::from_keys(&sides(t), side_name)
-}
-
-/// The `side` column: at a switching instant the trace holds two rows with the same time
-/// stamp, the state just before the switching (`pre`) and just after it (`post`); every
-/// other row is empty. `df[df.side != "pre"]` (keeping empty cells) gives strictly
-/// increasing times, as `np.interp` needs.
-pub fn switching_sides(t: &[f64]) -> Vec<String> {
-    sides(t).iter().map(side_name).collect()
+/// Whether each row is the one just before a switching (the `pre` rows of `side`).
+pub fn pre_switching(t: &[f64]) -> Vec<bool> {
+    sides(t).iter().map(|s| *s == Side::Pre).collect()
 }
 
 /// The trace of a finished run: [`trace_table`] and what the relay (its own scheme, the
@@ -139,7 +138,7 @@ pub fn run_trace_table(sc: &Scenario, r: &RunResult) -> Table {
 pub fn run_trace_columns(sc: &Scenario, r: &RunResult) -> Vec<(String, TraceColumn)> {
     let tr = &r.trace;
     let mut t = trace_columns(tr);
-    let pre: Vec<bool> = sides(&tr.t).iter().map(|s| *s == Side::Pre).collect();
+    let pre = pre_switching(&tr.t);
     let z = match sc.fidelity {
         Fidelity::Emt => held_at(&r.relay.estimated, &tr.t, &pre),
         Fidelity::Phasor => (0..tr.len())

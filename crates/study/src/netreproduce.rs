@@ -197,7 +197,7 @@ fn showcase(sw: &Sweep, t: &Table) -> Option<Showcase> {
         .axes
         .iter()
         .zip(sw.point(point))
-        .map(|(a, v)| format!("{} = {}", a.field, crate::sweep::value_text(v)))
+        .map(|(a, v)| format!("{} = {}", a.field, v.describe()))
         .collect();
     let result = run_network(&scenario)
         .map(Box::new)

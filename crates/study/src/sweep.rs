@@ -319,17 +319,6 @@ fn set_field(
     Ok(())
 }
 
-/// An axis value as written in a file (`0.25`, `variable`, `true`).
-pub fn value_text(v: &Value) -> String {
-    match v {
-        Value::Float(x) => format!("{x}"),
-        Value::Int(x) => format!("{x}"),
-        Value::Bool(x) => format!("{x}"),
-        Value::Text(x) => x.clone(),
-        Value::List(_) => "[…]".into(),
-    }
-}
-
 fn raw_of(v: &Value) -> RawValue {
     match v {
         Value::Float(x) => RawValue::Float(*x),
