@@ -353,7 +353,7 @@ fn psb_timer(
         swing_angle_at(d_mid, zt).to_degrees(),
     );
     let why = format!(
-        "{k} × (δ_MID − δ_OUT)/(360° × {f} Hz) = {k} × ({d2:.2}° − {d1:.2}°)/(360° × {f})          with δ = 180° − 2·atan(2·R·sin θ/|Z_S + Z_L + Z_R| = {zt:.5})"
+        "{k} × (δ_MID − δ_OUT)/(360° × {f} Hz) = {k} × ({d2:.2}° − {d1:.2}°)/(360° × {f}) with δ = 180° − 2·atan(2·R·sin θ/|Z_S + Z_L + Z_R| = {zt:.5})"
     );
     if crossing.is_finite() && crossing >= floor {
         (crossing, (why, None))
@@ -365,7 +365,7 @@ fn psb_timer(
             0.0
         };
         let warn = format!(
-            "the fastest swing to be detected ({f} Hz) crosses OUT→MID in {:.1} ms × {k},              under the timer's floor {:.1} ms: ΔT_PSB at the floor detects slips up to              {f_max:.2} Hz (widen OUT to detect faster ones)",
+            "the fastest swing to be detected ({f} Hz) crosses OUT→MID in {:.1} ms × {k}, under the timer's floor {:.1} ms: ΔT_PSB at the floor detects slips up to {f_max:.2} Hz (widen OUT to detect faster ones)",
             1e3 * crossing / k,
             1e3 * floor
         );

@@ -515,7 +515,7 @@ pub fn integrate<S: State>(
             }
             r
         };
-        let release = if held.as_ref().iter().any(|h| *h) {
+        let mut release = if held.as_ref().iter().any(|h| *h) {
             // The held states' outward rates at the 16 probes: a release between two probes
             // that both point outward needs the rate to fall by more than it is; when some
             // rate is not clearly larger than its change between probes, the step is
@@ -533,7 +533,11 @@ pub fn integrate<S: State>(
                         let (mut lo, mut hi) = ((j - 1) as f64 / 16.0, j as f64 / 16.0);
                         while hi - lo > 1e-13 {
                             let m = 0.5 * (lo + hi);
-                            if releasing(m, f).as_ref().iter().any(|r| *r) {
+                            let freed = match raw.as_deref_mut() {
+                                Some(g) => releasing(m, g),
+                                None => releasing(m, f),
+                            };
+                            if freed.as_ref().iter().any(|r| *r) {
                                 hi = m;
                             } else {
                                 lo = m;
@@ -553,12 +557,19 @@ pub fn integrate<S: State>(
             None
         };
         let tiny = 1e-9 * (t1 - t0).max(hh);
-        match (exit, release) {
+        if let Some(r) = release.filter(|r| *r * hh <= tiny && exit.is_none_or(|a| *r <= a)) {
             // A held state released at the very start of the step: free it and redo the
-            // step (the mode was wrong for the whole step).
-            (_, Some(r)) if r * hh <= tiny && exit.is_none_or(|a| r <= a) => {
-                let freed = releasing(r, f);
-                st.evaluations += 1;
+            // step (the mode was wrong for the whole step). The release is looked at again
+            // with the probes' rates; a rate within rounding of zero may point outward on
+            // the second look (a network's current solve warm-started from elsewhere):
+            // then nothing is freed, the state stays held for this step, and the step is
+            // taken as it is, so the loop always makes progress.
+            let freed = match raw.as_deref_mut() {
+                Some(g) => releasing(r, g),
+                None => releasing(r, f),
+            };
+            st.evaluations += 1;
+            if freed.as_ref().iter().any(|fr| *fr) {
                 for (hd, fr) in held.as_mut().iter_mut().zip(freed.as_ref()) {
                     if *fr {
                         *hd = false;
@@ -570,7 +581,7 @@ pub fn integrate<S: State>(
                 h = hh;
                 continue;
             }
-            _ => {}
+            release = None;
         }
         // A kink crossed: the switching function's sign at the step's end differs.
         let mut end_side = side;
@@ -604,7 +615,10 @@ pub fn integrate<S: State>(
             // bound again) is taken at the step's end, clamped: no zero-length steps.
             Some(th) if th < 1.0 && th * hh > tiny => {
                 let freed = if release == Some(th) {
-                    releasing(th, f)
+                    match raw.as_deref_mut() {
+                        Some(g) => releasing(th, g),
+                        None => releasing(th, f),
+                    }
                 } else {
                     x.mask_like()
                 };
@@ -928,6 +942,62 @@ mod tests {
         assert!(x[0].abs() < 1e-10, "x(2) = {}", x[0]);
         assert!((x[2] - y).abs() < 1e-9, "y(2) = {} vs {y}", x[2]);
         assert_eq!(st.events, 2, "{st:?}");
+    }
+
+    /// A held state whose rate sits within rounding of zero, pointing inward on one look and
+    /// outward on the next (a network's current solve warm-started from a different guess),
+    /// stays held and the integration goes on: before, the release at the step's start was
+    /// confirmed by nothing, and the same step was retried for ever. x ≤ 0.5 is held at its
+    /// bound; y' = 1 runs beside it, so y(2) = 2 shows the run ended.
+    #[test]
+    fn a_release_that_a_second_look_denies_does_not_stall_the_run() {
+        let b = [(f64::NEG_INFINITY, 0.5), (f64::NEG_INFINITY, f64::INFINITY)];
+        let calls = std::cell::Cell::new(0_u64);
+        // On the bound the raw rate points inward (−1e-18) only right after a call of the
+        // clamped f, so the probes see a release and the second look does not.
+        let after_f = std::cell::Cell::new(false);
+        let count = || {
+            calls.set(calls.get() + 1);
+            assert!(calls.get() < 1_000_000, "the integration does not progress");
+        };
+        let mut f = |s: &[f64; 2]| {
+            count();
+            after_f.set(true);
+            [if s[0] >= 0.5 { 0.0 } else { 1.0 }, 1.0]
+        };
+        let mut raw = |s: &[f64; 2]| {
+            count();
+            let inward = after_f.replace(false);
+            let x = match (s[0] >= 0.5, inward) {
+                (true, true) => -1e-18,
+                (true, false) => 1e-18,
+                (false, _) => 1.0,
+            };
+            [x, 1.0]
+        };
+        let tol = Tolerances {
+            rtol: 1e-9,
+            atol: 1e-11,
+            h_max: 0.1,
+            h_held_max: 0.01,
+        };
+        let lim = Limits {
+            bounds: &b,
+            raw: Some(&mut raw),
+            switch: None,
+        };
+        let (x, st) = integrate(
+            &[0.5, 0.0],
+            (0.0, 2.0),
+            lim,
+            &tol,
+            0.01,
+            &mut f,
+            &mut |_| true,
+        );
+        assert!(st.underflow.is_none(), "{st:?}");
+        assert!((x[1] - 2.0).abs() < 1e-9, "y(2) = {}", x[1]);
+        assert!((x[0] - 0.5).abs() < 1e-9, "x stays on its bound: {}", x[0]);
     }
 
     /// A run-time sized state (`Vec`, the networks' engine) takes exactly the steps of the
