@@ -10,9 +10,11 @@
 //! impedance at an instant is within its margin of the impedance at the last instant it was
 //! evaluated (`Relay::margin`: a lower bound on the distance to every boundary it tests),
 //! with no timer running out before the instant (`Relay::next_deadline`), and, memory-
-//! polarised, a voltage within its margin of the memory threshold (`Relay::voltage_margin`),
-//! would change nothing there, so its logic is not run (its memory still sees the voltage); the result is the same event log as evaluating
-//! every instant (tested), at a fraction of the cost.
+//! polarised, a voltage magnitude within its margin of the one there
+//! (`Relay::voltage_margin`: the threshold is on the magnitude, so a phasor that turns as the
+//! network's frequency drifts keeps its side), would change nothing there, so its logic is
+//! not run (its memory still sees the voltage); the result is the same event log as
+//! evaluating every instant (tested), at a fraction of the cost.
 
 use gfmswing_netsim::{Ends, NetEvent, Observer, Snapshot};
 use gfmswing_network::{BranchEnd, Network};
@@ -196,7 +198,8 @@ impl Observer for NetRelays {
                             _ => false,
                         }
                         && (l.v_reference.1 == f64::INFINITY
-                            || (v - l.v_reference.0).norm_sqr() < l.v_reference.1 * l.v_reference.1)
+                            || (v.norm_sqr().sqrt() - l.v_reference.0.norm_sqr().sqrt()).abs()
+                                < l.v_reference.1)
                 });
             if quiet {
                 // The memory sees every instant's voltage, as when every instant is evaluated.

@@ -19,7 +19,7 @@
 //!    relay's distance to its nearest boundary ([`Relay::margin`], exact for circles and
 //!    lines). No measurement (`None`) at `z_ref` and at every probe keeps everything too.
 //!    A memory-polarised relay also needs the voltage to keep its side of the memory
-//!    threshold: the same test on the voltage phasor against [`Relay::voltage_margin`];
+//!    threshold: the same test on the voltage's magnitude against [`Relay::voltage_margin`];
 //!    the voltage at the run's last instant then refreshes its memory ([`Relay::remember`]),
 //!    as evaluating every instant would.
 //!
@@ -226,39 +226,13 @@ impl ClockedRelay {
             *vp = v;
         }
         self.stats.probes += 5;
-        let v_margin = self.relay.voltage_margin(self.v_ref);
-        if v_margin < f64::INFINITY {
-            let (mut far, mut gap, mut prev) = (0.0_f64, 0.0_f64, self.v_ref);
-            for v in vs {
-                far = far.max((v - self.v_ref).norm());
-                gap = gap.max((v - prev).norm());
-                prev = v;
-            }
-            // A non-finite voltage (NaN: not `<`) is evaluated.
-            let keeps = far + gap < v_margin;
-            if !keeps {
-                return Err(first);
-            }
-        }
-        let ok = match z_ref {
-            None => zs.iter().all(Option::is_none),
-            Some(zr) => {
-                let mut far = 0.0_f64;
-                let mut gap = 0.0_f64;
-                let mut prev = zr;
-                let mut all = true;
-                for z in zs {
-                    let Some(z) = z else {
-                        all = false;
-                        break;
-                    };
-                    far = far.max((z - zr).norm());
-                    gap = gap.max((z - prev).norm());
-                    prev = z;
-                }
-                all && far + gap < self.relay.margin(zr)
-            }
-        };
+        let relay = &self.relay;
+        let ok = path_keeps(
+            (z_ref, |z| relay.margin(z)),
+            (self.v_ref, relay.voltage_margin(self.v_ref)),
+            &zs,
+            &vs,
+        );
         if ok {
             self.relay.remember(vs[4]);
             Ok(())
@@ -280,6 +254,46 @@ impl ClockedRelay {
     /// The relay's outcome.
     pub fn finish(self) -> RelayOutcome {
         self.relay.finish()
+    }
+}
+
+/// The certificate of the module docs (rule 2): the measurements `zs` and voltages `vs` at
+/// the probes of a run, in time order, keep every membership of a relay last evaluated at
+/// `(z_ref, v_ref)`: `max|z_p − z_ref| + g < m(z_ref)` with `g` the largest step between
+/// consecutive probes (from `z_ref` to the first, then probe to probe) and `m` the relay's
+/// margin there (`z_margin`), the same on the voltage against `v_margin` (`+∞`: no memory
+/// threshold to keep); no measurement at `z_ref` needs none at every probe. Anything not
+/// finite fails it.
+pub fn path_keeps(
+    (z_ref, z_margin): (Option<Complex64>, impl FnOnce(Complex64) -> f64),
+    (v_ref, v_margin): (Complex64, f64),
+    zs: &[Option<Complex64>],
+    vs: &[Complex64],
+) -> bool {
+    /// `max|p − r| + max gap` along `r, p_1, p_2, …`.
+    fn spread(r: Complex64, ps: impl Iterator<Item = Complex64>) -> f64 {
+        let (mut far, mut gap, mut prev) = (0.0_f64, 0.0_f64, r);
+        for p in ps {
+            // (`sqrt` of the square: `norm` is `hypot`, several times slower.)
+            far = far.max((p - r).norm_sqr().sqrt());
+            gap = gap.max((p - prev).norm_sqr().sqrt());
+            prev = p;
+        }
+        far + gap
+    }
+    // The threshold is on the voltage's magnitude, so its spread is too (a phasor that
+    // turns, as the whole network's frequency drifts, keeps its side). A non-finite
+    // voltage (NaN: not `<`) is evaluated.
+    let mag = |v: Complex64| Complex64::new(v.norm_sqr().sqrt(), 0.0);
+    if v_margin < f64::INFINITY && !(spread(mag(v_ref), vs.iter().map(|v| mag(*v))) < v_margin) {
+        return false;
+    }
+    match z_ref {
+        None => zs.iter().all(Option::is_none),
+        Some(zr) => {
+            zs.iter().all(Option::is_some)
+                && spread(zr, zs.iter().flatten().copied()) < z_margin(zr)
+        }
     }
 }
 

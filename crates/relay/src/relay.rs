@@ -189,7 +189,8 @@ impl Relay {
     }
 
     /// How far the voltage at `v` is from the memory threshold, as a bound for skipping
-    /// instants (a voltage closer than this to `v` keeps the zones' polarisation): `+∞`
+    /// instants (a voltage whose magnitude is closer than this to `|v|` keeps the zones'
+    /// polarisation): `+∞`
     /// when self-polarised; `0` below the threshold (memory in use: evaluate every instant).
     pub fn voltage_margin(&self, v: Complex64) -> f64 {
         match self.polarisation {

@@ -1,11 +1,11 @@
 //! Network sweep throughput (issue 19 item 7: "a 1 000-point network sweep in ≤ 30 s on 2
 //! cores"): IEEE 39 with a distance relay at both ends of every line (68, set by rule,
 //! opening breakers), 10-s phasor runs, 1 000 points — GFM count (0–9 of the ten entries of
-//! `cases/networks/ieee39-gfm-study.toml`) × limiter (none, variable, sat_circular, sat_q; not the
-//! adaptive VI, one of whose points does not finish: docs/network-relays.md §6) × faulted line (5) × breaker time
-//! (5) — through the whole sweep path (point → network scenario → power flow → run with the
-//! relays → verdicts → row) on 1 and 2 threads; and Kundur's 360-point study sweep
-//! (`sweeps/networks-kundur.toml`, 10-s runs, 16 relays). Files are not written.
+//! `cases/networks/ieee39-gfm-study.toml`) × limiter (none, variable VI, adaptive VI,
+//! sat_circular, sat_q) × faulted line (5) × breaker time (4) — through the whole sweep path
+//! (point → network scenario → power flow → run with the relays → verdicts → row) on 1 and 2
+//! threads; and Kundur's 360-point study sweep (`sweeps/networks-kundur.toml`, 10-s runs, 16
+//! relays). Files are not written.
 //! Run: `cargo bench -p gfmswing-study --bench network_sweep`.
 
 use std::path::Path;
@@ -30,10 +30,10 @@ fn ieee39_1000() -> Sweep {
     let text = format!(
         "base = {:?}\n\
          [[axes]]\nkind = 'list'\nfield = 'network.gfm_count'\nvalues = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]\n\
-         [[axes]]\nkind = 'list'\nfield = 'network.gfm.*.limiter.kind'\nvalues = ['none', 'variable', 'sat_circular', 'sat_q']\n\
+         [[axes]]\nkind = 'list'\nfield = 'network.gfm.*.limiter.kind'\nvalues = ['none', 'variable', 'adaptive', 'sat_circular', 'sat_q']\n\
          [[axes]]\nkind = 'list'\nfield = 'events.0.branch.from'\ngroup = 'f'\nvalues = [16, 21, 26, 2, 4]\n\
          [[axes]]\nkind = 'list'\nfield = 'events.0.branch.to'\ngroup = 'f'\nvalues = [17, 22, 29, 3, 5]\n\
-         [[axes]]\nkind = 'list'\nfield = 'relay.breaker_time_s'\nvalues = [0.05, 0.1, 0.15, 0.2, 0.25]\n",
+         [[axes]]\nkind = 'list'\nfield = 'relay.breaker_time_s'\nvalues = [0.05, 0.1, 0.15, 0.25]\n",
         repo("cases/networks/ieee39-gfm-study.toml")
     );
     let s = Sweep::from_text("bench.toml", &text, None).expect("valid sweep");
