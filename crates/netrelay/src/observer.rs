@@ -53,25 +53,63 @@ pub struct RelayReport {
 
 struct Live {
     relay: Relay,
-    branch: usize,
-    end: usize,
-    bus: usize,
     seen: usize,
     breaker_ops: Vec<(f64, &'static str)>,
     rearmed: bool,
-    /// The measurement at the last evaluated instant, its margin and the relay's next
-    /// deadline then (`None`: evaluate the next instant).
-    reference: Option<(Option<Complex64>, f64, f64)>,
-    /// The voltage at the last evaluated instant and its margin to the memory threshold
-    /// (`Relay::voltage_margin`; `+∞` when self-polarised).
-    v_reference: (Complex64, f64),
     measurements: Vec<(f64, Option<Complex64>)>,
+}
+
+/// What the quiet test of one relay reads at every instant (module docs), kept apart from
+/// the relay itself so the test runs over contiguous data.
+#[derive(Debug, Clone, Copy)]
+struct Quiet {
+    bus: usize,
+    branch: usize,
+    end: usize,
+    /// Whether the last evaluation left a reference (`false`: evaluate the next instant).
+    armed: bool,
+    /// The measurement at the last evaluated instant, the square of its margin and the
+    /// relay's next deadline then.
+    z0: Option<Complex64>,
+    margin2: f64,
+    deadline: f64,
+    /// The voltage magnitude at the last evaluated instant and its margin to the memory
+    /// threshold (`Relay::voltage_margin`; `+∞` when self-polarised).
+    v0: f64,
+    v_margin: f64,
+    /// When the reclosure rearms the relay (`+∞`: not pending).
+    rearm_at: f64,
+    /// The voltage of the last quiet instant, for the relay's memory: given to it before its
+    /// next evaluation (the memory keeps the last healthy voltage, and a quiet instant's is
+    /// healthy), as remembering every quiet instant would.
+    pending: Option<Complex64>,
+}
+
+impl Quiet {
+    /// Whether nothing can change at this instant: no rearming, no deadline, the
+    /// measurement within the margin of the reference, the voltage magnitude on its side.
+    #[inline]
+    fn holds(&self, t: f64, z: Option<Complex64>, v: Complex64) -> bool {
+        self.armed
+            && t < self.rearm_at
+            && t < self.deadline - 1e-9
+            && match (self.z0, z) {
+                (None, None) => true,
+                (Some(a), Some(b)) => (b - a).norm_sqr() < self.margin2,
+                _ => false,
+            }
+            && (self.v_margin == f64::INFINITY
+                || (v.norm_sqr().sqrt() - self.v0).abs() < self.v_margin)
+    }
 }
 
 /// The relays of a study on one clock.
 pub struct NetRelays {
     spec: Vec<NetRelay>,
     live: Vec<Live>,
+    quiet: Vec<Quiet>,
+    /// Scratch: each relay's `(V, I, Z)` at the instant.
+    measured: Vec<(Complex64, Complex64, Option<Complex64>)>,
     interval_s: f64,
     record: bool,
     mode: Evaluation,
@@ -95,6 +133,7 @@ impl NetRelays {
         }
         let bus_of = net.bus_index();
         let mut live = Vec::with_capacity(relays.len());
+        let mut quiet = Vec::with_capacity(relays.len());
         for (n, r) in relays.iter().enumerate() {
             let id = r.at.id();
             if relays[..n].iter().any(|o| o.at == r.at) {
@@ -116,20 +155,30 @@ impl NetRelays {
             }
             live.push(Live {
                 relay: Relay::new(&r.settings),
-                branch,
-                end: r.at.end_index(),
-                bus: bus_of[&r.at.bus()],
                 seen: 0,
                 breaker_ops: Vec::new(),
                 rearmed: false,
-                reference: None,
-                v_reference: (Complex64::default(), f64::INFINITY),
                 measurements: Vec::new(),
+            });
+            quiet.push(Quiet {
+                bus: bus_of[&r.at.bus()],
+                branch,
+                end: r.at.end_index(),
+                armed: false,
+                z0: None,
+                margin2: 0.0,
+                deadline: f64::NEG_INFINITY,
+                v0: 0.0,
+                v_margin: f64::INFINITY,
+                rearm_at: f64::INFINITY,
+                pending: None,
             });
         }
         Ok(NetRelays {
             spec: relays,
             live,
+            quiet,
+            measured: Vec::new(),
             interval_s,
             record,
             mode: Evaluation::EventDriven,
@@ -173,46 +222,49 @@ impl Observer for NetRelays {
 
     fn observe(&mut self, s: &Snapshot<'_>) -> Vec<NetEvent> {
         let mut out = Vec::new();
-        for (spec, l) in self.spec.iter().zip(self.live.iter_mut()) {
+        let event_driven = self.mode == Evaluation::EventDriven;
+        // Every relay's measurement first, then the decisions: the divisions of one pass do
+        // not wait on each other's branches.
+        self.measured.clear();
+        self.measured.extend(self.quiet.iter().map(|q| {
+            let v = s.v_bus[q.bus];
+            let i = s.i_branch(q.branch, q.end);
+            (v, i, measured(v, i))
+        }));
+        for (r, (q, &(v, i, z))) in self.quiet.iter_mut().zip(&self.measured).enumerate() {
+            if self.record {
+                self.live[r].measurements.push((s.t_s, z));
+            }
+            if event_driven && q.holds(s.t_s, z, v) {
+                q.pending = Some(v);
+                self.skipped += 1;
+                continue;
+            }
+            self.evaluated += 1;
+            let (spec, l) = (&self.spec[r], &mut self.live[r]);
             // The reclosure rearms the relay: its zones' trip latches reset.
             if let [_, (t_close, "close")] = l.breaker_ops.as_slice() {
                 if !l.rearmed && s.t_s >= *t_close {
                     l.relay.reset_trip_latches();
                     l.rearmed = true;
-                    l.reference = None;
+                    q.rearm_at = f64::INFINITY;
                 }
             }
-            let v = s.v_bus[l.bus];
-            let i = s.i_branch(l.branch, l.end);
-            let z =
-                gfmswing_relay::impedance(v, i).filter(|z| z.re.is_finite() && z.im.is_finite());
-            if self.record {
-                l.measurements.push((s.t_s, z));
+            // The memory has seen every quiet instant's voltage, as when every instant is
+            // evaluated.
+            if let Some(vq) = q.pending.take() {
+                l.relay.remember(vq);
             }
-            let quiet = self.mode == Evaluation::EventDriven
-                && l.reference.is_some_and(|(z0, margin, deadline)| {
-                    s.t_s < deadline - 1e-9
-                        && match (z0, z) {
-                            (None, None) => true,
-                            (Some(a), Some(b)) => (b - a).norm_sqr() < margin * margin,
-                            _ => false,
-                        }
-                        && (l.v_reference.1 == f64::INFINITY
-                            || (v.norm_sqr().sqrt() - l.v_reference.0.norm_sqr().sqrt()).abs()
-                                < l.v_reference.1)
-                });
-            if quiet {
-                // The memory sees every instant's voltage, as when every instant is evaluated.
-                l.relay.remember(v);
-                self.skipped += 1;
-                continue;
-            }
-            self.evaluated += 1;
             l.relay.step_vi(s.t_s, v, i);
-            l.v_reference = (v, l.relay.voltage_margin(v));
-            let deadline = l.relay.next_deadline();
-            l.reference = (deadline > f64::NEG_INFINITY)
-                .then(|| (z, z.map_or(f64::INFINITY, |z| l.relay.margin(z)), deadline));
+            q.v0 = v.norm_sqr().sqrt();
+            q.v_margin = l.relay.voltage_margin(v);
+            q.deadline = l.relay.next_deadline();
+            q.armed = q.deadline > f64::NEG_INFINITY;
+            q.z0 = z;
+            q.margin2 = z.map_or(f64::INFINITY, |z| {
+                let m = l.relay.margin(z);
+                m * m
+            });
             let events: &[RelayEvent] = l.relay.events();
             let tripped = events[l.seen..].iter().any(RelayEvent::is_trip);
             l.seen = events.len();
@@ -245,9 +297,16 @@ impl Observer for NetRelays {
                         close: true,
                     });
                     l.breaker_ops.push((t_open + dead, "close"));
+                    q.rearm_at = t_open + dead;
                 }
             }
         }
         out
     }
+}
+
+/// The apparent impedance, when it is finite.
+#[inline]
+fn measured(v: Complex64, i: Complex64) -> Option<Complex64> {
+    gfmswing_relay::impedance(v, i).filter(|z| z.re.is_finite() && z.im.is_finite())
 }

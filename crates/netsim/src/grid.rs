@@ -109,8 +109,8 @@ pub struct Reduced {
     pub v0: Vec<C>,
     /// The admittance rows of the held nodes (their current into the network, N20).
     held_rows: HashMap<usize, Vec<(usize, C)>>,
-    /// `Z_NP` (every node × ports, row-major) when it is small enough to keep: node voltages
-    /// are then a product instead of a solve.
+    /// `Z_NP` (every node × ports, column-major) when it is small enough to keep: node
+    /// voltages are then a product instead of a solve.
     z_np: Option<Vec<C>>,
     /// Per branch, `[from end, to end]`: how the current into the branch at a closed end
     /// follows from the node voltages (`None`: the end is open).
@@ -345,10 +345,11 @@ impl Reduced {
                 z[i * nc + c] = cols[(p, c)];
             }
         }
+        // Column-major (port by port): the product then runs down contiguous columns.
         let z_np = (dense && nodes * m <= Z_NP_MAX).then(|| {
             let mut z = Vec::with_capacity(nodes * m);
-            for r in 0..nodes {
-                z.extend((0..m).map(|j| cols[(r, j)]));
+            for j in 0..m {
+                z.extend((0..nodes).map(|r| cols[(r, j)]));
             }
             z
         });
@@ -415,9 +416,19 @@ impl Reduced {
         let m = self.ports.len();
         if let Some(z) = &self.z_np {
             // Held ports' columns are zero (their rows are identities with no injection).
-            return (0..self.nodes)
-                .map(|r| self.v_held[r] + dot(&z[r * m..(r + 1) * m], i_port))
-                .collect();
+            // Column by column, each node's sum in port order (as a row's dot product would
+            // be, to the bit): the inner loop has no carried dependency and vectorises.
+            let n = self.nodes;
+            let mut v = vec![C::default(); n];
+            for (col, i) in z.chunks_exact(n).zip(&i_port[..m]) {
+                for (vr, zr) in v.iter_mut().zip(col) {
+                    *vr += zr * i;
+                }
+            }
+            for (vr, h) in v.iter_mut().zip(&self.v_held) {
+                *vr = h + *vr;
+            }
+            return v;
         }
         let rhs = self.solve_injections(i_port);
         (0..self.nodes)
