@@ -285,7 +285,8 @@ pub fn path_keeps(
     // turns, as the whole network's frequency drifts, keeps its side). A non-finite
     // voltage (NaN: not `<`) is evaluated.
     let mag = |v: Complex64| Complex64::new(v.norm_sqr().sqrt(), 0.0);
-    if v_margin < f64::INFINITY && !(spread(mag(v_ref), vs.iter().map(|v| mag(*v))) < v_margin) {
+    let keeps_side = spread(mag(v_ref), vs.iter().map(|v| mag(*v))) < v_margin;
+    if v_margin < f64::INFINITY && !keeps_side {
         return false;
     }
     match z_ref {
