@@ -796,18 +796,30 @@ impl Plant {
             }));
         }
         if !solved {
-            let (i_new, q_new) =
-                self.newton(red, x, &base, &active, &start)
-                    .map_err(|why| match &gs_failure {
-                        Some(e) => e.clone(),
-                        None => format!(
-                        "the GFMs' currents (and the ZIP loads') did not converge: Gauss–Seidel \
+            // Newton from the start of the sweeps; where a kink of a limiter stops it, from
+            // where the sweeps ended and from no current at all (the limited maps are
+            // continuous and bounded, so a solution exists; a kink only stalls the descent
+            // from one side of it).
+            let zero = vec![C::default(); ig.len()];
+            let mut tried = self.newton(red, x, &base, &active, &start);
+            for from in [&ig, &zero] {
+                if tried.is_ok() {
+                    break;
+                }
+                if let Ok(r) = self.newton(red, x, &base, &active, from) {
+                    tried = Ok(r);
+                }
+            }
+            let (i_new, q_new) = tried.map_err(|why| match &gs_failure {
+                Some(e) => e.clone(),
+                None => format!(
+                    "the GFMs' currents (and the ZIP loads') did not converge: Gauss–Seidel \
                          stopped after {sweeps} sweeps (last change {worst:.3e} pu) and Newton's \
                          method failed ({why}): GFMs coupled more strongly through the network \
                          than through their own impedance (give them a coupling impedance z_c), \
                          or loads heavier than the network can carry"
-                    ),
-                    })?;
+                ),
+            })?;
             ig = i_new;
             for (g, q) in q_new.into_iter().enumerate() {
                 if let Some(q) = q {

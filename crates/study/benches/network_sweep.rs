@@ -62,3 +62,19 @@ fn kundur_study_360_points<const THREADS: usize>(bencher: Bencher) {
     let s = Sweep::load(Path::new(&repo("sweeps/networks-kundur.toml"))).expect("valid sweep");
     all_points(bencher, &s, THREADS);
 }
+
+/// One shipped IEEE 39 study run (`cases/networks/ieee39-gfm-relays.toml`: three GFMs under
+/// the variable VI, seven classical machines, 68 relays set by rule opening breakers, a
+/// bolted fault inside line 16–17 cleared by its relays), 20 s instead of the case's 10 s,
+/// through the sweep's path (power flow, plant, relays, run, verdicts; no per-instant relay
+/// measurements, no files), one core. The relays-run bench in gfmswing-netrelay is the
+/// undamped all-classical stress case.
+#[divan::bench(args = ["ieee39-gfm-relays.toml", "ieee39-gfm-study.toml"])]
+fn ieee39_shipped_case_20_s(bencher: Bencher, case: &str) {
+    let sc = gfmswing_study::network::NetworkScenario::load(
+        Path::new(&repo(&format!("cases/networks/{case}"))),
+        &[("solver.t_end_s".into(), "20".into())],
+    )
+    .expect("valid scenario");
+    bencher.bench(|| gfmswing_study::network::run_network_with(&sc, false).expect("runs"));
+}

@@ -556,3 +556,34 @@ fn a_bolted_fault_at_a_bus_trips_no_relay_there_looking_away_from_it() {
         assert_eq!(x.report.outcome.first_trip_s, Some(0.25), "{}", x.report.id);
     }
 }
+
+/// Every generator of IEEE 39 a GFM under d-priority saturation, a fault inside line 21–22
+/// cleared after 0.15 s: at t ≈ 1.14 s Newton's method on the coupled limited currents,
+/// started where the previous solution was, stalls at a kink of a limiter (no step decreases
+/// the residual) and Gauss–Seidel does not converge either. The limited maps are continuous
+/// and bounded, so a solution exists; Newton started where the sweeps ended, or from no
+/// current, finds it, and the run ends (before, it stopped with an error).
+#[test]
+fn a_current_solve_stalled_at_a_limiter_kink_is_restarted_and_the_run_ends() {
+    let mut set: Vec<(String, String)> = [
+        ("network.gfm_count", "10"),
+        ("events.0.branch.from", "21"),
+        ("events.0.branch.to", "22"),
+        ("relay.breaker_time_s", "0.15"),
+        ("solver.t_end_s", "1.5"),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    for k in 0..10 {
+        set.push((format!("network.gfm.{k}.limiter.kind"), "\"sat_d\"".into()));
+    }
+    let sc = NetworkScenario::load(&cases().join("ieee39-gfm-study.toml"), &set).unwrap();
+    let r = gfmswing_study::network::run_network_with(&sc, false).expect("the run ends");
+    assert!(
+        r.run.stability.lost_at_s.iter().all(Option::is_none),
+        "a stable swing: {:?}",
+        r.run.stability
+    );
+    assert!(r.run.trace.t.last().is_some_and(|t| (t - 1.5).abs() < 1e-9));
+}
