@@ -109,7 +109,8 @@ fn ieee39_relays_at_every_line_end(bencher: divan::Bencher, trips_breaker: bool)
 }
 
 /// An observer on the relays' clock that looks at nothing: what the engine spends on the
-/// instants themselves (the state at the instant, the network solution, the node voltages).
+/// instants themselves (the state at the instant, the network solution at the ports; node
+/// voltages are computed only when an observer asks for them).
 struct Null;
 
 impl gfmswing_netsim::Observer for Null {

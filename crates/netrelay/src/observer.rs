@@ -83,9 +83,67 @@ struct Quiet {
     /// next evaluation (the memory keeps the last healthy voltage, and a quiet instant's is
     /// healthy), as remembering every quiet instant would.
     pending: Option<Complex64>,
+    /// The same test without a division or a root ([`Quiet::holds_fast`]), when it applies:
+    /// the margin's square shrunk by a millionth, and the squares of the voltage
+    /// magnitudes between which the memory threshold keeps its side.
+    fast: bool,
+    k2: f64,
+    v_lo2: f64,
+    v_hi2: f64,
 }
 
 impl Quiet {
+    /// After an evaluation: the reference `z` and margin `m`, the voltage magnitude `v0` and
+    /// its margin, the deadline; and whether the fast test applies (a reference, a finite
+    /// margin not below a billionth of `|z|`, the measurable range out of its reach).
+    fn set_reference(
+        &mut self,
+        z: Option<Complex64>,
+        m: f64,
+        v0: f64,
+        v_margin: f64,
+        deadline: f64,
+    ) {
+        self.deadline = deadline;
+        self.armed = deadline > f64::NEG_INFINITY;
+        self.z0 = z;
+        self.margin2 = m * m;
+        self.v0 = v0;
+        self.v_margin = v_margin;
+        self.fast = self.armed
+            && z.is_some_and(|z| {
+                let a = z.norm_sqr().sqrt();
+                m.is_finite()
+                    && m > 1e-9 * a
+                    && a + m < 0.5 * gfmswing_relay::impedance::MAX_IMPEDANCE
+            });
+        self.k2 = self.margin2 * (1.0 - 1e-6);
+        if v_margin == f64::INFINITY {
+            (self.v_lo2, self.v_hi2) = (f64::NEG_INFINITY, f64::INFINITY);
+        } else {
+            let shrink = 1e-9 * (v0 + v_margin);
+            let (lo, hi) = (v0 - v_margin + shrink, v0 + v_margin - shrink);
+            self.v_lo2 = if lo > 0.0 { lo * lo } else { f64::NEG_INFINITY };
+            self.v_hi2 = if hi > lo { hi * hi } else { f64::NEG_INFINITY };
+        }
+    }
+
+    /// [`Quiet::holds`] without a division or a root, for a relay with `fast`: the
+    /// impedance within the (shrunk) margin as `|V − z0·I|² < m²·|I|²`, the voltage
+    /// magnitude between its bounds as squares. Never quiet where `holds` is not (the
+    /// shrinking covers the rounding of either form).
+    #[inline]
+    fn holds_fast(&self, t: f64, v: Complex64, i: Complex64) -> bool {
+        let z0 = self.z0.unwrap_or_default();
+        let w = v - z0 * i;
+        let v2 = v.norm_sqr();
+        t < self.rearm_at
+            && t < self.deadline - 1e-9
+            && w.norm_sqr() < self.k2 * i.norm_sqr()
+            && v2 > self.v_lo2
+            && v2 < self.v_hi2
+    }
+
     /// Whether nothing can change at this instant: no rearming, no deadline, the
     /// measurement within the margin of the reference, the voltage magnitude on its side.
     #[inline]
@@ -108,8 +166,6 @@ pub struct NetRelays {
     spec: Vec<NetRelay>,
     live: Vec<Live>,
     quiet: Vec<Quiet>,
-    /// Scratch: each relay's `(V, I, Z)` at the instant.
-    measured: Vec<(Complex64, Complex64, Option<Complex64>)>,
     interval_s: f64,
     record: bool,
     mode: Evaluation,
@@ -172,13 +228,16 @@ impl NetRelays {
                 v_margin: f64::INFINITY,
                 rearm_at: f64::INFINITY,
                 pending: None,
+                fast: false,
+                k2: 0.0,
+                v_lo2: 0.0,
+                v_hi2: 0.0,
             });
         }
         Ok(NetRelays {
             spec: relays,
             live,
             quiet,
-            measured: Vec::new(),
             interval_s,
             record,
             mode: Evaluation::EventDriven,
@@ -223,23 +282,25 @@ impl Observer for NetRelays {
     fn observe(&mut self, s: &Snapshot<'_>) -> Vec<NetEvent> {
         let mut out = Vec::new();
         let event_driven = self.mode == Evaluation::EventDriven;
-        // Every relay's measurement first, then the decisions: the divisions of one pass do
-        // not wait on each other's branches.
-        self.measured.clear();
-        self.measured.extend(self.quiet.iter().map(|q| {
-            let v = s.v_bus[q.bus];
-            let i = s.i_branch(q.branch, q.end);
-            (v, i, measured(v, i))
-        }));
-        for (r, (q, &(v, i, z))) in self.quiet.iter_mut().zip(&self.measured).enumerate() {
+        let nodes = s.all_nodes();
+        for (r, q) in self.quiet.iter_mut().enumerate() {
+            let v = nodes[q.bus];
+            let i = s.i_branch_in(nodes, q.branch, q.end);
             if self.record {
-                self.live[r].measurements.push((s.t_s, z));
+                self.live[r].measurements.push((s.t_s, measured(v, i)));
             }
-            if event_driven && q.holds(s.t_s, z, v) {
+            let quiet = event_driven
+                && if q.fast {
+                    q.holds_fast(s.t_s, v, i)
+                } else {
+                    q.holds(s.t_s, measured(v, i), v)
+                };
+            if quiet {
                 q.pending = Some(v);
                 self.skipped += 1;
                 continue;
             }
+            let z = measured(v, i);
             self.evaluated += 1;
             let (spec, l) = (&self.spec[r], &mut self.live[r]);
             // The reclosure rearms the relay: its zones' trip latches reset.
@@ -256,15 +317,13 @@ impl Observer for NetRelays {
                 l.relay.remember(vq);
             }
             l.relay.step_vi(s.t_s, v, i);
-            q.v0 = v.norm_sqr().sqrt();
-            q.v_margin = l.relay.voltage_margin(v);
-            q.deadline = l.relay.next_deadline();
-            q.armed = q.deadline > f64::NEG_INFINITY;
-            q.z0 = z;
-            q.margin2 = z.map_or(f64::INFINITY, |z| {
-                let m = l.relay.margin(z);
-                m * m
-            });
+            q.set_reference(
+                z,
+                z.map_or(f64::INFINITY, |z| l.relay.margin(z)),
+                v.norm_sqr().sqrt(),
+                l.relay.voltage_margin(v),
+                l.relay.next_deadline(),
+            );
             let events: &[RelayEvent] = l.relay.events();
             let tripped = events[l.seen..].iter().any(RelayEvent::is_trip);
             l.seen = events.len();

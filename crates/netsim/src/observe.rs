@@ -3,21 +3,29 @@
 //! breaker opening after its operating time). The engine stops the integration at the
 //! earliest scheduled event and goes on in the new topology, so an observer closes the loop.
 
+use std::cell::OnceCell;
+
 use gfmswing_network::BranchId;
 use num_complex::Complex64;
 
 use crate::event::NetEvent;
+use crate::grid::Reduced;
 
-/// What an observer sees at one of its instants.
-#[derive(Debug, Clone, Copy)]
+/// What an observer sees at one of its instants. The network's voltages are computed when
+/// asked for (a node's from `Z_NP` alone when the reduction keeps it, else every node's at
+/// once by one solve), so an observer that can tell from the port injections that nothing
+/// it watches changed solves nothing ([`Snapshot::node_row`]).
+#[derive(Clone)]
 pub struct Snapshot<'a> {
     pub t_s: f64,
-    /// Bus voltages (the network's bus order), pu.
-    pub v_bus: &'a [Complex64],
-    /// Every node's voltage (buses first, then fault points and open ends).
-    pub(crate) v_node: &'a [Complex64],
-    /// How each branch end's current follows from the node voltages.
-    pub(crate) ends: &'a [[Option<crate::grid::EndCurrent>; 2]],
+    /// Which network solution map the instant belongs to (one per segment of the run:
+    /// it changes whenever the network is rebuilt, after any switching).
+    pub topology: u64,
+    red: &'a Reduced,
+    i_port: &'a [Complex64],
+    n_bus: usize,
+    /// Every node's voltage, once solved (networks whose `Z_NP` is not kept).
+    solved: OnceCell<Vec<Complex64>>,
     /// Per branch, whether each end is closed.
     pub closed: &'a [[bool; 2]],
     /// The branch ids, in the network's order.
@@ -26,13 +34,101 @@ pub struct Snapshot<'a> {
     pub branch_buses: &'a [[usize; 2]],
 }
 
-impl Snapshot<'_> {
+impl<'a> Snapshot<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        t_s: f64,
+        topology: u64,
+        red: &'a Reduced,
+        i_port: &'a [Complex64],
+        n_bus: usize,
+        closed: &'a [[bool; 2]],
+        branch_ids: &'a [BranchId],
+        branch_buses: &'a [[usize; 2]],
+    ) -> Snapshot<'a> {
+        Snapshot {
+            t_s,
+            topology,
+            red,
+            i_port,
+            n_bus,
+            solved: OnceCell::new(),
+            closed,
+            branch_ids,
+            branch_buses,
+        }
+    }
+
+    /// Node `n`'s voltage (buses first, in the network's order, then fault points and open
+    /// ends), pu.
+    #[inline]
+    pub fn v_node(&self, n: usize) -> Complex64 {
+        if let Some(v) = self.solved.get() {
+            return v[n];
+        }
+        match self.red.node_voltage(n, self.i_port) {
+            Some(v) => v,
+            None => self.all_nodes()[n],
+        }
+    }
+
+    /// Every node's voltage, solved once for this instant (cheaper than node by node when
+    /// most nodes are wanted; the same values to the bit).
+    pub fn all_nodes(&self) -> &[Complex64] {
+        self.solved
+            .get_or_init(|| self.red.node_voltages(self.i_port))
+    }
+
+    /// Bus `b`'s voltage (the network's bus order), pu.
+    #[inline]
+    pub fn v_bus(&self, b: usize) -> Complex64 {
+        self.v_node(b)
+    }
+
+    /// Every bus voltage, in the network's order, pu.
+    pub fn v_buses(&self) -> Vec<Complex64> {
+        (0..self.n_bus).map(|b| self.v_node(b)).collect()
+    }
+
     /// The current into branch `k` (the network's order) at end `end` (0: from, 1: to), pu
     /// on the system base; 0 at an open end (the breaker is on the branch side of the bus
     /// and its VT).
     #[inline]
     pub fn i_branch(&self, k: usize, end: usize) -> Complex64 {
-        self.ends[k][end].map_or(Complex64::default(), |c| c.current(self.v_node))
+        self.red.ends[k][end].map_or(Complex64::default(), |c| {
+            c.y_self * self.v_node(c.node) + c.y_other * self.v_node(c.other)
+        })
+    }
+
+    /// [`Snapshot::i_branch`] from every node's voltage ([`Snapshot::all_nodes`]), for an
+    /// observer that reads many branch ends.
+    #[inline]
+    pub fn i_branch_in(&self, nodes: &[Complex64], k: usize, end: usize) -> Complex64 {
+        self.red.ends[k][end].map_or(Complex64::default(), |c| c.current(nodes))
+    }
+
+    /// The port injections of the instant (N20), in the reduction's port order.
+    pub fn port_currents(&self) -> &[Complex64] {
+        self.i_port
+    }
+
+    /// Which ports have an injection that moves the network (not held at a voltage).
+    pub fn live_ports(&self) -> impl Iterator<Item = bool> + '_ {
+        self.red.port_held.iter().map(|h| !h)
+    }
+
+    /// Node `n`'s voltage as a linear form of the port injections, `(v, row)`:
+    /// `V_n = v + Σ_j row_j · I_j`, the same within this [`Snapshot::topology`]; `None` when
+    /// the reduction does not keep `Z_NP` (large networks).
+    pub fn node_row(&self, n: usize) -> Option<(Complex64, Vec<Complex64>)> {
+        self.red.node_row(n)
+    }
+
+    /// How the current into branch `k` at end `end` follows from two node voltages:
+    /// `(node, other, y_self, y_other)`, `I = y_self·V_node + y_other·V_other`; `None` at an
+    /// open end.
+    pub fn end_nodes(&self, k: usize, end: usize) -> Option<(usize, usize, Complex64, Complex64)> {
+        self.red.ends[k][end].map(|c| (c.node, c.other, c.y_self, c.y_other))
     }
 }
 

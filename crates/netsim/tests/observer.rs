@@ -58,10 +58,9 @@ impl Observer for Recorder {
         let i: Vec<[C; 2]> = (0..s.closed.len())
             .map(|k| [s.i_branch(k, 0), s.i_branch(k, 1)])
             .collect();
-        self.seen
-            .push((s.t_s, s.v_bus.to_vec(), i, s.closed.to_vec()));
+        self.seen.push((s.t_s, s.v_buses(), i, s.closed.to_vec()));
         match &self.watch {
-            Some((b, id, delay)) if self.tripped.is_none() && s.v_bus[*b].norm() < 0.5 => {
+            Some((b, id, delay)) if self.tripped.is_none() && s.v_bus(*b).norm() < 0.5 => {
                 self.tripped = Some(s.t_s);
                 vec![NetEvent::Branch {
                     t_s: s.t_s + delay,
