@@ -368,6 +368,57 @@ fn judge(ok: bool, numbers: String, why: impl FnOnce() -> String) -> Judgement {
     }
 }
 
+/// Whether a stable equilibrium exists after the runs' last event: `P0` then against each
+/// strategy's settled `P_max` (docs/equations.md §6.4; the EMT model's steady state is the
+/// same): "P0 after the step 1.0 pu; P_max none 1.027 pu, … (no equilibrium: adaptive VI)".
+fn after_step_equilibria(v: &[(&Done, &RunResult)]) -> String {
+    let scenarios: Vec<&Scenario> = v.iter().map(|(d, _)| &d.scenario).collect();
+    equilibria_after_events(&scenarios)
+}
+
+/// [`after_step_equilibria`] of the scenarios (the first one's events and P0).
+fn equilibria_after_events(scenarios: &[&Scenario]) -> String {
+    let Some(first) = scenarios.first() else {
+        return String::new();
+    };
+    let sys = &first.system;
+    let p0 = gfmswing_model::events::conditions_at(
+        &first.events,
+        f64::INFINITY,
+        sys.initial_conditions().p0_pu,
+        sys.network.v_grid,
+    )
+    .p0_pu;
+    let maxima: Vec<(String, f64)> = scenarios
+        .iter()
+        .map(|sc| {
+            let label = sc.strategy().label().to_string();
+            (label, gfmswing_theory::p_max(&crate::run::theory_of(sc)).0)
+        })
+        .collect();
+    let list: Vec<String> = maxima
+        .iter()
+        .map(|(l, m)| format!("{l} {}", fmt(*m)))
+        .collect();
+    let none: Vec<String> = maxima
+        .iter()
+        .filter(|(_, m)| *m < p0)
+        .map(|(l, _)| l.clone())
+        .collect();
+    let mut out = format!(
+        "P0 after the step {} pu; P_max {} pu",
+        fmt(p0),
+        list.join(", ")
+    );
+    if !none.is_empty() {
+        out.push_str(&format!(
+            " (no equilibrium after the step: {})",
+            and_list(&none)
+        ));
+    }
+    out
+}
+
 /// "a", "a and b", "a, b and c".
 fn and_list(v: &[String]) -> String {
     match v {
@@ -1029,12 +1080,14 @@ pub fn claims(runs: &[Done], margins: &[MarginRow], fidelities: &[Fidelity]) -> 
     claim("E-1", "Case E-I (+0.4 pu step of P0): unlimited and adaptive VI return to a stable equilibrium, the variable VI loses stability.", &|fid| {
         let v = strat3("case-e1", fid)?;
         let st: Vec<bool> = v.iter().map(|(_, r)| r.analysis.stable).collect();
-        Some(judge(st == [true, false, true], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, true])))
+        let eq = after_step_equilibria(&v);
+        Some(judge(st == [true, false, true], format!("stable: none {}, variable {}, adaptive {}; {eq}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, true])))
     });
     claim("E-2", "Case E-II (+0.5 pu step): both VI strategies lose stability, only the unlimited GFM returns to a stable state.", &|fid| {
         let v = strat3("case-e2", fid)?;
         let st: Vec<bool> = v.iter().map(|(_, r)| r.analysis.stable).collect();
-        Some(judge(st == [true, false, false], format!("stable: none {}, variable {}, adaptive {}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, false])))
+        let eq = after_step_equilibria(&v);
+        Some(judge(st == [true, false, false], format!("stable: none {}, variable {}, adaptive {}; {eq}", st[0], st[1], st[2]), || stability_mismatch(&st, &[true, false, false])))
     });
     claim("E-3", "VI deteriorates stability, the variable VI most: largest stable permanent P0 step none > adaptive > variable.", &|fid| {
         let m = |s: LimiterKind| margins.iter().find(|m| m.strategy == s && m.fidelity == fid && m.kind == MarginKind::P0Step).and_then(|m| m.result.as_ref().ok()).and_then(|r| r.margin);
@@ -1066,5 +1119,52 @@ mod tests {
             let sc = b.load(&[]).unwrap();
             assert_eq!(sc.file, b.file);
         }
+    }
+
+    /// Case E's steps against the P-δ maxima: unlimited, `P_max = E(E cos φ + V)/|Z_Σ|`
+    /// (eq. 28 at δ = π − φ; E = V = 1: 1.0270 pu); after E-I's step (P0 = 1.0 pu) the VIs
+    /// have no equilibrium, after E-II's (1.1 pu) no strategy has one — which is why the
+    /// paper's "returns to a stable equilibrium" of those cases is not reproduced.
+    #[test]
+    fn case_e_steps_leave_no_equilibrium_where_p0_exceeds_p_max() {
+        let load = |stem: &str| -> Scenario {
+            case_files(None)
+                .unwrap()
+                .into_iter()
+                .find(|c| c.stem == stem)
+                .unwrap()
+                .load(&[])
+                .unwrap()
+        };
+        let e1: Vec<Scenario> = ["none", "variable", "adaptive"]
+            .iter()
+            .map(|s| load(&format!("case-e1-{s}")))
+            .collect();
+        let e2: Vec<Scenario> = ["none", "variable", "adaptive"]
+            .iter()
+            .map(|s| load(&format!("case-e2-{s}")))
+            .collect();
+        let z = e1[0].system.network.z_sigma();
+        let closed = (z.re / z.norm() + 1.0) / z.norm();
+        let numeric = gfmswing_theory::p_max(&crate::run::theory_of(&e1[0])).0;
+        assert!((numeric - closed).abs() < 1e-9, "{numeric} vs {closed}");
+        assert!((closed - 1.0270).abs() < 1e-4, "{closed}");
+        let text = equilibria_after_events(&e1.iter().collect::<Vec<_>>());
+        assert!(
+            text.starts_with("P0 after the step 1.000 pu; P_max no limitation 1.027"),
+            "{text}"
+        );
+        assert!(
+            text.ends_with("(no equilibrium after the step: variable VI and adaptive VI)"),
+            "{text}"
+        );
+        let text = equilibria_after_events(&e2.iter().collect::<Vec<_>>());
+        assert!(text.starts_with("P0 after the step 1.100 pu"), "{text}");
+        assert!(
+            text.ends_with(
+                "(no equilibrium after the step: no limitation, variable VI and adaptive VI)"
+            ),
+            "{text}"
+        );
     }
 }
