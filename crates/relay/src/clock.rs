@@ -78,6 +78,10 @@ pub struct ClockedRelay {
     v_ref: Complex64,
     run: u64,
     one_by_one: u64,
+    /// The measurements of a failed run's later probes, `(instant, (V, I))`: the instants
+    /// looked at one by one next include them, and the measurement of an instant is the
+    /// same whenever it is taken (within one `advance`).
+    probed: Vec<(u64, (Complex64, Complex64))>,
     stats: ClockStats,
 }
 
@@ -94,6 +98,7 @@ impl ClockedRelay {
             v_ref: Complex64::default(),
             run: MIN_RUN,
             one_by_one: 0,
+            probed: Vec::new(),
             stats: ClockStats::default(),
         }
     }
@@ -187,11 +192,17 @@ impl ClockedRelay {
             }
             self.evaluate(measure);
         }
+        self.probed.clear();
     }
 
-    /// Evaluate the relay at instant `next`.
+    /// Evaluate the relay at instant `next` (its measurement from a failed run's probes
+    /// when one was taken there).
     fn evaluate(&mut self, measure: &mut impl FnMut(f64) -> (Complex64, Complex64)) {
-        let vi = measure(self.time(self.next));
+        let k = self.next;
+        let vi = match self.probed.iter().position(|p| p.0 == k) {
+            Some(j) => self.probed.swap_remove(j).1,
+            None => measure(self.time(k)),
+        };
         self.evaluate_with(vi);
     }
 
@@ -220,12 +231,20 @@ impl ClockedRelay {
         let first = measure(self.time(a));
         let mut zs = [impedance(first.0, first.1), None, None, None, None];
         let mut vs = [first.0; 5];
-        for ((z, vp), &k) in zs.iter_mut().zip(vs.iter_mut()).zip(&probes).skip(1) {
-            let (v, i) = measure(self.time(k));
-            *z = impedance(v, i);
-            *vp = v;
+        let mut vis = [first; 5];
+        for (((z, vp), vi), &k) in zs
+            .iter_mut()
+            .zip(vs.iter_mut())
+            .zip(vis.iter_mut())
+            .zip(&probes)
+            .skip(1)
+        {
+            *vi = measure(self.time(k));
+            *z = impedance(vi.0, vi.1);
+            *vp = vi.0;
         }
         self.stats.probes += 5;
+        self.probed.clear();
         let relay = &self.relay;
         let ok = path_keeps(
             (z_ref, |z| relay.margin(z)),
@@ -237,6 +256,16 @@ impl ClockedRelay {
             self.relay.remember(vs[4]);
             Ok(())
         } else {
+            // The later probes' measurements serve the instants looked at one by one next.
+            self.probed.extend(
+                probes
+                    .iter()
+                    .zip(vis)
+                    .skip(1)
+                    .filter(|(k, _)| **k > a && **k < a + MIN_RUN)
+                    .map(|(k, vi)| (*k, vi)),
+            );
+            self.probed.dedup_by_key(|p| p.0);
             Err(first)
         }
     }
