@@ -560,9 +560,9 @@ fn a_bolted_fault_at_a_bus_trips_no_relay_there_looking_away_from_it() {
 /// Every generator of IEEE 39 a GFM under d-priority saturation, a fault inside line 21–22
 /// cleared after 0.15 s: at t ≈ 1.14 s Newton's method on the coupled limited currents,
 /// started where the previous solution was, stalls at a kink of a limiter (no step decreases
-/// the residual) and Gauss–Seidel does not converge either. The limited maps are continuous
-/// and bounded, so a solution exists; Newton started where the sweeps ended, or from no
-/// current, finds it, and the run ends (before, it stopped with an error).
+/// the residual) and Gauss–Seidel does not converge either. Newton started where the sweeps
+/// ended, or from no current, finds a solution (its residual within Newton's tolerance), and
+/// the run ends (before, it stopped with an error).
 #[test]
 fn a_current_solve_stalled_at_a_limiter_kink_is_restarted_and_the_run_ends() {
     let mut set: Vec<(String, String)> = [
