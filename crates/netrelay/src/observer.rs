@@ -95,7 +95,8 @@ struct Quiet {
 impl Quiet {
     /// After an evaluation: the reference `z` and margin `m`, the voltage magnitude `v0` and
     /// its margin, the deadline; and whether the fast test applies (a reference, a finite
-    /// margin not below a billionth of `|z|`, the measurable range out of its reach).
+    /// margin not below a millionth of `|z|` — the two forms differ by a few ulp of `|z|`,
+    /// far inside the margin's shrink of 5e-7 — and the measurable range out of its reach).
     fn set_reference(
         &mut self,
         z: Option<Complex64>,
@@ -114,7 +115,7 @@ impl Quiet {
             && z.is_some_and(|z| {
                 let a = z.norm_sqr().sqrt();
                 m.is_finite()
-                    && m > 1e-9 * a
+                    && m > 1e-6 * a
                     && a + m < 0.5 * gfmswing_relay::impedance::MAX_IMPEDANCE
             });
         self.k2 = self.margin2 * (1.0 - 1e-6);

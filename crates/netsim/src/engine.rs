@@ -797,11 +797,13 @@ impl Plant {
         }
         if !solved {
             // Newton from the start of the sweeps; where a kink of a limiter stops it, from
-            // where the sweeps ended and from no current at all (where the limited maps are
-            // continuous — the VIs — they are bounded too, so a solution exists and a kink
-            // only stalls the descent from one side of it; the priority saturations' maps
-            // choose among several consistent operating points and can jump, so there a
-            // solution need not exist).
+            // where the sweeps ended and from no current at all (when every coupled unit is
+            // a GFM under a VI, the maps are continuous and bounded, so a solution exists
+            // and a kink only stalls the descent from one side of it; the priority
+            // saturations' maps choose among several consistent operating points and can
+            // jump, unlimited GFMs and ZIP loads are not bounded: there a solution need not
+            // exist). A restart may find another solution than the one the trajectory
+            // followed; it is still a solution (residual within Newton's tolerance).
             let zero = vec![C::default(); ig.len()];
             let mut tried = self.newton(red, x, &base, &active, &start);
             for from in [&ig, &zero] {

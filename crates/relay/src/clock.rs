@@ -153,7 +153,9 @@ impl ClockedRelay {
         k
     }
 
-    /// Process the instants up to `t_end` (module docs), measuring `(V, I)` with `measure`.
+    /// Process the instants up to `t_end` (module docs), measuring `(V, I)` with `measure`,
+    /// which must give the same `(V, I)` whenever it is asked for the same time within one
+    /// call (a failed run's probes are reused for the instants looked at next).
     pub fn advance(
         &mut self,
         t_end: f64,

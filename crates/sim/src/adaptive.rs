@@ -332,14 +332,14 @@ enum Probed {
 }
 
 /// The held states' outward rates `g` (f on an upper bound, −f on a lower one) at
-/// θ = j/16, j = 0…16.
+/// θ = j/16, j = `from`…16.
 fn held_rates_at_probes<S: State>(
     dense: &DenseStep<S>,
-    t: f64,
-    hh: f64,
+    (t, hh): (f64, f64),
     held: &S::Mask,
     b: &[(f64, f64)],
     f: &mut dyn FnMut(&S) -> S,
+    from: usize,
 ) -> Probed {
     let held = held.as_ref();
     // Per state: the smallest outward rate, the largest change between probes, the last.
@@ -349,7 +349,7 @@ fn held_rates_at_probes<S: State>(
     let mut prev = lo.zeros_like();
     prev.as_mut_slice().fill(f64::NAN);
     let (lo, jump, prev) = (lo.as_mut_slice(), jump.as_mut_slice(), prev.as_mut_slice());
-    for j in 0..=16 {
+    for j in from..=16 {
         let y = dense.at(t + hh * j as f64 / 16.0);
         let d = f(&y);
         let (ys, ds) = (y.as_slice(), d.as_slice());
@@ -367,6 +367,62 @@ fn held_rates_at_probes<S: State>(
     }
     Probed::Outward {
         certain: (0..held.len()).all(|i| !held[i] || lo[i] > 2.0 * jump[i]),
+    }
+}
+
+/// Which held states have their rate `f` pointing inward at θ of the step.
+fn released<S: State>(
+    dense: &DenseStep<S>,
+    (t, hh): (f64, f64),
+    th: f64,
+    held: &S::Mask,
+    b: &[(f64, f64)],
+    f: &mut dyn FnMut(&S) -> S,
+) -> S::Mask {
+    let y = dense.at(t + hh * th);
+    let d = f(&y);
+    let (ys, ds, hd) = (y.as_slice(), d.as_slice(), held.as_ref());
+    let mut r = y.mask_like();
+    for (i, ri) in r.as_mut().iter_mut().enumerate() {
+        *ri = hd[i] && ((ys[i] >= b[i].1 && ds[i] < 0.0) || (ys[i] <= b[i].0 && ds[i] > 0.0));
+    }
+    r
+}
+
+/// Where in the step a held state's rate `f` first turns inward, looking from probe `from`
+/// on: `Ok(Some(θ))` (bisected between the probes), `Ok(None)` when none does — certainly,
+/// or `short` (the step is no longer than `h_held_max`) — and `Err(())` when the step must
+/// be retried shorter (a rate not clearly larger than its change between probes).
+fn held_release<S: State>(
+    dense: &DenseStep<S>,
+    step: (f64, f64),
+    held: &S::Mask,
+    b: &[(f64, f64)],
+    f: &mut dyn FnMut(&S) -> S,
+    from: usize,
+    short: bool,
+) -> Result<Option<f64>, ()> {
+    match held_rates_at_probes(dense, step, held, b, f, from) {
+        Probed::Turns(0) => Ok(Some(0.0)),
+        Probed::Turns(j) => {
+            // Inward at probe j, outward at j − 1: bisect between them.
+            let (mut lo, mut hi) = ((j - 1) as f64 / 16.0, j as f64 / 16.0);
+            while hi - lo > 1e-13 {
+                let m = 0.5 * (lo + hi);
+                if released(dense, step, m, held, b, f)
+                    .as_ref()
+                    .iter()
+                    .any(|r| *r)
+                {
+                    hi = m;
+                } else {
+                    lo = m;
+                }
+            }
+            Ok(Some(hi))
+        }
+        Probed::Outward { certain } if certain || short => Ok(None),
+        Probed::Outward { .. } => Err(()),
     }
 }
 
@@ -503,51 +559,19 @@ pub fn integrate<S: State>(
         } else {
             None
         };
-        // Which held states have their rate pointing inward at θ.
-        let releasing = |th: f64, f: &mut dyn FnMut(&S) -> S| -> S::Mask {
-            let y = dense.at(t + hh * th);
-            let d = f(&y);
-            let (ys, ds, hd) = (y.as_slice(), d.as_slice(), held.as_ref());
-            let mut r = y.mask_like();
-            for (i, ri) in r.as_mut().iter_mut().enumerate() {
-                *ri =
-                    hd[i] && ((ys[i] >= b[i].1 && ds[i] < 0.0) || (ys[i] <= b[i].0 && ds[i] > 0.0));
-            }
-            r
-        };
+        let short = hh <= tol.h_held_max;
         let mut release = if held.as_ref().iter().any(|h| *h) {
             // The held states' outward rates at the 16 probes: a release between two probes
             // that both point outward needs the rate to fall by more than it is; when some
             // rate is not clearly larger than its change between probes, the step is
             // retried shorter (docs/equations.md §8.5), down to `h_held_max`.
-            let probed = match raw.as_deref_mut() {
-                Some(g) => held_rates_at_probes(&dense, t, hh, &held, b, g),
-                None => held_rates_at_probes(&dense, t, hh, &held, b, f),
+            let found = match raw.as_deref_mut() {
+                Some(g) => held_release(&dense, (t, hh), &held, b, g, 0, short),
+                None => held_release(&dense, (t, hh), &held, b, f, 0, short),
             };
-            match probed {
-                Probed::Turns(j) => {
-                    // Inward at probe j, outward at j − 1: bisect between them.
-                    if j == 0 {
-                        Some(0.0)
-                    } else {
-                        let (mut lo, mut hi) = ((j - 1) as f64 / 16.0, j as f64 / 16.0);
-                        while hi - lo > 1e-13 {
-                            let m = 0.5 * (lo + hi);
-                            let freed = match raw.as_deref_mut() {
-                                Some(g) => releasing(m, g),
-                                None => releasing(m, f),
-                            };
-                            if freed.as_ref().iter().any(|r| *r) {
-                                hi = m;
-                            } else {
-                                lo = m;
-                            }
-                        }
-                        Some(hi)
-                    }
-                }
-                Probed::Outward { certain } if certain || hh <= tol.h_held_max => None,
-                Probed::Outward { .. } => {
+            match found {
+                Ok(r) => r,
+                Err(()) => {
                     st.rejected += 1;
                     h = (0.25 * hh).max(tol.h_held_max);
                     continue;
@@ -562,11 +586,13 @@ pub fn integrate<S: State>(
             // step (the mode was wrong for the whole step). The release is looked at again
             // with the probes' rates; a rate within rounding of zero may point outward on
             // the second look (a network's current solve warm-started from elsewhere):
-            // then nothing is freed, the state stays held for this step, and the step is
-            // taken as it is, so the loop always makes progress.
+            // then nothing is freed, the state stays held, and the probes go on from the
+            // next one — a release later in the step, or the step taken (only when no held
+            // rate can turn inward in it, or it is no longer than `h_held_max`), so the
+            // loop always makes progress.
             let freed = match raw.as_deref_mut() {
-                Some(g) => releasing(r, g),
-                None => releasing(r, f),
+                Some(g) => released(&dense, (t, hh), r, &held, b, g),
+                None => released(&dense, (t, hh), r, &held, b, f),
             };
             st.evaluations += 1;
             if freed.as_ref().iter().any(|fr| *fr) {
@@ -581,7 +607,18 @@ pub fn integrate<S: State>(
                 h = hh;
                 continue;
             }
-            release = None;
+            let again = match raw.as_deref_mut() {
+                Some(g) => held_release(&dense, (t, hh), &held, b, g, 1, short),
+                None => held_release(&dense, (t, hh), &held, b, f, 1, short),
+            };
+            release = match again {
+                Ok(r) => r,
+                Err(()) => {
+                    st.rejected += 1;
+                    h = (0.25 * hh).max(tol.h_held_max);
+                    continue;
+                }
+            };
         }
         // A kink crossed: the switching function's sign at the step's end differs.
         let mut end_side = side;
@@ -616,8 +653,8 @@ pub fn integrate<S: State>(
             Some(th) if th < 1.0 && th * hh > tiny => {
                 let freed = if release == Some(th) {
                     match raw.as_deref_mut() {
-                        Some(g) => releasing(th, g),
-                        None => releasing(th, f),
+                        Some(g) => released(&dense, (t, hh), th, &held, b, g),
+                        None => released(&dense, (t, hh), th, &held, b, f),
                     }
                 } else {
                     x.mask_like()
