@@ -1437,17 +1437,11 @@ impl Plant {
         t: f64,
         op: &Op,
     ) -> Vec<NetEvent> {
-        let snap = Snapshot::new(
-            t,
-            topology,
-            red,
-            &op.i_port,
-            self.st.n_bus(),
-            &inp.topo.closed,
-            &self.branch_ids,
-            &self.branch_buses,
-        );
-        o.observe(&snap)
+        let mut events = Vec::new();
+        self.snapshot_then(topology, red, inp, t, op, &mut |snap| {
+            events = o.observe(snap)
+        });
+        events
     }
 
     /// Apply one action (N22).
