@@ -1162,15 +1162,12 @@ impl Plant {
         let mut warm = vec![C::default(); self.gfm.len() + self.zip.len()];
         let mut h = opt.h_first_s;
         let mut row_k: u64 = 0;
-        // Counts the network solution maps (one per segment), for the observer's snapshots.
-        let mut topology: u64 = 0;
         loop {
             while ai < actions.len() && actions[ai].0 <= t + 1e-12 {
                 self.apply(&actions[ai].1, &mut inp, &mut x)?;
                 ai += 1;
             }
             let red = Reduced::build(&self.st, &inp.topo, &self.taps(&inp), &self.column_taps())?;
-            topology += 1;
             let lin = GfmLu::factor(self, &red, &inp);
             // The row at the segment's start (after its events).
             let op = self
@@ -1184,7 +1181,7 @@ impl Plant {
             if let Some(o) = observer.as_deref_mut() {
                 while obs_t(obs_k) <= t + OBS_EPS * obs_dt {
                     if obs_t(obs_k) >= t - OBS_EPS * obs_dt {
-                        new_events.extend(self.observe(o, topology, &red, &inp, obs_t(obs_k), &op));
+                        new_events.extend(self.observe(o, &red, &inp, obs_t(obs_k), &op));
                     }
                     obs_k += 1;
                 }
@@ -1251,7 +1248,6 @@ impl Plant {
                         let warm_now = warm_c.borrow();
                         let mut span = StepInstants {
                             plant: self,
-                            topology,
                             red: &red,
                             inp: &inp,
                             lin: lin.as_ref(),
@@ -1364,7 +1360,7 @@ impl Plant {
                 // The observer's instant at the end of the run, if it has one there.
                 if let Some(o) = observer.as_deref_mut() {
                     while obs_t(obs_k) <= t + OBS_EPS * obs_dt {
-                        self.observe(o, topology, &red, &inp, obs_t(obs_k), &ope);
+                        self.observe(o, &red, &inp, obs_t(obs_k), &ope);
                         obs_k += 1;
                     }
                 }
@@ -1402,10 +1398,8 @@ impl Plant {
     }
 
     /// The snapshot at `t` (N25) from the network solution `op`, given to `f`.
-    #[allow(clippy::too_many_arguments)]
     fn snapshot_then(
         &self,
-        topology: u64,
         red: &Reduced,
         inp: &Inputs,
         t: f64,
@@ -1414,7 +1408,6 @@ impl Plant {
     ) {
         let snap = Snapshot::new(
             t,
-            topology,
             red,
             &op.i_port,
             self.st.n_bus(),
@@ -1427,20 +1420,16 @@ impl Plant {
 
     /// What the observer sees at `t` (N25): bus voltages and branch-end currents from the
     /// network solution `op`; returns what it schedules.
-    #[allow(clippy::too_many_arguments)]
     fn observe(
         &self,
         o: &mut dyn Observer,
-        topology: u64,
         red: &Reduced,
         inp: &Inputs,
         t: f64,
         op: &Op,
     ) -> Vec<NetEvent> {
         let mut events = Vec::new();
-        self.snapshot_then(topology, red, inp, t, op, &mut |snap| {
-            events = o.observe(snap)
-        });
+        self.snapshot_then(red, inp, t, op, &mut |snap| events = o.observe(snap));
         events
     }
 
@@ -1766,8 +1755,6 @@ impl<T: Scalar> DenseLu<T> {
 /// instant from the step's dense output, the network solved there on demand.
 struct StepInstants<'a> {
     plant: &'a Plant,
-    /// The segment (network solution map) the step belongs to.
-    topology: u64,
     red: &'a Reduced,
     inp: &'a Inputs,
     lin: Option<&'a GfmLu>,
@@ -1799,8 +1786,7 @@ impl crate::observe::Instants for StepInstants<'_> {
             .operate(self.red, self.inp, &xk, self.warm, self.lin)
         {
             Ok(op) => {
-                self.plant
-                    .snapshot_then(self.topology, self.red, self.inp, tk, &op, f);
+                self.plant.snapshot_then(self.red, self.inp, tk, &op, f);
                 true
             }
             Err(e) => {

@@ -423,18 +423,6 @@ impl Reduced {
         Some(self.v_held[n] + acc)
     }
 
-    /// Node `n`'s voltage as a linear form of the port injections: `(v, row)` with
-    /// `V_n = v + Σ_j row_j · I_j` (held ports' entries are 0), if `Z_NP` is kept.
-    pub fn node_row(&self, n: usize) -> Option<(C, Vec<C>)> {
-        let z = self.z_np.as_ref()?;
-        Some((
-            self.v_held[n],
-            (0..self.ports.len())
-                .map(|j| z[j * self.nodes + n])
-                .collect(),
-        ))
-    }
-
     /// Every node's voltage for port injections `i_port` (N20 on all nodes): one solve.
     pub fn node_voltages(&self, i_port: &[C]) -> Vec<C> {
         let m = self.ports.len();

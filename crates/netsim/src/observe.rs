@@ -13,14 +13,10 @@ use crate::grid::Reduced;
 
 /// What an observer sees at one of its instants. The network's voltages are computed when
 /// asked for (a node's from `Z_NP` alone when the reduction keeps it, else every node's at
-/// once by one solve), so an observer that can tell from the port injections that nothing
-/// it watches changed solves nothing ([`Snapshot::node_row`]).
+/// once by one solve): an observer pays only for what it reads.
 #[derive(Clone)]
 pub struct Snapshot<'a> {
     pub t_s: f64,
-    /// Which network solution map the instant belongs to (one per segment of the run:
-    /// it changes whenever the network is rebuilt, after any switching).
-    pub topology: u64,
     red: &'a Reduced,
     i_port: &'a [Complex64],
     n_bus: usize,
@@ -35,10 +31,8 @@ pub struct Snapshot<'a> {
 }
 
 impl<'a> Snapshot<'a> {
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         t_s: f64,
-        topology: u64,
         red: &'a Reduced,
         i_port: &'a [Complex64],
         n_bus: usize,
@@ -48,7 +42,6 @@ impl<'a> Snapshot<'a> {
     ) -> Snapshot<'a> {
         Snapshot {
             t_s,
-            topology,
             red,
             i_port,
             n_bus,
@@ -105,30 +98,6 @@ impl<'a> Snapshot<'a> {
     #[inline]
     pub fn i_branch_in(&self, nodes: &[Complex64], k: usize, end: usize) -> Complex64 {
         self.red.ends[k][end].map_or(Complex64::default(), |c| c.current(nodes))
-    }
-
-    /// The port injections of the instant (N20), in the reduction's port order.
-    pub fn port_currents(&self) -> &[Complex64] {
-        self.i_port
-    }
-
-    /// Which ports have an injection that moves the network (not held at a voltage).
-    pub fn live_ports(&self) -> impl Iterator<Item = bool> + '_ {
-        self.red.port_held.iter().map(|h| !h)
-    }
-
-    /// Node `n`'s voltage as a linear form of the port injections, `(v, row)`:
-    /// `V_n = v + Σ_j row_j · I_j`, the same within this [`Snapshot::topology`]; `None` when
-    /// the reduction does not keep `Z_NP` (large networks).
-    pub fn node_row(&self, n: usize) -> Option<(Complex64, Vec<Complex64>)> {
-        self.red.node_row(n)
-    }
-
-    /// How the current into branch `k` at end `end` follows from two node voltages:
-    /// `(node, other, y_self, y_other)`, `I = y_self·V_node + y_other·V_other`; `None` at an
-    /// open end.
-    pub fn end_nodes(&self, k: usize, end: usize) -> Option<(usize, usize, Complex64, Complex64)> {
-        self.red.ends[k][end].map(|c| (c.node, c.other, c.y_self, c.y_other))
     }
 }
 
