@@ -109,9 +109,9 @@ pub struct Reduced {
     pub v0: Vec<C>,
     /// The admittance rows of the held nodes (their current into the network, N20).
     held_rows: HashMap<usize, Vec<(usize, C)>>,
-    /// `Z_NP` (every node × ports, column-major) when it is small enough to keep: node
-    /// voltages are then a product instead of a solve.
-    z_np: Option<Vec<C>>,
+    /// `Z_NP` (every node × ports, column-major; real parts, then imaginary parts) when it
+    /// is small enough to keep: node voltages are then a product instead of a solve.
+    z_np: Option<[Vec<f64>; 2]>,
     /// Per branch, `[from end, to end]`: how the current into the branch at a closed end
     /// follows from the node voltages (`None`: the end is open).
     pub ends: Vec<[Option<EndCurrent>; 2]>,
@@ -346,12 +346,14 @@ impl Reduced {
             }
         }
         // Column-major (port by port): the product then runs down contiguous columns.
+        // Real and imaginary parts apart: the product vectorises without shuffles.
         let z_np = (dense && nodes * m <= Z_NP_MAX).then(|| {
-            let mut z = Vec::with_capacity(nodes * m);
+            let (mut re, mut im) = (Vec::with_capacity(nodes * m), Vec::with_capacity(nodes * m));
             for j in 0..m {
-                z.extend((0..nodes).map(|r| cols[(r, j)]));
+                re.extend((0..nodes).map(|r| cols[(r, j)].re));
+                im.extend((0..nodes).map(|r| cols[(r, j)].im));
             }
-            z
+            [re, im]
         });
         let v0: Vec<C> = ports.iter().map(|&p| v_held[p]).collect();
         let port_held = ports.iter().map(|p| held.contains_key(p)).collect();
@@ -415,10 +417,11 @@ impl Reduced {
     /// [`Reduced::node_voltages`], to the bit), if `Z_NP` is kept.
     #[inline]
     pub fn node_voltage(&self, n: usize, i_port: &[C]) -> Option<C> {
-        let z = self.z_np.as_ref()?;
+        let [re, im] = self.z_np.as_ref()?;
         let mut acc = C::default();
         for (j, i) in i_port[..self.ports.len()].iter().enumerate() {
-            acc += z[j * self.nodes + n] * i;
+            let k = j * self.nodes + n;
+            acc += C::new(re[k], im[k]) * i;
         }
         Some(self.v_held[n] + acc)
     }
@@ -426,21 +429,25 @@ impl Reduced {
     /// Every node's voltage for port injections `i_port` (N20 on all nodes): one solve.
     pub fn node_voltages(&self, i_port: &[C]) -> Vec<C> {
         let m = self.ports.len();
-        if let Some(z) = &self.z_np {
+        if let Some([re, im]) = &self.z_np {
             // Held ports' columns are zero (their rows are identities with no injection).
             // Column by column, each node's sum in port order (as a row's dot product would
-            // be, to the bit): the inner loop has no carried dependency and vectorises.
+            // be, and with a complex product's operations: the same value to the bit): the
+            // inner loop has no carried dependency and vectorises.
             let n = self.nodes;
-            let mut v = vec![C::default(); n];
-            for (col, i) in z.chunks_exact(n).zip(&i_port[..m]) {
-                for (vr, zr) in v.iter_mut().zip(col) {
-                    *vr += zr * i;
+            let (mut vr, mut vi) = (vec![0.0; n], vec![0.0; n]);
+            for ((cr, ci), i) in re.chunks_exact(n).zip(im.chunks_exact(n)).zip(&i_port[..m]) {
+                for (((vr, vi), zr), zi) in vr.iter_mut().zip(vi.iter_mut()).zip(cr).zip(ci) {
+                    *vr += zr * i.re - zi * i.im;
+                    *vi += zr * i.im + zi * i.re;
                 }
             }
-            for (vr, h) in v.iter_mut().zip(&self.v_held) {
-                *vr = h + *vr;
-            }
-            return v;
+            return self
+                .v_held
+                .iter()
+                .zip(vr.iter().zip(&vi))
+                .map(|(h, (r, i))| h + C::new(*r, *i))
+                .collect();
         }
         let rhs = self.solve_injections(i_port);
         (0..self.nodes)
