@@ -66,6 +66,12 @@ struct Quiet {
     bus: usize,
     branch: usize,
     end: usize,
+    /// The end's current in the present topology: `y_self·V[node] + y_other·V[other]`
+    /// (no admittance at an open end).
+    node: usize,
+    other: usize,
+    y_self: Complex64,
+    y_other: Complex64,
     /// Whether the last evaluation left a reference (`false`: evaluate the next instant).
     armed: bool,
     /// The measurement at the last evaluated instant, the square of its margin and the
@@ -90,6 +96,10 @@ struct Quiet {
     k2: f64,
     v_lo2: f64,
     v_hi2: f64,
+    /// For the fast test: `z0` (0 without one), and the time before which it can hold
+    /// (`min(rearm_at, deadline − 1e-9)`; `−∞` where it does not apply).
+    z0_fast: Complex64,
+    until: f64,
 }
 
 impl Quiet {
@@ -127,22 +137,55 @@ impl Quiet {
             self.v_lo2 = if lo > 0.0 { lo * lo } else { f64::NEG_INFINITY };
             self.v_hi2 = if hi > lo { hi * hi } else { f64::NEG_INFINITY };
         }
+        self.z0_fast = z.unwrap_or_default();
+        self.set_until();
+    }
+
+    /// [`Quiet::until`] after the reference or the rearming time changed.
+    fn set_until(&mut self) {
+        let until = self.rearm_at.min(self.deadline - 1e-9);
+        self.until = if self.fast && !until.is_nan() {
+            until
+        } else {
+            f64::NEG_INFINITY
+        };
+    }
+
+    /// The relay's voltage and the current into its branch from every node's voltage.
+    #[inline]
+    fn vi(&self, nodes: &[Complex64]) -> (Complex64, Complex64) {
+        (
+            nodes[self.bus],
+            self.y_self * nodes[self.node] + self.y_other * nodes[self.other],
+        )
+    }
+
+    /// The end's current coupling in a new topology (`None`: the end is open).
+    fn couple(&mut self, c: Option<gfmswing_netsim::EndCurrent>) {
+        (self.node, self.other, self.y_self, self.y_other) = match c {
+            Some(c) => (c.node, c.other, c.y_self, c.y_other),
+            None => (
+                self.bus,
+                self.bus,
+                Complex64::default(),
+                Complex64::default(),
+            ),
+        };
     }
 
     /// [`Quiet::holds`] without a division or a root, for a relay with `fast`: the
     /// impedance within the (shrunk) margin as `|V − z0·I|² < m²·|I|²`, the voltage
     /// magnitude between its bounds as squares. Never quiet where `holds` is not (the
     /// shrinking covers the rounding of either form).
+    /// (Evaluated whole, without branches; false where `fast` does not apply.)
     #[inline]
     fn holds_fast(&self, t: f64, v: Complex64, i: Complex64) -> bool {
-        let z0 = self.z0.unwrap_or_default();
-        let w = v - z0 * i;
+        let w = v - self.z0_fast * i;
         let v2 = v.norm_sqr();
-        t < self.rearm_at
-            && t < self.deadline - 1e-9
-            && w.norm_sqr() < self.k2 * i.norm_sqr()
-            && v2 > self.v_lo2
-            && v2 < self.v_hi2
+        (t < self.until)
+            & (w.norm_sqr() < self.k2 * i.norm_sqr())
+            & (v2 > self.v_lo2)
+            & (v2 < self.v_hi2)
     }
 
     /// Whether nothing can change at this instant: no rearming, no deadline, the
@@ -172,6 +215,8 @@ pub struct NetRelays {
     mode: Evaluation,
     evaluated: u64,
     skipped: u64,
+    /// The topology the relays' couplings are of (`Snapshot::network_id`).
+    topology: Option<u64>,
 }
 
 impl NetRelays {
@@ -217,10 +262,15 @@ impl NetRelays {
                 rearmed: false,
                 measurements: Vec::new(),
             });
+            let bus = bus_of[&r.at.bus()];
             quiet.push(Quiet {
-                bus: bus_of[&r.at.bus()],
+                bus,
                 branch,
                 end: r.at.end_index(),
+                node: bus,
+                other: bus,
+                y_self: Complex64::default(),
+                y_other: Complex64::default(),
                 armed: false,
                 z0: None,
                 margin2: 0.0,
@@ -233,6 +283,8 @@ impl NetRelays {
                 k2: 0.0,
                 v_lo2: 0.0,
                 v_hi2: 0.0,
+                z0_fast: Complex64::default(),
+                until: f64::NEG_INFINITY,
             });
         }
         Ok(NetRelays {
@@ -244,6 +296,7 @@ impl NetRelays {
             mode: Evaluation::EventDriven,
             evaluated: 0,
             skipped: 0,
+            topology: None,
         })
     }
 
@@ -275,6 +328,82 @@ impl NetRelays {
     }
 }
 
+impl NetRelays {
+    /// Evaluate relay `r` at `s` on its `v`, `i`; the breaker events it schedules go to
+    /// `out`. (Kept out of the quiet tests' loop.)
+    #[inline(never)]
+    fn evaluate(
+        &mut self,
+        r: usize,
+        s: &Snapshot<'_>,
+        v: Complex64,
+        i: Complex64,
+        out: &mut Vec<NetEvent>,
+    ) {
+        let q = &mut self.quiet[r];
+        let z = measured(v, i);
+        self.evaluated += 1;
+        let (spec, l) = (&self.spec[r], &mut self.live[r]);
+        // The reclosure rearms the relay: its zones' trip latches reset.
+        if let [_, (t_close, "close")] = l.breaker_ops.as_slice() {
+            if !l.rearmed && s.t_s >= *t_close {
+                l.relay.reset_trip_latches();
+                l.rearmed = true;
+                q.rearm_at = f64::INFINITY;
+            }
+        }
+        // The memory has seen every quiet instant's voltage, as when every instant is
+        // evaluated.
+        if let Some(vq) = q.pending.take() {
+            l.relay.remember(vq);
+        }
+        l.relay.step_vi(s.t_s, v, i);
+        q.set_reference(
+            z,
+            z.map_or(f64::INFINITY, |z| l.relay.margin(z)),
+            v.norm_sqr().sqrt(),
+            l.relay.voltage_margin(v),
+            l.relay.next_deadline(),
+        );
+        let events: &[RelayEvent] = l.relay.events();
+        let tripped = events[l.seen..].iter().any(RelayEvent::is_trip);
+        l.seen = events.len();
+        // A trip opens the breaker if it is closed and will stay so: before any
+        // operation, or after the reclosure (whose time has come).
+        let ops = &l.breaker_ops;
+        let may_open = match ops.as_slice() {
+            [] => true,
+            [_, (t_close, "close")] => s.t_s >= *t_close,
+            _ => false,
+        };
+        if tripped && spec.trips_breaker && may_open {
+            let ends = match spec.at.end {
+                BranchEnd::From => Ends::From,
+                BranchEnd::To => Ends::To,
+            };
+            let t_open = s.t_s + spec.breaker_time_s;
+            out.push(NetEvent::Branch {
+                t_s: t_open,
+                id: spec.at.branch.clone(),
+                ends,
+                close: false,
+            });
+            l.breaker_ops.push((t_open, "open"));
+            if let (Some(dead), true) = (spec.reclose_s, l.breaker_ops.len() == 1) {
+                out.push(NetEvent::Branch {
+                    t_s: t_open + dead,
+                    id: spec.at.branch.clone(),
+                    ends,
+                    close: true,
+                });
+                l.breaker_ops.push((t_open + dead, "close"));
+                q.rearm_at = t_open + dead;
+                q.set_until();
+            }
+        }
+    }
+}
+
 impl Observer for NetRelays {
     fn interval_s(&self) -> f64 {
         self.interval_s
@@ -284,82 +413,26 @@ impl Observer for NetRelays {
         let mut out = Vec::new();
         let event_driven = self.mode == Evaluation::EventDriven;
         let nodes = s.all_nodes();
-        for (r, q) in self.quiet.iter_mut().enumerate() {
-            let v = nodes[q.bus];
-            let i = s.i_branch_in(nodes, q.branch, q.end);
-            if self.record {
-                self.live[r].measurements.push((s.t_s, measured(v, i)));
+        if self.topology != Some(s.network_id()) {
+            for q in &mut self.quiet {
+                q.couple(s.end_current(q.branch, q.end));
             }
-            let quiet = event_driven
-                && if q.fast {
-                    q.holds_fast(s.t_s, v, i)
-                } else {
-                    q.holds(s.t_s, measured(v, i), v)
-                };
-            if quiet {
+            self.topology = Some(s.network_id());
+        }
+        let t = s.t_s;
+        for r in 0..self.quiet.len() {
+            let q = &mut self.quiet[r];
+            let (v, i) = q.vi(nodes);
+            if self.record {
+                self.live[r].measurements.push((t, measured(v, i)));
+            }
+            if event_driven && (q.holds_fast(t, v, i) || (!q.fast && q.holds(t, measured(v, i), v)))
+            {
                 q.pending = Some(v);
                 self.skipped += 1;
                 continue;
             }
-            let z = measured(v, i);
-            self.evaluated += 1;
-            let (spec, l) = (&self.spec[r], &mut self.live[r]);
-            // The reclosure rearms the relay: its zones' trip latches reset.
-            if let [_, (t_close, "close")] = l.breaker_ops.as_slice() {
-                if !l.rearmed && s.t_s >= *t_close {
-                    l.relay.reset_trip_latches();
-                    l.rearmed = true;
-                    q.rearm_at = f64::INFINITY;
-                }
-            }
-            // The memory has seen every quiet instant's voltage, as when every instant is
-            // evaluated.
-            if let Some(vq) = q.pending.take() {
-                l.relay.remember(vq);
-            }
-            l.relay.step_vi(s.t_s, v, i);
-            q.set_reference(
-                z,
-                z.map_or(f64::INFINITY, |z| l.relay.margin(z)),
-                v.norm_sqr().sqrt(),
-                l.relay.voltage_margin(v),
-                l.relay.next_deadline(),
-            );
-            let events: &[RelayEvent] = l.relay.events();
-            let tripped = events[l.seen..].iter().any(RelayEvent::is_trip);
-            l.seen = events.len();
-            // A trip opens the breaker if it is closed and will stay so: before any
-            // operation, or after the reclosure (whose time has come).
-            let ops = &l.breaker_ops;
-            let may_open = match ops.as_slice() {
-                [] => true,
-                [_, (t_close, "close")] => s.t_s >= *t_close,
-                _ => false,
-            };
-            if tripped && spec.trips_breaker && may_open {
-                let ends = match spec.at.end {
-                    BranchEnd::From => Ends::From,
-                    BranchEnd::To => Ends::To,
-                };
-                let t_open = s.t_s + spec.breaker_time_s;
-                out.push(NetEvent::Branch {
-                    t_s: t_open,
-                    id: spec.at.branch.clone(),
-                    ends,
-                    close: false,
-                });
-                l.breaker_ops.push((t_open, "open"));
-                if let (Some(dead), true) = (spec.reclose_s, l.breaker_ops.len() == 1) {
-                    out.push(NetEvent::Branch {
-                        t_s: t_open + dead,
-                        id: spec.at.branch.clone(),
-                        ends,
-                        close: true,
-                    });
-                    l.breaker_ops.push((t_open + dead, "close"));
-                    q.rearm_at = t_open + dead;
-                }
-            }
+            self.evaluate(r, s, v, i, &mut out);
         }
         out
     }

@@ -88,6 +88,9 @@ impl Static {
 
 /// The network of one topology, reduced to its ports.
 pub struct Reduced {
+    /// Which reduction this is: distinct for every one built in the process (an observer
+    /// tells from it that the topology may have changed).
+    pub id: u64,
     /// Node count: buses, then fault points on branches, then open branch ends.
     pub nodes: usize,
     lu: Lu<usize, C>,
@@ -361,7 +364,9 @@ impl Reduced {
         if !z.iter().all(finite) || !v_held.iter().all(finite) {
             return Err(singular("the solution is not finite".into()));
         }
+        static BUILT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         Ok(Reduced {
+            id: BUILT.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
             nodes,
             lu,
             port_of_tap,

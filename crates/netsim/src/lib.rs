@@ -16,6 +16,7 @@ pub use device::{
 };
 pub use engine::{NetRun, NetTrace, Plant, RunOptions, Stability};
 pub use event::{Ends, FaultAt, NetEvent};
+pub use grid::EndCurrent;
 pub use observe::{Instants, Observer, Snapshot};
 
 /// Why a network study cannot run.

@@ -9,7 +9,7 @@ use gfmswing_network::BranchId;
 use num_complex::Complex64;
 
 use crate::event::NetEvent;
-use crate::grid::Reduced;
+use crate::grid::{EndCurrent, Reduced};
 
 /// What an observer sees at one of its instants. The network's voltages are computed when
 /// asked for (a node's from `Z_NP` alone when the reduction keeps it, else every node's at
@@ -91,6 +91,20 @@ impl<'a> Snapshot<'a> {
         self.red.ends[k][end].map_or(Complex64::default(), |c| {
             c.y_self * self.v_node(c.node) + c.y_other * self.v_node(c.other)
         })
+    }
+
+    /// Which network solution this instant belongs to: the same between two instants of
+    /// one segment of the run (no event between them), different after any event.
+    #[inline]
+    pub fn network_id(&self) -> u64 {
+        self.red.id
+    }
+
+    /// How the current into branch `k` at end `end` follows from the node voltages
+    /// (`None`: the end is open), fixed while [`Snapshot::network_id`] is.
+    #[inline]
+    pub fn end_current(&self, k: usize, end: usize) -> Option<EndCurrent> {
+        self.red.ends[k][end]
     }
 
     /// [`Snapshot::i_branch`] from every node's voltage ([`Snapshot::all_nodes`]), for an
