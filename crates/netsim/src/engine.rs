@@ -1162,6 +1162,7 @@ impl Plant {
         let mut warm = vec![C::default(); self.gfm.len() + self.zip.len()];
         let mut h = opt.h_first_s;
         let mut row_k: u64 = 0;
+        let mut steps = 0_usize;
         loop {
             while ai < actions.len() && actions[ai].0 <= t + 1e-12 {
                 self.apply(&actions[ai].1, &mut inp, &mut x)?;
@@ -1235,6 +1236,21 @@ impl Plant {
             let obs_cell = std::cell::RefCell::new(observer.as_deref_mut());
             let scheduled = std::cell::RefCell::new(Vec::<NetEvent>::new());
             let mut on_step = |d: &DenseStep<Vec<f64>>| {
+                steps += 1;
+                if steps > gfmswing_sim::adaptive::MAX_STEPS {
+                    failure.borrow_mut().get_or_insert((
+                        d.t0,
+                        format!(
+                            "the adaptive integration took {} steps (the last ones {:.3e} s \
+                             long) and stopped: a mode of the model is far faster than the \
+                             run (stiff at these inputs: a very small inertia, droop constant \
+                             or filter time constant); no result",
+                            steps - 1,
+                            d.h
+                        ),
+                    ));
+                    return false;
+                }
                 let mut t1 = d.t0 + d.h;
                 if let Some(o) = obs_cell.borrow_mut().as_deref_mut() {
                     // The instants of this step, looked at on demand (`Observer::observe_span`).

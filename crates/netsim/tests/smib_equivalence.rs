@@ -37,6 +37,7 @@ fn worst_difference(sys: &System, events: &[Event], t_end: f64, rtol: f64) -> (f
         rows_s: Some(0.001),
         settle: SettleCriteria::default(),
         exit: EarlyExit::default(),
+        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
     };
     let smib = run_phasor_adaptive(sys, events, &solver, &opts, &mut |_| true).expect("smib");
     let (net, dev, nev) = smib_network(sys, events);

@@ -10,6 +10,17 @@
 //! would do as well; DOPRI5's coefficients are the ones every reference implementation
 //! (Hairer's `dopri5`, SciPy's `RK45`) uses, which makes cross-checks direct.
 
+/// The most steps one run of an adaptive engine takes (the phasor engine's, the network
+/// engine's): ≈ 7 s of the SMIB engine. A run that needs more is stiff at its inputs — its
+/// steps are held to the integrator's stability limit by a mode far faster than the run —
+/// and stops with an error instead of running for hours.
+pub const MAX_STEPS: usize = 5_000_000;
+
+/// DOPRI5's stability limit on the negative real axis relative to RK4's (3.31 / 2.785): the
+/// adaptive engine's longest stable step on a fast damped mode is this many times the
+/// fixed-step RK4's.
+pub const STABILITY_VS_RK4: f64 = 1.19;
+
 /// Error tolerances: a step is accepted when the scaled RMS error
 /// `sqrt(mean((e_i / (atol + rtol·max(|y0_i|, |y1_i|)))²)) ≤ 1`. `h_max` caps the step:
 /// events (a bound reached or left) are found by probing each step's dense output at 16

@@ -44,6 +44,13 @@ pub enum SimError {
         t_last_s: f64,
         partial: Box<Trace>,
     },
+    /// The adaptive integrator took its whole budget of steps ([`adaptive::MAX_STEPS`])
+    /// before the end of the run: a mode far faster than the run makes every step tiny (the
+    /// model is stiff at these inputs). Stopped rather than run for hours; no result.
+    #[error(
+        "the adaptive integration took {steps} steps by t = {t_s} s (the last ones {h_s:.3e} s long) and stopped: a mode of the model is far faster than the run (stiff at these inputs: a very small inertia, droop constant or filter time constant); no result"
+    )]
+    TooManySteps { t_s: f64, steps: usize, h_s: f64 },
     #[error("not supported: {what}")]
     Unsupported { what: &'static str },
     #[error("solver setting {field} = {value} is invalid: {why}")]

@@ -435,6 +435,8 @@ pub struct AdaptiveOptions {
     pub rows_s: Option<f64>,
     pub settle: crate::analysis::SettleCriteria,
     pub exit: EarlyExit,
+    /// The run's budget of steps ([`crate::adaptive::MAX_STEPS`] in the study).
+    pub max_steps: usize,
 }
 
 /// What the adaptive engine returns.
@@ -478,6 +480,7 @@ pub fn run_phasor_adaptive(
         rows_s,
         ref settle,
         exit,
+        max_steps,
     } = *opts;
     let t_end = solver.t_end_s;
     let grid = row_grid(rows_s, t_end, events);
@@ -521,6 +524,7 @@ pub fn run_phasor_adaptive(
     let mut calm: Option<(f64, f64)> = None;
     let window_start = online.window_start();
     let ends: Vec<f64> = breaks.iter().copied().chain([t_end]).collect();
+    let mut steps = 0_usize;
     for (si, &te) in ends.iter().enumerate() {
         let (c, n) = (cond, net);
         let last_segment = si + 1 == ends.len();
@@ -546,6 +550,15 @@ pub fn run_phasor_adaptive(
             &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
+                steps += 1;
+                if steps > max_steps {
+                    failure = Some(SimError::TooManySteps {
+                        t_s: t0,
+                        steps: steps - 1,
+                        h_s: d.h,
+                    });
+                    return false;
+                }
                 let (x0, x1) = (d.at(t0), d.at(t1));
                 if let Some(max) = max_step(d.h) {
                     if (x1[0] - x0[0]).abs() > max {

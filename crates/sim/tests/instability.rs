@@ -142,3 +142,56 @@ fn defaults_pass_the_step_check() {
         None
     );
 }
+
+/// The adaptive engine keeps its steps stable by error control, so a damped mode far faster
+/// than the run holds every step near DOPRI5's stability limit (h·|λ| ≈ 3.3): with
+/// H = 1e-6 s the APCL's fast root is near −1/(2·H·D_p) = −1e7 s⁻¹, steps of ≈ 3.3e-7 s,
+/// 6e7 of them for 20 s (83 s of CPU before the budget). The run stops at its budget of
+/// steps with `SimError::TooManySteps`, never runs for hours; the steps it reports are at
+/// that limit.
+#[test]
+fn a_stiff_run_stops_at_its_budget_of_steps() {
+    use gfmswing_sim::adaptive::Tolerances;
+    use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit, SettleCriteria};
+    let sys = system("[controls]\nh_s = 0.000001\n");
+    let sol = Solver {
+        step_s: 0.001,
+        t_end_s: 20.0,
+    };
+    let opts = AdaptiveOptions {
+        tol: Tolerances {
+            rtol: 1e-6,
+            atol: 1e-8,
+            h_max: 0.05,
+            h_held_max: 0.016,
+        },
+        rows_s: None,
+        settle: SettleCriteria::default(),
+        exit: EarlyExit::default(),
+        max_steps: 20_000,
+    };
+    match run_phasor_adaptive(&sys, &case_a_jump(), &sol, &opts, &mut |_| true) {
+        Err(SimError::TooManySteps { t_s, steps, h_s }) => {
+            assert_eq!(steps, 20_000);
+            // 20 000 steps at the stability limit cover ≈ 6.6 ms.
+            assert!(t_s > 0.0 && t_s < 0.05, "stopped at {t_s} s");
+            let h_limit = 3.31 / 1e7;
+            assert!(
+                h_s > 0.3 * h_limit && h_s < 1.2 * h_limit,
+                "last step {h_s} s"
+            );
+        }
+        other => panic!("expected TooManySteps, got {:?}", other.map(|r| r.stats)),
+    }
+    // The same system with a budget the run fits in finishes (a 0.1-s run).
+    let short = Solver {
+        step_s: 0.001,
+        t_end_s: 0.1,
+    };
+    let fits = AdaptiveOptions {
+        max_steps: 1_000_000,
+        ..opts
+    };
+    let r = run_phasor_adaptive(&sys, &[], &short, &fits, &mut |_| true).expect("fits");
+    assert!(r.stats.accepted > 100_000, "{:?}", r.stats);
+}

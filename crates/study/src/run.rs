@@ -146,8 +146,8 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
         let h = sc.emt_step_s();
         (h, emt_step_check(&sc.system, &sc.emt, h))
     } else if sc.integration.method == Method::Dopri5 {
-        // Error control picks stable steps itself.
-        return Ok(());
+        // Error control picks stable steps itself, within its budget of steps.
+        return check_adaptive_budget(sc);
     } else {
         let h = sc.solver.step_s;
         (h, phasor_step_check(&sc.system, &sc.events, h))
@@ -200,6 +200,75 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
             u.at, u.growth
         ),
         allowed,
+    )))
+}
+
+/// The adaptive engine against its budget of steps (`gfmswing_sim::adaptive::MAX_STEPS`):
+/// error control keeps its steps stable, so a damped mode far faster than the run (a tiny
+/// inertia, droop constant or filter time constant) holds every step near DOPRI5's
+/// stability limit, ≈ 1.19 × RK4's largest stable step. Where RK4 at
+/// `1.19 · t_end / MAX_STEPS` is unstable at an equilibrium of the run ([`check_fixed_step`]'s
+/// test), the run would need more steps than the budget: refused with exit 2 before a step
+/// is taken, naming the field behind the fastest mode (the one set on the command line, else
+/// the APCL's `2·H·D_p` or the P filter's time constant, whichever is shorter). A run whose
+/// stiffness comes only in its transient stops at the budget with
+/// `SimError::TooManySteps` instead.
+fn check_adaptive_budget(sc: &Scenario) -> Result<(), StudyError> {
+    use gfmswing_sim::adaptive::{MAX_STEPS, STABILITY_VS_RK4};
+    if sc.fidelity == Fidelity::Emt {
+        return Ok(());
+    }
+    let t_end = sc.solver.t_end_s;
+    let h = t_end / MAX_STEPS as f64;
+    let Some(u) = phasor_step_check(&sc.system, &sc.events, STABILITY_VS_RK4 * h) else {
+        return Ok(());
+    };
+    let r = &sc.resolved;
+    let a = &sc.system.apcl;
+    let by_mode = if a.p_filter_s > 0.0 && a.p_filter_s < 2.0 * a.h_s * a.d_p {
+        "controls.p_filter_s"
+    } else if a.h_s / 7.0 <= a.d_p / 0.05 {
+        "controls.h_s"
+    } else {
+        "controls.d_p"
+    };
+    let field = [
+        "controls.h_s",
+        "controls.d_p",
+        "controls.p_filter_s",
+        "source.sg.h_s",
+        "source.sg.d_pu",
+    ]
+    .into_iter()
+    .find(|f| matches!(r.origin(f), Origin::Override))
+    .unwrap_or(by_mode);
+    let limit = match u.h_max {
+        Some(hm) => format!(
+            "its steps stay below ≈ {:.3e} s (RK4's largest stable step there {hm:.3e} s × \
+             {STABILITY_VS_RK4}), ≈ {:.2e} steps for the {t_end} s run",
+            STABILITY_VS_RK4 * hm,
+            t_end / (STABILITY_VS_RK4 * hm)
+        ),
+        None => format!(
+            "its steps stay below {:.3e} s, more than {:.2e} steps for the {t_end} s run",
+            STABILITY_VS_RK4 * h * 1e-6,
+            MAX_STEPS as f64 / (STABILITY_VS_RK4 * 1e-6)
+        ),
+    };
+    Err(StudyError::Config(r.invalid(
+        field,
+        format!(
+            "the model is stiff at {}: a damped mode far faster than the run holds the \
+             adaptive integrator to its stability limit, so {limit}, more than the \
+             {MAX_STEPS} it takes (docs/equations.md §8.3)",
+            u.at
+        ),
+        format!(
+            "an inertia, droop constant and filter time constant whose fastest mode allows \
+             steps ≥ {h:.3e} s (the APCL's fast root is near −1/(2·H·D_p)), or a shorter \
+             solver.t_end_s; solver.method = \"rk4\" with a step below RK4's limit runs it \
+             at that step"
+        ),
     )))
 }
 
@@ -302,6 +371,7 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             rows_s: rows,
             settle: sc.settle,
             exit,
+            max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
         let out = run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
             for (_, r) in &mut clocked {

@@ -157,6 +157,7 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
             rows_s: None,
             settle: sc.settle,
             exit: EarlyExit::default(),
+            max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
         run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
             for (a, b) in &mut pairs {

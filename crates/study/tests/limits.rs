@@ -92,3 +92,45 @@ fn the_adaptive_engine_runs_small_inertia_and_droop_correctly() {
         );
     }
 }
+
+/// Inputs inside the declared ranges at which the adaptive engine's steps are held to its
+/// stability limit by a mode far faster than the run (H = 1e-6 s: 6e7 steps, 83 s of CPU;
+/// D_p = 1e-9: 4e8 steps, hours) are refused with exit 2 before a step is taken, naming the
+/// field and the steps it would need; the file's own line when the field is set there.
+/// H = 1e-4 (6e5 steps) still runs (`the_adaptive_engine_runs_small_inertia_and_droop_correctly`).
+#[test]
+fn inputs_the_adaptive_engine_could_not_finish_are_refused() {
+    for (set, needs) in [
+        ("controls.h_s=0.000001", 6.04e7),
+        ("controls.d_p=1e-9", 4.31e8),
+    ] {
+        let (field, value) = set.split_once('=').unwrap();
+        let o = [(field.to_string(), value.to_string())];
+        let sc = Scenario::load(&paper("case-a-none.toml"), &o).unwrap();
+        let e = run(&sc).err().unwrap_or_else(|| panic!("{set}: a result"));
+        assert_eq!(e.exit_code(), 2, "{set}: {e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("stiff") && msg.contains(&format!("`{field}`")),
+            "{set}: {msg}"
+        );
+        assert!(msg.contains(&format!("{needs:.2e} steps")), "{set}: {msg}");
+    }
+    // Set in a file: the file and line are named (the APCL's 2·H·D_p is the fast mode).
+    let dir = std::env::temp_dir().join(format!("gfmswing-stiff-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("stiff.toml");
+    let text = std::fs::read_to_string(paper("case-a-none.toml"))
+        .unwrap()
+        .replace("h_s = 7.0", "h_s = 1e-6");
+    std::fs::write(&f, text).unwrap();
+    let Err(e) = run(&Scenario::load(&f, &[]).unwrap()) else {
+        panic!("H = 1e-6 in a file: a result");
+    };
+    let msg = e.to_string();
+    assert!(
+        msg.contains("stiff.toml:") && msg.contains("`controls.h_s`"),
+        "{msg}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

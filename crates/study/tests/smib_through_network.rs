@@ -26,6 +26,7 @@ fn compare(sc: &Scenario, tol: Tolerances) -> (f64, i64, i64, bool) {
         rows_s: Some(0.001),
         settle: sc.settle,
         exit: EarlyExit::default(),
+        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
     };
     let smib =
         run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |_| true).unwrap();
