@@ -1237,15 +1237,19 @@ impl Plant {
             let scheduled = std::cell::RefCell::new(Vec::<NetEvent>::new());
             let mut on_step = |d: &DenseStep<Vec<f64>>| {
                 steps += 1;
-                if steps > gfmswing_sim::adaptive::MAX_STEPS {
+                let t_step = d.t0 + d.h;
+                let budget = gfmswing_sim::adaptive::MAX_STEPS;
+                if let Some(needed) =
+                    gfmswing_sim::adaptive::over_budget(steps, t_step, opt.t_end_s, budget)
+                {
                     failure.borrow_mut().get_or_insert((
-                        d.t0,
+                        t_step,
                         format!(
-                            "the adaptive integration took {} steps (the last ones {:.3e} s \
-                             long) and stopped: a mode of the model is far faster than the \
-                             run (stiff at these inputs: a very small inertia, droop constant \
-                             or filter time constant); no result",
-                            steps - 1,
+                            "the adaptive integration took {steps} steps by t = {t_step} s (the \
+                             last ones {:.3e} s long): at that pace the run needs ≈ {needed:.2e} \
+                             steps, more than the {budget} it may take; stopped: a mode of the \
+                             model is far faster than the run (stiff at these inputs: a very \
+                             small inertia, droop constant or filter time constant); no result",
                             d.h
                         ),
                     ));

@@ -557,6 +557,14 @@ where
 {
     let e = |x: &dyn std::fmt::Display| DrawError(x.to_string());
     let (xr, yr) = equalised(fig);
+    // Data beyond f64's range (an impedance of 1e308 pu seen through a huge reactance)
+    // leaves no finite axis: the frame is drawn on a unit range rather than not at all.
+    let usable = |r: (f64, f64)| r.0.is_finite() && r.1.is_finite() && r.0 < r.1;
+    let (xr, yr) = if usable(xr) && usable(yr) {
+        (xr, yr)
+    } else {
+        ((0.0, 1.0), (0.0, 1.0))
+    };
     let fr = frame(fig);
     let mut chart = ChartBuilder::on(plot_area)
         .caption(&fig.title, ("sans-serif", fr.title_px))

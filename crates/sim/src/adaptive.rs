@@ -16,6 +16,19 @@
 /// and stops with an error instead of running for hours.
 pub const MAX_STEPS: usize = 5_000_000;
 
+/// Whether a run that has taken `steps` steps by `t` (from 0) of `t_end` is over its
+/// `budget`: at the budget, or — at 1 024, 2 048, 4 096, … steps — when the pace so far
+/// projects past it (`steps·t_end/t`). `Some(projected)` when it is.
+pub fn over_budget(steps: usize, t: f64, t_end: f64, budget: usize) -> Option<f64> {
+    let projected = if t > 0.0 {
+        steps as f64 * (t_end / t).max(1.0)
+    } else {
+        f64::INFINITY
+    };
+    let checkpoint = steps >= 1024 && steps.is_power_of_two();
+    (steps > budget || (checkpoint && projected > budget as f64)).then_some(projected)
+}
+
 /// DOPRI5's stability limit on the negative real axis relative to RK4's (3.31 / 2.785): the
 /// adaptive engine's longest stable step on a fast damped mode is this many times the
 /// fixed-step RK4's.

@@ -44,13 +44,21 @@ pub enum SimError {
         t_last_s: f64,
         partial: Box<Trace>,
     },
-    /// The adaptive integrator took its whole budget of steps ([`adaptive::MAX_STEPS`])
-    /// before the end of the run: a mode far faster than the run makes every step tiny (the
-    /// model is stiff at these inputs). Stopped rather than run for hours; no result.
+    /// The adaptive integration would take more than its budget of steps
+    /// ([`adaptive::MAX_STEPS`]): a mode far faster than the run holds every step near the
+    /// integrator's stability limit (the model is stiff at these inputs). Stopped when the
+    /// pace so far (checked at 1 024, 2 048, 4 096, … steps) projects past the budget, or
+    /// at the budget; no result.
     #[error(
-        "the adaptive integration took {steps} steps by t = {t_s} s (the last ones {h_s:.3e} s long) and stopped: a mode of the model is far faster than the run (stiff at these inputs: a very small inertia, droop constant or filter time constant); no result"
+        "the adaptive integration took {steps} steps by t = {t_s} s (the last ones {h_s:.3e} s long): at that pace the run needs ≈ {needed:.2e} steps, more than the {budget} it may take; stopped: a mode of the model is far faster than the run (stiff at these inputs: a very small inertia, droop constant or filter time constant); no result"
     )]
-    TooManySteps { t_s: f64, steps: usize, h_s: f64 },
+    TooManySteps {
+        t_s: f64,
+        steps: usize,
+        h_s: f64,
+        needed: f64,
+        budget: usize,
+    },
     #[error("not supported: {what}")]
     Unsupported { what: &'static str },
     #[error("solver setting {field} = {value} is invalid: {why}")]

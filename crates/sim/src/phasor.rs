@@ -551,11 +551,13 @@ pub fn run_phasor_adaptive(
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
                 steps += 1;
-                if steps > max_steps {
+                if let Some(needed) = crate::adaptive::over_budget(steps, t1, t_end, max_steps) {
                     failure = Some(SimError::TooManySteps {
-                        t_s: t0,
-                        steps: steps - 1,
+                        t_s: t1,
+                        steps,
                         h_s: d.h,
+                        needed,
+                        budget: max_steps,
                     });
                     return false;
                 }

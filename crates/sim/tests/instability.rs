@@ -146,11 +146,12 @@ fn defaults_pass_the_step_check() {
 /// The adaptive engine keeps its steps stable by error control, so a damped mode far faster
 /// than the run holds every step near DOPRI5's stability limit (h·|λ| ≈ 3.3): with
 /// H = 1e-6 s the APCL's fast root is near −1/(2·H·D_p) = −1e7 s⁻¹, steps of ≈ 3.3e-7 s,
-/// 6e7 of them for 20 s (83 s of CPU before the budget). The run stops at its budget of
-/// steps with `SimError::TooManySteps`, never runs for hours; the steps it reports are at
-/// that limit.
+/// 6e7 of them for 20 s (83 s of CPU). The run stops with `SimError::TooManySteps` at the
+/// first checkpoint whose pace projects past its budget (1 024 steps), never runs for
+/// hours; the steps it reports are at that limit. With a budget the run fits in, it
+/// finishes.
 #[test]
-fn a_stiff_run_stops_at_its_budget_of_steps() {
+fn a_stiff_run_stops_when_its_pace_projects_past_its_budget() {
     use gfmswing_sim::adaptive::Tolerances;
     use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit, SettleCriteria};
     let sys = system("[controls]\nh_s = 0.000001\n");
@@ -168,22 +169,30 @@ fn a_stiff_run_stops_at_its_budget_of_steps() {
         rows_s: None,
         settle: SettleCriteria::default(),
         exit: EarlyExit::default(),
-        max_steps: 20_000,
+        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
     };
+    let h_limit = 3.31 / 1e7;
     match run_phasor_adaptive(&sys, &case_a_jump(), &sol, &opts, &mut |_| true) {
-        Err(SimError::TooManySteps { t_s, steps, h_s }) => {
-            assert_eq!(steps, 20_000);
-            // 20 000 steps at the stability limit cover ≈ 6.6 ms.
-            assert!(t_s > 0.0 && t_s < 0.05, "stopped at {t_s} s");
-            let h_limit = 3.31 / 1e7;
+        Err(SimError::TooManySteps {
+            t_s,
+            steps,
+            h_s,
+            needed,
+            budget,
+        }) => {
+            assert_eq!((steps, budget), (1024, gfmswing_sim::adaptive::MAX_STEPS));
+            assert!(t_s > 0.0 && t_s < 1e-3, "stopped at {t_s} s");
             assert!(
                 h_s > 0.3 * h_limit && h_s < 1.2 * h_limit,
                 "last step {h_s} s"
             );
+            // 20 s at the limit: ≈ 6e7 steps.
+            assert!(needed > 2e7 && needed < 2e8, "projected {needed}");
         }
         other => panic!("expected TooManySteps, got {:?}", other.map(|r| r.stats)),
     }
-    // The same system with a budget the run fits in finishes (a 0.1-s run).
+    // A 0.1-s run at the same pace, ≈ 3e5 steps, fits a budget of 10⁶ and finishes; the
+    // hard cap stops it at a budget of 2 000 (its 1 024-step pace projects ≈ 3e5).
     let short = Solver {
         step_s: 0.001,
         t_end_s: 0.1,
@@ -194,4 +203,12 @@ fn a_stiff_run_stops_at_its_budget_of_steps() {
     };
     let r = run_phasor_adaptive(&sys, &[], &short, &fits, &mut |_| true).expect("fits");
     assert!(r.stats.accepted > 100_000, "{:?}", r.stats);
+    let capped = AdaptiveOptions {
+        max_steps: 2_000,
+        ..opts
+    };
+    match run_phasor_adaptive(&sys, &[], &short, &capped, &mut |_| true) {
+        Err(SimError::TooManySteps { steps, .. }) => assert_eq!(steps, 1024),
+        other => panic!("expected TooManySteps, got {:?}", other.map(|r| r.stats)),
+    }
 }

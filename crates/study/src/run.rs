@@ -70,6 +70,7 @@ fn sim_error(sc: &Scenario, e: SimError) -> StudyError {
             format!("P0 = {p0_pu} pu has no stable pre-disturbance equilibrium on this network"),
             "below the P-δ maximum of the chosen strategy (see `gfmswing theory`)",
         )),
+        e @ SimError::TooManySteps { .. } => stiff_refusal(sc).unwrap_or(StudyError::Sim(e)),
         other => StudyError::Sim(other),
     }
 }
@@ -146,8 +147,27 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
         let h = sc.emt_step_s();
         (h, emt_step_check(&sc.system, &sc.emt, h))
     } else if sc.integration.method == Method::Dopri5 {
-        // Error control picks stable steps itself, within its budget of steps.
-        return check_adaptive_budget(sc);
+        // Error control picks stable steps itself, within its budget of steps: a run that
+        // would need more stops early (`stiff_refusal` then names the field). The model's
+        // explicit fast rates (the APCL's 1/(2·H·D_p), the P filter's 1/T, the SG's
+        // D/(2H)) screen for the stiffness that would also freeze a run on its Δω bound
+        // with a few long held steps: there the exact test runs before the first step.
+        let a = &sc.system.apcl;
+        let mut fast = 1.0 / (2.0 * a.h_s * a.d_p);
+        if a.p_filter_s > 0.0 {
+            fast = fast.max(1.0 / a.p_filter_s);
+        }
+        if let gfmswing_model::Source::Sg(g) = &sc.system.source {
+            fast = fast.max(g.d_pu / (2.0 * g.h_s));
+        }
+        let h = gfmswing_sim::adaptive::STABILITY_VS_RK4 * sc.solver.t_end_s
+            / gfmswing_sim::adaptive::MAX_STEPS as f64;
+        if fast * h >= 0.5 || fast.is_nan() {
+            if let Some(e) = stiff_refusal(sc) {
+                return Err(e);
+            }
+        }
+        return Ok(());
     } else {
         let h = sc.solver.step_s;
         (h, phasor_step_check(&sc.system, &sc.events, h))
@@ -203,26 +223,25 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
     )))
 }
 
-/// The adaptive engine against its budget of steps (`gfmswing_sim::adaptive::MAX_STEPS`):
-/// error control keeps its steps stable, so a damped mode far faster than the run (a tiny
-/// inertia, droop constant or filter time constant) holds every step near DOPRI5's
-/// stability limit, ≈ 1.19 × RK4's largest stable step. Where RK4 at
+/// Why an adaptive run took more than its budget of steps (`SimError::TooManySteps`), when
+/// the inputs explain it: error control keeps the steps stable, so a damped mode far faster
+/// than the run (a tiny inertia, droop constant or filter time constant) holds every step
+/// near DOPRI5's stability limit, ≈ 1.19 × RK4's largest stable step. Where RK4 at
 /// `1.19 · t_end / MAX_STEPS` is unstable at an equilibrium of the run ([`check_fixed_step`]'s
-/// test), the run would need more steps than the budget: refused with exit 2 before a step
-/// is taken, naming the field behind the fastest mode (the one set on the command line, else
-/// the APCL's `2·H·D_p` or the P filter's time constant, whichever is shorter). A run whose
-/// stiffness comes only in its transient stops at the budget with
-/// `SimError::TooManySteps` instead.
-fn check_adaptive_budget(sc: &Scenario) -> Result<(), StudyError> {
+/// test), the run needs more steps than the budget at any pace: a configuration error
+/// (exit 2) naming the field behind the fastest mode (the one set on the command line, else
+/// the APCL's `2·H·D_p` or the P filter's time constant, whichever is shorter) and the
+/// steps it needs. `None` when the equilibria are not stiff (the transient is): the run's
+/// own error stands (exit 1). Checked only after such a run stops, so it costs nothing on
+/// the runs that finish.
+fn stiff_refusal(sc: &Scenario) -> Option<StudyError> {
     use gfmswing_sim::adaptive::{MAX_STEPS, STABILITY_VS_RK4};
     if sc.fidelity == Fidelity::Emt {
-        return Ok(());
+        return None;
     }
     let t_end = sc.solver.t_end_s;
     let h = t_end / MAX_STEPS as f64;
-    let Some(u) = phasor_step_check(&sc.system, &sc.events, STABILITY_VS_RK4 * h) else {
-        return Ok(());
-    };
+    let u = phasor_step_check(&sc.system, &sc.events, STABILITY_VS_RK4 * h)?;
     let r = &sc.resolved;
     let a = &sc.system.apcl;
     let by_mode = if a.p_filter_s > 0.0 && a.p_filter_s < 2.0 * a.h_s * a.d_p {
@@ -255,7 +274,7 @@ fn check_adaptive_budget(sc: &Scenario) -> Result<(), StudyError> {
             MAX_STEPS as f64 / (STABILITY_VS_RK4 * 1e-6)
         ),
     };
-    Err(StudyError::Config(r.invalid(
+    Some(StudyError::Config(r.invalid(
         field,
         format!(
             "the model is stiff at {}: a damped mode far faster than the run holds the \
