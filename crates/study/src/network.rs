@@ -21,7 +21,7 @@ use gfmswing_network::{
     Warning,
 };
 use gfmswing_params::{
-    ArraySpec, ConfigError, Default as D, Kind, Param, Resolved, Schema, Value, Variant,
+    ArraySpec, ConfigError, Default as D, Kind, Origin, Param, Resolved, Schema, Value, Variant,
 };
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{Integration, Method, Solver};
@@ -646,6 +646,17 @@ impl NetworkScenario {
             .unwrap_or(60.0);
         let relays = crate::netrelays::plan(&r, &network, f_nominal_hz)?;
         let coords = coordinates(&r, &network)?;
+        check_memory(
+            &r,
+            solver.t_end_s,
+            r.f64(TRACE_INTERVAL),
+            devices.gfm.len() + devices.sg.len() + devices.infinite.len(),
+            network.buses.len(),
+            events.len(),
+            relays
+                .as_ref()
+                .map(|p| (p.entries.len(), p.base.processing_interval_s)),
+        )?;
         let name = r.opt_text(NAME).map(str::to_string).unwrap_or_else(|| {
             Path::new(file)
                 .file_stem()
@@ -683,6 +694,52 @@ impl NetworkScenario {
             resolved: r,
         })
     }
+}
+
+/// Refuse a network run whose rows (`outputs.trace_interval_s`: time, five numbers per
+/// device, a complex voltage per bus) and, with relays, whose recorded measurements (one
+/// `(t, Z)` per relay per processing instant, 32 B) would exceed the memory limit of a
+/// run's trace ([`crate::scenario::max_trace_mb`], `GFMSWING_MAX_TRACE_MB`): it would grow
+/// until the machine runs out of memory (docs/equations.md §8.4).
+fn check_memory(
+    r: &Resolved,
+    t_end_s: f64,
+    rows_s: f64,
+    devices: usize,
+    buses: usize,
+    events: usize,
+    relays: Option<(usize, f64)>,
+) -> Result<(), StudyError> {
+    let limit_mb = crate::scenario::max_trace_mb()?;
+    let rows = t_end_s / rows_s + 2.0 * events as f64 + 2.0;
+    let row_bytes = 8.0 + 40.0 * devices as f64 + 16.0 * buses as f64;
+    let (n_relays, interval) = relays.unwrap_or((0, f64::INFINITY));
+    let measurements = (t_end_s / interval + 1.0) * n_relays as f64 * 32.0;
+    let mb = (rows * row_bytes + measurements) / (1024.0 * 1024.0);
+    if mb <= limit_mb {
+        return Ok(());
+    }
+    let field = [TRACE_INTERVAL, "relay.processing_interval_s"]
+        .into_iter()
+        .find(|f| matches!(r.origin(f), Origin::Override))
+        .unwrap_or("solver.t_end_s");
+    Err(r
+        .invalid(
+            field,
+            format!(
+                "solver.t_end_s = {t_end_s} s with a row every {rows_s} s ({devices} devices, \
+                 {buses} buses) and {n_relays} relays measuring every {interval} s needs about \
+                 {mb:.0} MB for the rows and the relays' measurements, above the limit of \
+                 {limit_mb} MB ({})",
+                crate::scenario::MAX_TRACE_MB_VAR
+            ),
+            format!(
+                "a shorter solver.t_end_s or longer intervals (about {:.0}× less), or raise {}",
+                (mb / limit_mb).ceil(),
+                crate::scenario::MAX_TRACE_MB_VAR
+            ),
+        )
+        .into())
 }
 
 /// `network.load_model` and `network.zip.*` (N19, N19a): the ZIP fields only with `zip`,

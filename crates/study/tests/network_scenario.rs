@@ -587,3 +587,22 @@ fn a_current_solve_stalled_at_a_limiter_kink_is_restarted_and_the_run_ends() {
     );
     assert!(r.run.trace.t.last().is_some_and(|t| (t - 1.5).abs() < 1e-9));
 }
+
+/// A run whose rows and relay measurements would not fit the trace's memory limit
+/// (`GFMSWING_MAX_TRACE_MB`, 2 GB by default) is refused with exit 2 before it starts: Kundur
+/// with relays for 100 000 s would grow past 50 GB. The same case for 20 s loads.
+#[test]
+fn a_network_run_too_long_for_its_memory_is_refused() {
+    let f = cases().join("kundur-gfm-relays.toml");
+    let o = [("solver.t_end_s".to_string(), "100000".to_string())];
+    let Err(e) = NetworkScenario::load(&f, &o) else {
+        panic!("100 000 s with relays: loaded");
+    };
+    assert_eq!(e.exit_code(), 2, "{e}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("`solver.t_end_s`") && msg.contains("GFMSWING_MAX_TRACE_MB"),
+        "{msg}"
+    );
+    NetworkScenario::load(&f, &[]).expect("the shipped case loads");
+}
