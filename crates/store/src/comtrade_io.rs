@@ -476,6 +476,23 @@ pub enum ReplayWarning {
     },
     /// Pre-fault per-unit values outside the plausible band.
     Implausible { file: String, message: String },
+    /// The record is sampled more coarsely than the relay's front end (it is resampled to
+    /// the relay's rate by interpolation, whose error on a sine grows as `(π/N)²/2` of the
+    /// amplitude with `N` samples a cycle: 1.9 % at 16, 7.7 % at 8); below
+    /// [`MIN_SAMPLES_PER_CYCLE`] the waveform is not represented well enough to judge.
+    Coarse {
+        file: String,
+        rate_hz: f64,
+        per_cycle: f64,
+        relay_per_cycle: u32,
+    },
+    /// The record is shorter than [`MIN_CYCLES`] cycles: the front end's one-cycle window
+    /// has no settled phasor in it.
+    Short {
+        file: String,
+        span_s: f64,
+        cycles: f64,
+    },
     /// `--base-kv auto`: the base derived from the pre-fault voltage.
     BaseAuto {
         file: String,
@@ -484,11 +501,20 @@ pub enum ReplayWarning {
     },
 }
 
+/// Fewer samples a cycle than this and a replay's verdict is unreliable
+/// ([`ReplayWarning::Coarse`]).
+pub const MIN_SAMPLES_PER_CYCLE: f64 = 8.0;
+
+/// A record shorter than this many cycles gives an unreliable verdict
+/// ([`ReplayWarning::Short`]).
+pub const MIN_CYCLES: f64 = 2.0;
+
 impl ReplayWarning {
     /// Whether the relay's verdict cannot be trusted with this warning.
     pub fn makes_unreliable(&self) -> bool {
         match self {
-            ReplayWarning::Implausible { .. } => true,
+            ReplayWarning::Implausible { .. } | ReplayWarning::Short { .. } => true,
+            ReplayWarning::Coarse { per_cycle, .. } => *per_cycle < MIN_SAMPLES_PER_CYCLE,
             ReplayWarning::Missing {
                 longest, per_cycle, ..
             } => longest >= per_cycle,
@@ -534,6 +560,21 @@ impl std::fmt::Display for ReplayWarning {
             ReplayWarning::Implausible { file, message } => {
                 write!(f, "{file}: {message}; the verdict is unreliable")
             }
+            ReplayWarning::Coarse { file, rate_hz, per_cycle, relay_per_cycle } => write!(
+                f,
+                "{file}: field `samp`: {} Hz is {} samples a cycle, coarser than the relay's {relay_per_cycle}; resampled by interpolation{}",
+                if (1e-3..1e9).contains(rate_hz) { format!("{rate_hz}") } else { format!("{rate_hz:e}") },
+                if *per_cycle >= 1e-3 { format!("{per_cycle:.3}") } else { format!("{per_cycle:.3e}") },
+                if *per_cycle < MIN_SAMPLES_PER_CYCLE {
+                    format!(" (below {MIN_SAMPLES_PER_CYCLE} a cycle the waveform is not represented): the verdict is unreliable")
+                } else {
+                    String::new()
+                }
+            ),
+            ReplayWarning::Short { file, span_s, cycles } => write!(
+                f,
+                "{file}: the record spans {span_s:.6} s, {cycles:.3} cycles, fewer than {MIN_CYCLES}: the relay's one-cycle window has no settled phasor; the verdict is unreliable"
+            ),
             ReplayWarning::BaseAuto { file, base_kv, measured_kv } => write!(
                 f,
                 "{file}: --base-kv auto: pre-fault voltage {measured_kv:.4} kV line to line; base_kv = {base_kv}"
@@ -1363,6 +1404,29 @@ pub fn replay_record_with(
         });
     }
     let relay_rate = settings.f_nominal_hz * f64::from(settings.samples_per_cycle.max(4));
+    // S1, S2: a record sampled too coarsely, or too short, to judge.
+    let lowest = cfg
+        .sample_rates
+        .iter()
+        .map(|r| r.rate_hz)
+        .filter(|r| *r > 0.0 && r.is_finite())
+        .fold(f64::INFINITY, f64::min);
+    if lowest < relay_rate {
+        warnings.push(ReplayWarning::Coarse {
+            file: file.clone(),
+            rate_hz: lowest,
+            per_cycle: lowest / settings.f_nominal_hz,
+            relay_per_cycle: settings.samples_per_cycle.max(4),
+        });
+    }
+    let cycles = span_s * settings.f_nominal_hz;
+    if cfg.uniform_rate_hz().is_some() && cycles < MIN_CYCLES {
+        warnings.push(ReplayWarning::Short {
+            file: file.clone(),
+            span_s,
+            cycles,
+        });
+    }
     let (mut pu, resampled) = to_pu_samples(rec, &mapping, relay_rate)?;
     let per_cycle = ((1.0 / pu.dt_s) / settings.f_nominal_hz).round().max(1.0) as usize;
     // Missing samples: continued from the cycle before, counted, warned.

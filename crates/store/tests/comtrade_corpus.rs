@@ -299,3 +299,49 @@ fn channels_template_is_written_on_refusal_and_replays_once_edited() {
         "{e}"
     );
 }
+
+/// S1, S2: a record sampled too coarsely to represent the waveform (below 8 samples a
+/// cycle), or shorter than two cycles, gives an unreliable verdict with a warning naming the
+/// field; a record coarser than the relay but above 8 a cycle is warned about only. The
+/// 6-kV record (1 000 Hz at 50 Hz, 20 a cycle, 200 samples) with its `samp` rewritten.
+#[test]
+fn coarse_or_short_records_are_unreliable() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = std::fs::read_to_string(corpus("gen_6kv.cfg")).unwrap();
+    let dat = std::fs::read(corpus("gen_6kv.dat")).unwrap();
+    let opts = ReplayOptions {
+        base_kv: Some(BaseKv::Kv(6.0)),
+        ..ReplayOptions::default()
+    };
+    for (rate, reliable, what) in [
+        ("1000", true, None),
+        ("500", true, Some("10.000 samples a cycle")),
+        ("200", false, Some("below 8 a cycle")),
+        ("100000", false, Some("fewer than 2")),
+    ] {
+        let name = format!("r{rate}");
+        std::fs::write(
+            d.path().join(format!("{name}.cfg")),
+            cfg.replace("1000,200", &format!("{rate},200")),
+        )
+        .unwrap();
+        std::fs::write(d.path().join(format!("{name}.dat")), &dat).unwrap();
+        let r = replay_inputs_with(
+            &d.path().join(format!("{name}.cfg")),
+            None,
+            None,
+            &[],
+            &opts,
+        )
+        .unwrap_or_else(|e| panic!("{rate} Hz: {e}"));
+        let text: Vec<String> = r.warnings.iter().map(|w| w.to_string()).collect();
+        assert_eq!(r.reliable, reliable, "{rate} Hz: {text:?}");
+        match what {
+            Some(w) => assert!(text.iter().any(|t| t.contains(w)), "{rate} Hz: {text:?}"),
+            None => assert!(
+                !text.iter().any(|t| t.contains("samples a cycle")),
+                "{rate} Hz: {text:?}"
+            ),
+        }
+    }
+}
