@@ -25,8 +25,15 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}{ext}", std::process::id()))
 }
 
-/// Create `dir` (and parents).
+/// Create `dir` (and parents). An existing file in its place (or in a parent's) is the
+/// user's to fix: [`StoreError::NotAFolder`] (exit 2).
 pub fn ensure_dir(dir: &Path) -> Result<(), StoreError> {
+    if let Some(f) = dir.ancestors().find(|a| a.exists() && !a.is_dir()) {
+        return Err(StoreError::NotAFolder {
+            dir: dir.to_path_buf(),
+            file: f.to_path_buf(),
+        });
+    }
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))
 }
 
@@ -88,5 +95,28 @@ mod tests {
             1,
             "temporary file removed"
         );
+    }
+}
+
+#[cfg(test)]
+mod output_folder_tests {
+    use super::*;
+
+    /// `--out` naming a file, or a folder below one, is the user's to fix: exit 2 with both
+    /// paths, and the file is left as it was.
+    #[test]
+    fn an_output_folder_where_a_file_is_is_refused_with_exit_2() {
+        let d = tempfile::tempdir().unwrap();
+        let f = d.path().join("afile");
+        fs::write(&f, b"keep").unwrap();
+        for dir in [f.clone(), f.join("sub")] {
+            let e = ensure_dir(&dir).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{e}");
+            let msg = e.to_string();
+            assert!(msg.contains("is a file") && msg.contains("--out"), "{msg}");
+        }
+        assert_eq!(fs::read(&f).unwrap(), b"keep");
+        ensure_dir(&d.path().join("new/folder")).unwrap();
+        assert!(d.path().join("new/folder").is_dir());
     }
 }

@@ -55,6 +55,9 @@ pub enum StoreError {
     /// Another gfmswing process holds the output folder's lock.
     #[error("{}: another gfmswing process is writing into this folder (its lock {} is held); wait for it or choose another --out", dir.display(), dir.join(crate::folder::LOCK_FILE).display())]
     Busy { dir: PathBuf },
+    /// An output folder where a file is (the folder itself or a parent).
+    #[error("{}: is a file, so {} cannot be an output folder; give --out a new or existing folder", file.display(), dir.display())]
+    NotAFolder { dir: PathBuf, file: PathBuf },
     /// A folder that must be empty is not (without `--force`).
     #[error("{}: the folder is not empty; choose a new folder or pass --force to replace what it holds", dir.display())]
     NotEmpty { dir: PathBuf },
@@ -109,6 +112,7 @@ impl StoreError {
             | StoreError::Sweep(_)
             | StoreError::Busy { .. }
             | StoreError::NotEmpty { .. }
+            | StoreError::NotAFolder { .. }
             | StoreError::Input { .. } => 2,
             StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
