@@ -198,7 +198,9 @@ pub fn config_error(py: Python<'_>, e: &ConfigError, overrides: &[(String, Strin
 /// `gfmswing.SimulationError` (the time of the failure when the engine knows it).
 fn simulation_error(py: Python<'_>, e: &SimError, message: String) -> PyErr {
     let t_s = match e {
-        SimError::Diverged { t_s, .. } | SimError::Unstable { t_s, .. } => Some(*t_s),
+        SimError::Diverged { t_s, .. }
+        | SimError::Unstable { t_s, .. }
+        | SimError::TooManySteps { t_s, .. } => Some(*t_s),
         SimError::NoEquilibrium { .. }
         | SimError::Unsupported { .. }
         | SimError::BadSolver { .. } => None,
