@@ -645,10 +645,16 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             let o = commands::theory_and_write(&inp, &out)?;
             let c = &o.critical;
+            // No activation angle (|I| never reaches the threshold on this system): said
+            // in words, as critical.json says it with null.
+            let angle = |key: &str, level: &str| match c[key].as_f64() {
+                Some(d) => format!("{d:.2}°"),
+                None => format!("none (no δ at which |I| crosses {level})"),
+            };
             say!(
-                "theory: δ_th = {:.2}°, δ_lim = {:.2}°, k_VI = {:.4}, |Z_Σ| = {:.4} pu, φ = {:.2}°",
-                c["delta_th_deg"].as_f64().unwrap_or(f64::NAN),
-                c["delta_lim_deg"].as_f64().unwrap_or(f64::NAN),
+                "theory: δ_th = {}, δ_lim = {}, k_VI = {:.4}, |Z_Σ| = {:.4} pu, φ = {:.2}°",
+                angle("delta_th_deg", "I_th"),
+                angle("delta_lim_deg", "I_max"),
                 c["k_vi"].as_f64().unwrap_or(f64::NAN),
                 c["z_sigma_pu"].as_f64().unwrap_or(f64::NAN),
                 c["phi_deg"].as_f64().unwrap_or(f64::NAN),

@@ -79,3 +79,28 @@ fn bad_system_file_exits_2_and_writes_nothing() {
         .unwrap();
     assert_eq!(st.status.code(), Some(2));
 }
+
+/// A grid so weak that the current never reaches the limiter's threshold has no activation
+/// angle: the console says so in words and critical.json holds null, never "NaN".
+#[test]
+fn a_system_without_an_activation_angle_says_none_not_nan() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("th");
+    let st = bin()
+        .args(["theory", "--set", "system.v_grid_pu=0.01", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&st.stdout);
+    let stderr = String::from_utf8_lossy(&st.stderr);
+    assert!(st.status.success(), "{stderr}");
+    let said = format!("{stdout}{stderr}");
+    assert!(
+        said.contains("δ_th = none (no δ at which |I| crosses I_th)"),
+        "{said}"
+    );
+    assert!(!said.contains("NaN"), "{said}");
+    let c: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("critical.json")).unwrap()).unwrap();
+    assert!(c["delta_th_deg"].is_null(), "{c}");
+}

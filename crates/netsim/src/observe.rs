@@ -106,13 +106,6 @@ impl<'a> Snapshot<'a> {
     pub fn end_current(&self, k: usize, end: usize) -> Option<EndCurrent> {
         self.red.ends[k][end]
     }
-
-    /// [`Snapshot::i_branch`] from every node's voltage ([`Snapshot::all_nodes`]), for an
-    /// observer that reads many branch ends.
-    #[inline]
-    pub fn i_branch_in(&self, nodes: &[Complex64], k: usize, end: usize) -> Complex64 {
-        self.red.ends[k][end].map_or(Complex64::default(), |c| c.current(nodes))
-    }
 }
 
 /// The observer's instants `range().0 .. range().1` within one step of the integration,

@@ -96,11 +96,6 @@ mod tests {
             "temporary file removed"
         );
     }
-}
-
-#[cfg(test)]
-mod output_folder_tests {
-    use super::*;
 
     /// `--out` naming a file, or a folder below one, is the user's to fix: exit 2 with both
     /// paths, and the file is left as it was.

@@ -1,6 +1,7 @@
 //! One run: simulate a scenario, run the relay on bus B with every scheme asked for, decide
 //! the ground truth and judge each scheme; the summary as the files show it.
 
+use gfmswing_model::apcl::Apcl;
 use gfmswing_model::Event;
 use gfmswing_params::Origin;
 use gfmswing_relay::{
@@ -135,6 +136,16 @@ pub fn check_schemes(sc: &Scenario) -> Result<(), StudyError> {
     Ok(())
 }
 
+/// The fields whose values set the model's fastest modes: a step found unstable, or a run
+/// too stiff for its budget of steps, is blamed on the one of these set on the command line.
+const STEP_CAUSES: [&str; 5] = [
+    "controls.h_s",
+    "controls.d_p",
+    "controls.p_filter_s",
+    "source.sg.h_s",
+    "source.sg.d_pu",
+];
+
 /// The fixed integration step against the model's own time constants (docs/equations.md
 /// §8.3): at every equilibrium of the run's conditions (the EMT model: its pre-event steady
 /// state) RK4's step matrix `R(hJ)` of the linearised model must not amplify any
@@ -184,14 +195,7 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
         ("solver.step_s", "a smaller solver.step_s")
     };
     let r = &sc.resolved;
-    let causes = [
-        "controls.h_s",
-        "controls.d_p",
-        "controls.p_filter_s",
-        "source.sg.h_s",
-        "source.sg.d_pu",
-    ];
-    let field = causes
+    let field = STEP_CAUSES
         .iter()
         .chain(&[step_field])
         .find(|f| matches!(r.origin(f), Origin::Override))
@@ -246,21 +250,15 @@ fn stiff_refusal(sc: &Scenario) -> Option<StudyError> {
     let a = &sc.system.apcl;
     let by_mode = if a.p_filter_s > 0.0 && a.p_filter_s < 2.0 * a.h_s * a.d_p {
         "controls.p_filter_s"
-    } else if a.h_s / 7.0 <= a.d_p / 0.05 {
+    } else if a.h_s / Apcl::default().h_s <= a.d_p / Apcl::default().d_p {
         "controls.h_s"
     } else {
         "controls.d_p"
     };
-    let field = [
-        "controls.h_s",
-        "controls.d_p",
-        "controls.p_filter_s",
-        "source.sg.h_s",
-        "source.sg.d_pu",
-    ]
-    .into_iter()
-    .find(|f| matches!(r.origin(f), Origin::Override))
-    .unwrap_or(by_mode);
+    let field = STEP_CAUSES
+        .into_iter()
+        .find(|f| matches!(r.origin(f), Origin::Override))
+        .unwrap_or(by_mode);
     let limit = match u.h_max {
         Some(hm) => format!(
             "its steps stay below ≈ {:.3e} s (RK4's largest stable step there {hm:.3e} s × \
