@@ -244,14 +244,16 @@ impl Prepared {
     /// `None` where there is no such threshold.
     pub fn activation_margin(&self, delta: f64) -> Option<f64> {
         let i_act = self.limiter.activation_current()?;
-        let (s, c) = delta.sin_cos();
+        let (s, c) = libm::sincos(delta);
         let de = self.e_ref - self.k_v * Complex64::new(c, -s);
         let z = self.z_th.norm();
         (z > 0.0).then(|| de.norm() / z - i_act)
     }
 
     pub fn solve(&self, delta: f64, x_pi: f64) -> (QsPoint, Complex64, Complex64) {
-        let (s, c) = delta.sin_cos();
+        // libm's sincos (musl's, from fdlibm; error below 1 ulp): ≈ 70 instructions against
+        // glibc's ≈ 120, on the phasor engine's and the relay's every solve.
+        let (s, c) = libm::sincos(delta);
         let rot = Complex64::new(c, -s);
         let th = Thevenin {
             v: self.k_v * rot,

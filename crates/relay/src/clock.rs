@@ -24,8 +24,12 @@
 //!    as evaluating every instant would.
 //!
 //! Runs are tried at a length that doubles after a success and halves after a failure
-//! (at least [`MIN_RUN`] instants); after a failure the next [`MIN_RUN`] instants are
-//! evaluated one by one. An instant that is evaluated is processed exactly as
+//! (at least [`MIN_RUN`] instants). An instant outside such a run (the next [`MIN_RUN`]
+//! after a failure, or one of a span too short for a run) is measured on its own and
+//! skipped when it keeps the memberships exactly, `|z − z_ref| < m(z_ref)`, else evaluated.
+//! A skipped instant's memberships are the relay's, so the latest one becomes the reference
+//! (a rebase) before a run is tried and when a single instant fails against the older
+//! reference. An instant that is evaluated is processed exactly as
 //! [`Evaluation::EveryInstant`] would, so the event log equals the one of evaluating every
 //! instant (tested on random trajectories). The schemes that estimate rates from every
 //! sample (continuous, SCV) see every instant (their deadline is `−∞`).
@@ -76,6 +80,13 @@ pub struct ClockedRelay {
     z_ref: Option<Option<Complex64>>,
     /// The voltage there.
     v_ref: Complex64,
+    /// The relay's margin at `z_ref` (`NaN`: not yet computed).
+    m_ref: f64,
+    /// The measurement and voltage at the latest instant skipped since, whose memberships
+    /// are certified to be `z_ref`'s: the next test may start from it (a rebase).
+    latest: Option<(Option<Complex64>, Complex64)>,
+    /// [`Relay::next_deadline`] since the last evaluated instant (`NaN`: not yet asked).
+    deadline: f64,
     run: u64,
     one_by_one: u64,
     /// The measurements of a failed run's later probes, `(instant, (V, I))`: the instants
@@ -96,6 +107,9 @@ impl ClockedRelay {
             next: 0,
             z_ref: None,
             v_ref: Complex64::default(),
+            m_ref: f64::NAN,
+            latest: None,
+            deadline: f64::NAN,
             run: MIN_RUN,
             one_by_one: 0,
             probed: Vec::new(),
@@ -166,14 +180,17 @@ impl ClockedRelay {
             return;
         };
         while self.next <= last {
-            if self.mode == Evaluation::EventDriven && self.z_ref.is_some() && self.one_by_one == 0
-            {
-                let fire = self.first_at_or_after(self.relay.next_deadline());
+            if self.mode == Evaluation::EventDriven && self.z_ref.is_some() {
+                if self.deadline.is_nan() {
+                    self.deadline = self.relay.next_deadline();
+                }
+                let fire = self.first_at_or_after(self.deadline);
                 // Candidates to skip: next ..= stop, all before the deadline.
                 if fire > self.next {
                     let stop = last.min(fire - 1);
-                    if stop + 1 - self.next >= MIN_RUN {
+                    if self.one_by_one == 0 && stop + 1 - self.next >= MIN_RUN {
                         let b = stop.min(self.next + self.run - 1);
+                        self.rebase();
                         match self.keeps_memberships(self.next, b, measure) {
                             Ok(()) => {
                                 self.stats.skipped += b + 1 - self.next;
@@ -185,27 +202,95 @@ impl ClockedRelay {
                                 self.run = (self.run / 2).max(MIN_RUN);
                                 self.one_by_one = MIN_RUN;
                                 // The first probe is this instant's measurement.
-                                self.evaluate_with(first);
+                                self.look_at(first);
                                 continue;
                             }
                         }
                     }
+                    // Too few instants before the deadline or the span's end for a run, or
+                    // just after a failed one: this instant alone, on its own measurement.
+                    let vi = self.measurement(measure);
+                    self.look_at(vi);
+                    continue;
                 }
             }
-            self.evaluate(measure);
+            let vi = self.measurement(measure);
+            self.evaluate_with(vi);
         }
         self.probed.clear();
     }
 
-    /// Evaluate the relay at instant `next` (its measurement from a failed run's probes
-    /// when one was taken there).
-    fn evaluate(&mut self, measure: &mut impl FnMut(f64) -> (Complex64, Complex64)) {
+    /// The measurement at instant `next` (from a failed run's probes when one was taken
+    /// there).
+    fn measurement(
+        &mut self,
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) -> (Complex64, Complex64) {
         let k = self.next;
-        let vi = match self.probed.iter().position(|p| p.0 == k) {
+        match self.probed.iter().position(|p| p.0 == k) {
             Some(j) => self.probed.swap_remove(j).1,
             None => measure(self.time(k)),
+        }
+    }
+
+    /// Instant `next`, before its deadline, on its measurement `(v, i)`: skipped when it
+    /// keeps every membership of the last evaluated instant — the certificate of rule 2
+    /// with one probe at the instant itself, exact there (no path between probes to bound:
+    /// `|z − z_ref| < m(z_ref)`, and the voltage's magnitude on its side) — else evaluated.
+    fn look_at(&mut self, (v, i): (Complex64, Complex64)) {
+        let z = impedance(v, i);
+        let keeps = self.instant_keeps(z, v)
+            || (self.latest.is_some() && {
+                self.rebase();
+                self.instant_keeps(z, v)
+            });
+        if keeps {
+            self.relay.remember(v);
+            self.latest = Some((z, v));
+            self.stats.skipped += 1;
+            self.one_by_one = self.one_by_one.saturating_sub(1);
+            self.next += 1;
+        } else {
+            self.evaluate_with((v, i));
+        }
+    }
+
+    /// Does a measurement `z` with voltage `v` keep the memberships of `z_ref` (exactly:
+    /// `|z − z_ref| < m(z_ref)`, the voltage's magnitude on its side of the memory
+    /// threshold)?
+    fn instant_keeps(&mut self, z: Option<Complex64>, v: Complex64) -> bool {
+        let Some(z_ref) = self.z_ref else {
+            return false;
         };
-        self.evaluate_with(vi);
+        let vm = self.relay.voltage_margin(self.v_ref);
+        // (`sqrt` of the square: `norm` is `hypot`, several times slower.)
+        let mag = |c: Complex64| c.norm_sqr().sqrt();
+        let side = vm == f64::INFINITY || (mag(v) - mag(self.v_ref)).abs() < vm;
+        side && match (z_ref, z) {
+            (None, None) => true,
+            (Some(zr), Some(z)) => mag(z - zr) < self.margin_ref(zr),
+            _ => false,
+        }
+    }
+
+    /// Take the latest skipped instant as the reference: its memberships are the relay's
+    /// (certified when it was skipped), and the path from it is shorter than from the last
+    /// evaluated instant.
+    fn rebase(&mut self) {
+        if let Some((z, v)) = self.latest.take() {
+            self.z_ref = Some(z);
+            self.v_ref = v;
+            self.m_ref = f64::NAN;
+        }
+    }
+
+    /// The relay's margin at the last evaluated measurement `zr`, computed once per
+    /// evaluation.
+    fn margin_ref(&mut self, zr: Complex64) -> f64 {
+        if self.m_ref.is_nan() {
+            self.m_ref = self.relay.margin(zr);
+        }
+        self.m_ref
     }
 
     /// Evaluate the relay at instant `next` on its measurement `(v, i)`.
@@ -213,6 +298,9 @@ impl ClockedRelay {
         let t = self.time(self.next);
         self.relay.step_vi(t, v, i);
         self.z_ref = Some(impedance(v, i));
+        self.m_ref = f64::NAN;
+        self.latest = None;
+        self.deadline = f64::NAN;
         self.v_ref = v;
         self.stats.evaluated += 1;
         self.one_by_one = self.one_by_one.saturating_sub(1);
@@ -248,14 +336,21 @@ impl ClockedRelay {
         self.stats.probes += 5;
         self.probed.clear();
         let relay = &self.relay;
+        let m_ref = &mut self.m_ref;
         let ok = path_keeps(
-            (z_ref, |z| relay.margin(z)),
+            (z_ref, |z| {
+                if m_ref.is_nan() {
+                    *m_ref = relay.margin(z);
+                }
+                *m_ref
+            }),
             (self.v_ref, relay.voltage_margin(self.v_ref)),
             &zs,
             &vs,
         );
         if ok {
             self.relay.remember(vs[4]);
+            self.latest = Some((zs[4], vs[4]));
             Ok(())
         } else {
             // The later probes' measurements serve the instants looked at one by one next.

@@ -182,9 +182,11 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
     println!(
         "event-driven relay (three_step, concentric): {evaluated} of {instants} instants evaluated"
     );
-    // The point of it: most instants are skipped (the slipping cases cross the
-    // characteristics all the time, the others stand still most of the run).
-    assert!(evaluated * 2 < instants, "{evaluated} of {instants}");
+    // The point of it: nearly every instant is skipped — an instant is evaluated only where
+    // the measurement leaves the ball around its reference in which no membership changes,
+    // or a timer runs out (2.3 % on the paper cases; 27 % before single instants were
+    // tested and the reference rebased, docs/relay.md §5.1).
+    assert!(evaluated * 20 < instants, "{evaluated} of {instants}");
 }
 
 /// Issue 17 item 4 on a representative subset of the report's six sweeps (every 60th of

@@ -120,6 +120,8 @@ impl Bounds {
 pub struct Regions {
     levels: [Bounds; 3],
     cot: f64,
+    /// `sin θ_b = 1/√(1 + cot²θ_b)`: a line `r_b = c` lies `|r_b − c|·sin θ_b` from z.
+    sin: f64,
     /// `e^{−jθ_b}` for the along-angle reach reading.
     unrotate: Complex64,
     reading: ReachReading,
@@ -135,9 +137,11 @@ impl Regions {
             fwd: x.forward_pu,
         };
         let angle = s.blinder_angle_deg.to_radians();
+        let cot = 1.0 / angle.tan();
         Regions {
             levels: [b(&s.outer), b(&s.middle), b(&s.inner)],
-            cot: 1.0 / angle.tan(),
+            cot,
+            sin: 1.0 / (1.0 + cot * cot).sqrt(),
             unrotate: Complex64::from_polar(1.0, -angle),
             reading: s.reach_reading,
             was: [false; 3],
@@ -173,8 +177,7 @@ impl Regions {
             ReachReading::Reactance => z.im,
             ReachReading::AlongAngle => (z * self.unrotate).re,
         };
-        // The line r_b = c lies |r_b − c|·sin θ_b from z; sin θ_b = 1/√(1 + cot²θ_b).
-        let sin = 1.0 / (1.0 + self.cot * self.cot).sqrt();
+        let sin = self.sin;
         self.levels.iter().fold(rb.abs() * sin, |d, l| {
             d.min((rb - l.left).abs() * sin)
                 .min((rb - l.right).abs() * sin)
