@@ -228,6 +228,14 @@ pub fn mag(z: Complex64) -> f64 {
     z.norm_sqr().sqrt()
 }
 
+/// `r·e^{jθ}` (`Complex64::from_polar`'s formula) with libm's sincos (musl's, error below
+/// 1 ulp): one call for both, ≈ 70 instructions against glibc's separate sin and cos.
+#[inline]
+pub fn polar(r: f64, theta: f64) -> Complex64 {
+    let (s, c) = libm::sincos(theta);
+    Complex64::new(r * c, r * s)
+}
+
 /// The quasi-static operating point for one value of δ.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QsPoint {

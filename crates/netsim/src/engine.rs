@@ -5,7 +5,7 @@
 
 use gfmswing_model::apcl::{Apcl, ClassicalSg, SwingState};
 use gfmswing_model::blocks::pi_clamped;
-use gfmswing_model::limiter::{mag, CurrentLimiter, QsPoint};
+use gfmswing_model::limiter::{mag, polar, CurrentLimiter, QsPoint};
 use gfmswing_model::network::Thevenin;
 use gfmswing_network::{BranchId, DeviceId, Network, Solution};
 use gfmswing_sim::adaptive::{integrate, DenseStep, Limits, Stats, Tolerances};
@@ -242,7 +242,7 @@ impl RunOptions {
 }
 
 fn cis(a: f64) -> C {
-    C::from_polar(1.0, a)
+    polar(1.0, a)
 }
 
 impl Plant {
@@ -380,7 +380,7 @@ impl Plant {
         for d in &devices.infinite {
             let (bus, v, i) = gen_of(&d.id);
             let emf = match d.emf {
-                Some((m, a)) => C::from_polar(m, a),
+                Some((m, a)) => polar(m, a),
                 None => v + d.z_pu * i,
             };
             inf.push(Inf {
@@ -535,7 +535,7 @@ impl Plant {
         }
         for j in 0..plant.sg.len() {
             let s = &plant.sg[j];
-            let e = C::from_polar(s.e, plant.x0[s.s]);
+            let e = polar(s.e, plant.x0[s.s]);
             let i = (e - op.v_port[red.port_of_tap[ng + j]]) / s.z;
             plant.sg[j].sg.pm_pu = (e * i.conj()).re / s.k;
         }
@@ -656,7 +656,7 @@ impl Plant {
         let mut inj = vec![C::default(); m];
         for (j, s) in self.sg.iter().enumerate() {
             if inp.on[ng + j] {
-                inj[red.port_of_tap[ng + j]] += C::from_polar(s.e, x[s.s]) / s.z;
+                inj[red.port_of_tap[ng + j]] += polar(s.e, x[s.s]) / s.z;
             }
         }
         for (j, b) in self.inf.iter().enumerate() {
@@ -709,7 +709,7 @@ impl Plant {
                             v += red.z(p, ph) * ig[h];
                         }
                     }
-                    C::from_polar(self.gfm[g].e_ref, x[self.gfm[g].s]) - v
+                    polar(self.gfm[g].e_ref, x[self.gfm[g].s]) - v
                 })
                 .collect();
             lu.solve(&mut b);
@@ -1055,7 +1055,7 @@ impl Plant {
             if !inp.on[ng + j] {
                 continue;
             }
-            let e = C::from_polar(s.e, x[s.s]);
+            let e = polar(s.e, x[s.s]);
             let i = (e - op.v_port[red.port_of_tap[ng + j]]) / s.z;
             let pe = (e * i.conj()).re / s.k;
             let st = SwingState {
@@ -1083,7 +1083,7 @@ impl Plant {
             }
             let p = red.port_of_tap[g];
             let v = op.v_port[p] - red.z(p, p) * op.ig[g];
-            let e = C::from_polar(d.e_ref, x[d.s]);
+            let e = polar(d.e_ref, x[d.s]);
             let zt = d.z_c + red.z(p, p);
             let margin = if zt.norm() > 0.0 {
                 (e - v).norm() / (zt.norm() * d.k) - act
@@ -1547,7 +1547,7 @@ impl Plant {
                     )));
                 }
                 let e = &mut inp.emf[d - ng - ns];
-                *e = C::from_polar(e.norm() + dv, e.arg());
+                *e = polar(e.norm() + dv, e.arg());
             }
         }
         Ok(())
@@ -1589,7 +1589,7 @@ impl Plant {
         for (j, s) in self.sg.iter().enumerate() {
             let v = op.v_port[red.port_of_tap[ng + j]];
             let i = if inp.on[ng + j] {
-                (C::from_polar(s.e, x[s.s]) - v) / s.z
+                (polar(s.e, x[s.s]) - v) / s.z
             } else {
                 C::default()
             };

@@ -433,31 +433,41 @@ impl Reduced {
 
     /// Every node's voltage for port injections `i_port` (N20 on all nodes): one solve.
     pub fn node_voltages(&self, i_port: &[C]) -> Vec<C> {
+        let mut v = Vec::new();
+        self.node_voltages_into(i_port, &mut v, &mut Vec::new());
+        v
+    }
+
+    /// [`Reduced::node_voltages`] into `out`, with `scratch` for the sums (buffers reused
+    /// from instant to instant: no allocation once they have grown).
+    pub fn node_voltages_into(&self, i_port: &[C], out: &mut Vec<C>, scratch: &mut Vec<f64>) {
         let m = self.ports.len();
+        out.clear();
         if let Some([re, im]) = &self.z_np {
             // Held ports' columns are zero (their rows are identities with no injection).
             // Column by column, each node's sum in port order (as a row's dot product would
             // be, and with a complex product's operations: the same value to the bit): the
             // inner loop has no carried dependency and vectorises.
             let n = self.nodes;
-            let (mut vr, mut vi) = (vec![0.0; n], vec![0.0; n]);
+            scratch.clear();
+            scratch.resize(2 * n, 0.0);
+            let (vr, vi) = scratch.split_at_mut(n);
             for ((cr, ci), i) in re.chunks_exact(n).zip(im.chunks_exact(n)).zip(&i_port[..m]) {
                 for (((vr, vi), zr), zi) in vr.iter_mut().zip(vi.iter_mut()).zip(cr).zip(ci) {
                     *vr += zr * i.re - zi * i.im;
                     *vi += zr * i.im + zi * i.re;
                 }
             }
-            return self
-                .v_held
-                .iter()
-                .zip(vr.iter().zip(&vi))
-                .map(|(h, (r, i))| h + C::new(*r, *i))
-                .collect();
+            out.extend(
+                self.v_held
+                    .iter()
+                    .zip(vr.iter().zip(vi.iter()))
+                    .map(|(h, (r, i))| h + C::new(*r, *i)),
+            );
+            return;
         }
         let rhs = self.solve_injections(i_port);
-        (0..self.nodes)
-            .map(|r| self.v_held[r] + rhs[(r, 0)])
-            .collect()
+        out.extend((0..self.nodes).map(|r| self.v_held[r] + rhs[(r, 0)]));
     }
 }
 

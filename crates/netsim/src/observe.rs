@@ -3,7 +3,7 @@
 //! breaker opening after its operating time). The engine stops the integration at the
 //! earliest scheduled event and goes on in the new topology, so an observer closes the loop.
 
-use std::cell::OnceCell;
+use std::cell::{Cell, OnceCell};
 
 use gfmswing_network::BranchId;
 use num_complex::Complex64;
@@ -28,6 +28,21 @@ pub struct Snapshot<'a> {
     pub branch_ids: &'a [BranchId],
     /// Bus index of each branch's `[from, to]` bus.
     pub branch_buses: &'a [[usize; 2]],
+}
+
+thread_local! {
+    /// The node-voltage buffers of the last snapshot on this thread, reused by the next
+    /// (an observer looks at every instant: one allocation per run, not per instant).
+    static SPARE_NODES: Cell<Vec<Complex64>> = const { Cell::new(Vec::new()) };
+    static SPARE_SCRATCH: Cell<Vec<f64>> = const { Cell::new(Vec::new()) };
+}
+
+impl Drop for Snapshot<'_> {
+    fn drop(&mut self) {
+        if let Some(v) = self.solved.take() {
+            SPARE_NODES.set(v);
+        }
+    }
 }
 
 impl<'a> Snapshot<'a> {
@@ -68,8 +83,14 @@ impl<'a> Snapshot<'a> {
     /// Every node's voltage, solved once for this instant (cheaper than node by node when
     /// most nodes are wanted; the same values to the bit).
     pub fn all_nodes(&self) -> &[Complex64] {
-        self.solved
-            .get_or_init(|| self.red.node_voltages(self.i_port))
+        self.solved.get_or_init(|| {
+            let mut v = SPARE_NODES.take();
+            let mut scratch = SPARE_SCRATCH.take();
+            self.red
+                .node_voltages_into(self.i_port, &mut v, &mut scratch);
+            SPARE_SCRATCH.set(scratch);
+            v
+        })
     }
 
     /// Bus `b`'s voltage (the network's bus order), pu.
