@@ -473,11 +473,15 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             return Err(c.range(3, x, "BR_R and BR_X not both 0"));
         }
         let tap = c.finite(8)?;
-        if tap < 0.0 {
-            return Err(c.range(8, tap, ">= 0 (0 means 1)"));
+        if tap != 0.0 && !(0.1..=10.0).contains(&tap) {
+            return Err(c.range(8, tap, "0 (means 1) or 0.1 to 10"));
         }
         let shift = c.finite(9)?;
         let status = c.finite(10)?;
+        // MATPOWER's branch status is 1 (in service) or 0 (out); a generator's is > 0 or not.
+        if status != 0.0 && status != 1.0 {
+            return Err(c.range(10, status, "0 (out of service) or 1 (in service)"));
+        }
         let n = per_pair.entry((from, to)).or_default();
         *n += 1;
         net.branches.push(Branch {

@@ -261,6 +261,14 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     }
     let version = version as u32;
     let basfrq = id.real_or(5, "BASFRQ", 0.0)?;
+    if !(basfrq == 0.0 || (basfrq > 0.0 && basfrq <= 1000.0)) {
+        return Err(id.err(
+            "BASFRQ",
+            &basfrq.to_string(),
+            "out of range",
+            "0 (unset) or (0, 1000] Hz",
+        ));
+    }
     cur.next();
     cur.next();
 

@@ -269,6 +269,12 @@ fn bad_raw_records_are_named() {
         (line, record.as_str(), field.as_str()),
         (1, "case identification", "REV")
     );
+    // A negative base frequency was read as unset (the scenario's 50 or 60 Hz).
+    let (line, record, field, allowed) = record_error("0, 100.0, 33, 0, 0, -60.0\nt\nt\n");
+    assert_eq!(
+        (line, record.as_str(), field.as_str(), allowed.as_str()),
+        (1, "case identification", "BASFRQ", "0 (unset) or (0, 1000] Hz")
+    );
 
     let (line, record, field, _) = record_error(&format!(
         "{head}1, 'A', 230.0, 3\n0 /\n2, '1', 1, 1, 1, abc\n"
@@ -407,6 +413,33 @@ mpc.gencost = [ 2 0 0 3 0.1 20 0; ];
         e.starts_with("tiny.m:8: mpc.gen row 1: field `GEN_BUS` = 3: no such bus"),
         "{e}"
     );
+    // A branch status other than 0 or 1, or a tap no transformer has, was read as in
+    // service (2, 0.5) or gave NaN voltages later (1e-300): named where it is.
+    for (from, to, want) in [
+        (
+            "0\t0\t1\t-360\t360;\n\t1\t2",
+            "0\t0\t2\t-360\t360;\n\t1\t2",
+            "tiny.m:10: mpc.branch row 1: field `BR_STATUS` = 2: out of range; allowed: 0 (out of service) or 1 (in service)",
+        ),
+        (
+            "0\t0\t1\t-360\t360;\n\t1\t2",
+            "0\t0\t-1\t-360\t360;\n\t1\t2",
+            "tiny.m:10: mpc.branch row 1: field `BR_STATUS` = -1: out of range; allowed: 0 (out of service) or 1 (in service)",
+        ),
+        (
+            "\t0.95\t5",
+            "\t1e-300\t5",
+            "tiny.m:11: mpc.branch row 2: field `TAP` = 0.000",
+        ),
+    ] {
+        let bad = text.replace(from, to);
+        assert_ne!(bad, text, "{to}");
+        let e = matpower::parse(&bad, "tiny.m").unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let e = e.to_string();
+        assert!(e.starts_with(&want[..want.len().min(60)]), "{e}");
+        assert!(e.contains("allowed"), "{e}");
+    }
 }
 
 const TOML: &str = r#"
