@@ -273,7 +273,12 @@ fn bad_raw_records_are_named() {
     let (line, record, field, allowed) = record_error("0, 100.0, 33, 0, 0, -60.0\nt\nt\n");
     assert_eq!(
         (line, record.as_str(), field.as_str(), allowed.as_str()),
-        (1, "case identification", "BASFRQ", "0 (unset) or (0, 1000] Hz")
+        (
+            1,
+            "case identification",
+            "BASFRQ",
+            "0 (unset) or (0, 1000] Hz"
+        )
     );
 
     let (line, record, field, _) = record_error(&format!(

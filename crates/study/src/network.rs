@@ -630,6 +630,20 @@ impl NetworkScenario {
         let devices = devices(&r, &network, r.opt_text(DYR).map(path_of))?;
         let events = events(&r, &network, &devices)?;
         let solver = Solver::from_resolved(&r);
+        // An event at or after the end would never happen: refused, as on the SMIB.
+        for (k, e) in r.array("events").iter().enumerate() {
+            let t_s = e.f64("t_s");
+            if t_s >= solver.t_end_s {
+                return Err(e
+                    .invalid(
+                        "t_s",
+                        format!("event at {t_s} s is not before the end of the run"),
+                        format!("[0, {}) s (solver.t_end_s)", solver.t_end_s),
+                    )
+                    .under(&format!("events.{k}."))
+                    .into());
+            }
+        }
         let integration = Integration::from_resolved(&r);
         if integration.method == Method::Rk4 {
             return Err(r

@@ -125,6 +125,19 @@ fn bad_network_scenarios_name_the_field() {
         e.contains("events.0.open_from_s") && e.contains("before the fault"),
         "{e}"
     );
+    // An event at or after the end never happens: refused (it used to run without it).
+    for t in ["10", "12.5"] {
+        let e = err(&format!(
+            "{base}[solver]\nt_end_s = 10\n[[events]]\nkind = 'fault'\nt_s = {t}\nbus = 7\nduration_s = 0.1\n"
+        ));
+        assert!(
+            e.contains("s.toml")
+                && e.contains("events.0.t_s")
+                && e.contains("not before the end of the run")
+                && e.contains("[0, 10) s"),
+            "{e}"
+        );
+    }
 }
 
 #[test]
