@@ -1,18 +1,21 @@
 use std::fmt;
+use std::sync::Arc;
 
 /// Where a value came from: a line of a file, a `--set` override, or the built-in default.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Origin {
     /// 1-based line and column in the named file.
+    /// (The file's name shared: every value of a file carries it, and a sweep clones them
+    /// for every point.)
     File {
-        file: String,
+        file: Arc<str>,
         line: usize,
         col: usize,
     },
     /// A `--set path=value` override on the command line.
     Override,
     /// The schema's default (the field was absent).
-    Default { file: String },
+    Default { file: Arc<str> },
 }
 
 impl fmt::Display for Origin {

@@ -1,4 +1,5 @@
 use std::collections::BTreeMap;
+use std::sync::Arc;
 
 use serde_json::{json, Map as JsonMap, Value as Json};
 use toml::de::{DeTable, DeValue};
@@ -41,16 +42,21 @@ impl Value {
     }
 }
 
+/// The values of a file by dotted path (the paths shared: a sweep clones them for every
+/// point).
+type Given = BTreeMap<Arc<str>, (Value, Origin)>;
+
 /// A settings file after validation: every declared field has a value (given or default),
 /// with the place it came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Resolved {
     pub file: String,
-    values: BTreeMap<String, (Value, Origin)>,
+    values: Given,
     arrays: BTreeMap<String, Vec<Resolved>>,
-    params: Vec<Param>,
+    /// The schema's fields (shared: a sweep clones a resolved base for every point).
+    params: Arc<[Param]>,
     /// The arrays' declarations (to re-check an element whose kind an override changes).
-    specs: Vec<ArraySpec>,
+    specs: Arc<[ArraySpec]>,
 }
 
 struct Ctx<'a> {
@@ -62,7 +68,7 @@ impl Ctx<'_> {
     fn origin(&self, span: std::ops::Range<usize>) -> Origin {
         let (line, col) = line_col(self.text, span.start);
         Origin::File {
-            file: self.file.to_string(),
+            file: self.file.into(),
             line,
             col,
         }
@@ -115,7 +121,7 @@ impl Resolved {
             &mut arrays,
         )?;
         let mut r = Self::complete(file, &schema.params, given, arrays)?;
-        r.specs = schema.arrays.clone();
+        r.specs = schema.arrays.as_slice().into();
         Ok(r)
     }
 
@@ -127,7 +133,7 @@ impl Resolved {
     fn complete(
         file: &str,
         params: &[Param],
-        given: BTreeMap<String, (Value, Origin)>,
+        given: Given,
         arrays: BTreeMap<String, Vec<Resolved>>,
     ) -> Result<Resolved, ConfigError> {
         Self::fill(file, params, given, arrays, true)
@@ -138,12 +144,12 @@ impl Resolved {
     fn fill(
         file: &str,
         params: &[Param],
-        mut given: BTreeMap<String, (Value, Origin)>,
+        mut given: Given,
         arrays: BTreeMap<String, Vec<Resolved>>,
         strict: bool,
     ) -> Result<Resolved, ConfigError> {
         for p in params {
-            if given.contains_key(&p.path) {
+            if given.contains_key(p.path.as_str()) {
                 continue;
             }
             let v = match &p.default {
@@ -162,21 +168,16 @@ impl Resolved {
                 }
             };
             given.insert(
-                p.path.clone(),
-                (
-                    v,
-                    Origin::Default {
-                        file: file.to_string(),
-                    },
-                ),
+                p.path.as_str().into(),
+                (v, Origin::Default { file: file.into() }),
             );
         }
         Ok(Resolved {
             file: file.to_string(),
             values: given,
             arrays,
-            params: params.to_vec(),
-            specs: Vec::new(),
+            params: params.into(),
+            specs: Arc::new([]),
         })
     }
 
@@ -187,8 +188,9 @@ impl Resolved {
     pub fn check_complete(&self) -> Result<(), ConfigError> {
         for (apath, elems) in &self.arrays {
             for (i, elem) in elems.iter().enumerate() {
-                for p in &elem.params {
-                    if p.default == Default::Required && !elem.values.contains_key(&p.path) {
+                for p in elem.params.iter() {
+                    if p.default == Default::Required && !elem.values.contains_key(p.path.as_str())
+                    {
                         return Err(ConfigError::Missing {
                             file: elem.file.clone(),
                             field: format!("{apath}.{i}.{}", p.path),
@@ -269,7 +271,7 @@ impl Resolved {
             .ok_or_else(|| unknown(path, origin.clone(), &hint(path, &self.params)))?
             .clone();
         let v = check(&param, raw, &origin)?;
-        self.values.insert(param.path.clone(), (v, origin));
+        self.values.insert(param.path.as_str().into(), (v, origin));
         Ok(())
     }
 
@@ -286,7 +288,7 @@ impl Resolved {
             .get(path)
             .map(|(_, o)| o.clone())
             .unwrap_or(Origin::Default {
-                file: self.file.clone(),
+                file: self.file.as_str().into(),
             })
     }
     /// A float field; panics only if the code asks for an undeclared path (a programming error).
@@ -431,14 +433,14 @@ fn rekind(
     params.push(discriminator_param(spec));
     let mut given = BTreeMap::new();
     for (path, (v, o)) in &elem.values {
-        if path == disc || matches!(o, Origin::Default { .. }) {
+        if **path == *disc || matches!(o, Origin::Default { .. }) {
             continue;
         }
-        let Some(p) = params.iter().find(|p| p.path == *path) else {
+        let Some(p) = params.iter().find(|p| *p.path == **path) else {
             let known: Vec<&str> = variant.params.iter().map(|p| p.path.as_str()).collect();
             return Err(ConfigError::UnknownField {
                 origin: o.clone(),
-                field: path.clone(),
+                field: path.to_string(),
                 hint: format!(
                     " (not a field of {disc} = \"{name}\"; its fields: {})",
                     known.join(", ")
@@ -447,7 +449,7 @@ fn rekind(
         };
         given.insert(path.clone(), (check(p, raw_of_value(v), o)?, o.clone()));
     }
-    given.insert(disc.to_string(), (Value::Text(name), origin));
+    given.insert(disc.into(), (Value::Text(name), origin));
     Resolved::fill(&elem.file, &params, given, BTreeMap::new(), false)
 }
 
@@ -661,7 +663,7 @@ fn walk(
     params: &[Param],
     prefix: &str,
     table: &DeTable<'_>,
-    given: &mut BTreeMap<String, (Value, Origin)>,
+    given: &mut Given,
     arrays: &mut BTreeMap<String, Vec<Resolved>>,
 ) -> Result<(), ConfigError> {
     for (key, value) in table.iter() {
@@ -687,7 +689,7 @@ fn walk(
                 (Kind::List, DeValue::Array(items)) => list_value(ctx, p, items)?,
                 _ => check(p, raw_of(value.get_ref()), &ctx.origin(value.span()))?,
             };
-            given.insert(path, (v, origin));
+            given.insert(path.into(), (v, origin));
             continue;
         }
         match value.get_ref() {

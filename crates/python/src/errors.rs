@@ -30,7 +30,7 @@ struct Place {
 fn place(origin: &Origin) -> Place {
     match origin {
         Origin::File { file, line, col } => Place {
-            file: Some(file.clone()),
+            file: Some(file.to_string()),
             line: Some(*line),
             col: Some(*col),
         },
@@ -40,7 +40,7 @@ fn place(origin: &Origin) -> Place {
             col: None,
         },
         Origin::Default { file } => Place {
-            file: Some(file.clone()),
+            file: Some(file.to_string()),
             line: None,
             col: None,
         },
@@ -73,7 +73,7 @@ pub fn config_error(py: Python<'_>, e: &ConfigError, overrides: &[(String, Strin
                 None,
                 None,
                 Place {
-                    file: Some(file.clone()),
+                    file: Some(file.to_string()),
                     ..none
                 },
             ),
@@ -84,7 +84,7 @@ pub fn config_error(py: Python<'_>, e: &ConfigError, overrides: &[(String, Strin
                 None,
                 None,
                 Place {
-                    file: Some(file.clone()),
+                    file: Some(file.to_string()),
                     line: Some(*line),
                     col: Some(*col),
                 },
@@ -136,7 +136,7 @@ pub fn config_error(py: Python<'_>, e: &ConfigError, overrides: &[(String, Strin
                 None,
                 Some(meaning.clone()),
                 Place {
-                    file: Some(file.clone()),
+                    file: Some(file.to_string()),
                     ..none
                 },
             ),
