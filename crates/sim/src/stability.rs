@@ -109,6 +109,11 @@ pub fn rk4_amplification(z: Complex64) -> f64 {
 /// The spectral radius of `m` by Gelfand's formula `ρ = lim ‖M^k‖^{1/k}`, with `k = 2²⁴`
 /// reached by squaring (rescaled at every squaring, so nothing overflows).
 pub fn spectral_radius<const N: usize>(m: &[[f64; N]; N]) -> f64 {
+    // An entry not finite (a rate at 1e-300 s of inertia times a step overflows): nothing
+    // bounds the growth. (The max-norm below skips NaN, and an all-NaN matrix read as 0.)
+    if m.iter().flatten().any(|v| !v.is_finite()) {
+        return f64::INFINITY;
+    }
     let norm = |a: &[[f64; N]; N]| a.iter().flatten().fold(0.0_f64, |s, v| s.max(v.abs()));
     let n0 = norm(m);
     if n0 == 0.0 || !n0.is_finite() {
@@ -301,6 +306,12 @@ mod tests {
     fn spectral_radius_of_a_non_normal_matrix() {
         let m = [[0.5, 100.0], [0.0, -0.9]];
         assert!((spectral_radius(&m) - 0.9).abs() < 1e-6);
+        // Overflowed entries bound nothing (an all-NaN matrix was read as radius 0).
+        assert_eq!(spectral_radius(&[[f64::NAN; 2]; 2]), f64::INFINITY);
+        assert_eq!(
+            spectral_radius(&[[0.5, f64::NAN], [0.0, 0.1]]),
+            f64::INFINITY
+        );
         // A rotation: ρ = 1 exactly, read to the max-element norm's constant, ln(N)/k ≈ 4e-8
         // for N = 2, k = 2²⁴; a Jordan block at 1 stays within GROWTH_TOL.
         let (c, s) = (0.3f64.cos(), 0.3f64.sin());

@@ -205,6 +205,9 @@ pub fn check_fixed_step(sc: &Scenario) -> Result<(), StudyError> {
         Some(hm) => format!(
             "a step ≤ {hm:.4e} s at these parameters ({shrink}), or a larger inertia, droop constant or filter time constant"
         ),
+        None if u.growth.is_infinite() => "a value for which the model's rates do not \
+            overflow: no step down to 1e-6 of this one is stable"
+            .to_string(),
         None => "no step down to 1e-6 of this one is stable: the linearised model itself grows"
             .to_string(),
     };

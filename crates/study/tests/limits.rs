@@ -134,3 +134,28 @@ fn inputs_the_adaptive_engine_could_not_finish_are_refused() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// An inertia at the bottom of its range (1e-300 s) overflows the linearised model's rates:
+/// both engines refuse it naming the field (the spectral radius of an overflowed step
+/// matrix was read as 0, and the adaptive engine returned a four-row trace frozen at the
+/// phase jump, "stable").
+#[test]
+fn an_inertia_whose_rates_overflow_is_refused() {
+    for method in ["rk4", "dopri5"] {
+        let o = [
+            ("controls.h_s".to_string(), "1e-300".to_string()),
+            ("solver.method".to_string(), method.to_string()),
+        ];
+        let sc = Scenario::load(&paper("case-a-none.toml"), &o).unwrap();
+        let e = run(&sc)
+            .err()
+            .unwrap_or_else(|| panic!("{method}: a result"));
+        assert_eq!(e.exit_code(), 2, "{method}: {e}");
+        let msg = e.to_string();
+        assert!(msg.contains("`controls.h_s`"), "{method}: {msg}");
+        assert!(
+            msg.contains("overflow") || msg.contains("stiff"),
+            "{method}: {msg}"
+        );
+    }
+}
