@@ -173,7 +173,7 @@ pub fn schema() -> Schema {
         Param::new(DEF_D, Kind::float(0.0, 1000.0), D::Float(0.0), "pu", "default classical machine: D on its MBASE"),
         Param::new(DEF_X, Kind::positive(10.0), D::Float(0.3), "pu",
             "default classical machine: X′d on its MBASE when the generator has no ZSORCE"),
-        Param::new(PF_TOL, Kind::positive(1e-3), D::Float(1e-10), "pu", "power flow: largest mismatch accepted"),
+        Param::new(PF_TOL, Kind::Float { min: 1e-13, max: 1e-3, min_exclusive: false, max_exclusive: false }, D::Float(1e-10), "pu", "power flow: largest mismatch accepted"),
         Param::new(PF_QLIM, Kind::Bool, D::Bool(false), "-", "power flow: switch PV buses at their Q limits to PQ"),
         Param::new(TRACE_INTERVAL, Kind::Float { min: 1e-5, max: 10.0, min_exclusive: false, max_exclusive: false },
             D::Float(0.01), "s", "rows of machines.* and buses.* every this many seconds (plus both rows of every event instant)"),

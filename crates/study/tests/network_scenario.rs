@@ -125,6 +125,13 @@ fn bad_network_scenarios_name_the_field() {
         e.contains("events.0.open_from_s") && e.contains("before the fault"),
         "{e}"
     );
+    // A power-flow tolerance below what f64 mismatches can reach was accepted, then the
+    // power flow could not converge (exit 1).
+    let e = err(&format!("{base}powerflow.tolerance_pu = 1e-300\n"));
+    assert!(
+        e.contains("network.powerflow.tolerance_pu") && e.contains("[0.0000000000001, 0.001]"),
+        "{e}"
+    );
     // An event at or after the end never happens: refused (it used to run without it).
     for t in ["10", "12.5"] {
         let e = err(&format!(
