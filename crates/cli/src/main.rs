@@ -870,6 +870,10 @@ fn run(cli: Cli) -> Result<(), Error> {
             out,
         } => {
             let sc = Scenario::load(&scenario, &parse_sets(&sets)?)?;
+            // The output file's place is checked before the bisection's runs.
+            if let Some(p) = &out {
+                gfmswing_store::ensure_file_target(p)?;
+            }
             let (lo, hi) = study_margin::default_bounds(&sc, &param, lo, hi)?;
             let tol = tol.unwrap_or_else(|| study_margin::default_tol(lo, hi));
             let m = study_margin::margin_with_progress(

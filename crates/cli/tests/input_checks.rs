@@ -108,6 +108,24 @@ fn changing_an_event_kind_is_checked_in_run_sweep_and_margin() {
         &json,
     );
     assert!(err.contains("`events.0.dp_pu`"), "{err}");
+
+    // `margin --out` naming a folder: refused before the bisection (was exit 1 after it).
+    let folder = d.path().join("afolder");
+    std::fs::create_dir(&folder).unwrap();
+    let o = bin()
+        .arg("margin")
+        .arg(&step)
+        .args(["--param", "controls.h_s", "--lo", "1", "--hi", "2"])
+        .arg("--out")
+        .arg(&folder)
+        .output()
+        .unwrap();
+    let err = fails_with_2(&o);
+    assert!(err.contains("is a folder"), "{err}");
+    assert!(
+        !String::from_utf8_lossy(&o.stdout).contains("stable up to"),
+        "no bisection ran"
+    );
 }
 
 #[test]

@@ -37,6 +37,21 @@ pub fn ensure_dir(dir: &Path) -> Result<(), StoreError> {
     fs::create_dir_all(dir).map_err(|e| io_err(dir, e))
 }
 
+/// Make `path` writable as an output file before any work is done: a folder there is
+/// [`StoreError::NotAFile`], a file in place of its parent [`StoreError::NotAFolder`]
+/// (both exit 2); a missing parent is created.
+pub fn ensure_file_target(path: &Path) -> Result<(), StoreError> {
+    if path.is_dir() {
+        return Err(StoreError::NotAFile {
+            path: path.to_path_buf(),
+        });
+    }
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => ensure_dir(dir),
+        _ => Ok(()),
+    }
+}
+
 /// Write `bytes` to `path` atomically.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     atomic_write_with(path, |tmp| {
@@ -113,5 +128,23 @@ mod tests {
         assert_eq!(fs::read(&f).unwrap(), b"keep");
         ensure_dir(&d.path().join("new/folder")).unwrap();
         assert!(d.path().join("new/folder").is_dir());
+    }
+
+    /// An output file named by a folder, or below a file, is refused before any work
+    /// (exit 2, the path named); a missing parent folder is created.
+    #[test]
+    fn an_output_file_where_a_folder_is_is_refused_with_exit_2() {
+        let d = tempfile::tempdir().unwrap();
+        let e = ensure_file_target(d.path()).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{e}");
+        assert!(e.to_string().contains("is a folder"), "{e}");
+        let f = d.path().join("afile");
+        fs::write(&f, b"keep").unwrap();
+        let e = ensure_file_target(&f.join("x.json")).unwrap_err();
+        assert_eq!(e.exit_code(), 2, "{e}");
+        assert_eq!(fs::read(&f).unwrap(), b"keep");
+        ensure_file_target(&d.path().join("new/m.json")).unwrap();
+        assert!(d.path().join("new").is_dir());
+        ensure_file_target(Path::new("m.json")).unwrap();
     }
 }

@@ -32,7 +32,7 @@ use std::path::PathBuf;
 use gfmswing_params::ConfigError;
 use gfmswing_study::StudyError;
 
-pub use atomic::{atomic_write, atomic_write_with, ensure_dir, write_json};
+pub use atomic::{atomic_write, atomic_write_with, ensure_dir, ensure_file_target, write_json};
 pub use comtrade_io::ReplayError;
 pub use parquet::errors::ParquetError;
 pub use sweep_dir::SweepDirError;
@@ -58,6 +58,9 @@ pub enum StoreError {
     /// An output folder where a file is (the folder itself or a parent).
     #[error("{}: is a file, so {} cannot be an output folder; give --out a new or existing folder", file.display(), dir.display())]
     NotAFolder { dir: PathBuf, file: PathBuf },
+    /// An output file where a folder is.
+    #[error("{}: is a folder, so it cannot be the output file; give --out a file name", path.display())]
+    NotAFile { path: PathBuf },
     /// A folder that must be empty is not (without `--force`).
     #[error("{}: the folder is not empty; choose a new folder or pass --force to replace what it holds", dir.display())]
     NotEmpty { dir: PathBuf },
@@ -113,6 +116,7 @@ impl StoreError {
             | StoreError::Busy { .. }
             | StoreError::NotEmpty { .. }
             | StoreError::NotAFolder { .. }
+            | StoreError::NotAFile { .. }
             | StoreError::Input { .. } => 2,
             StoreError::Io { .. } | StoreError::Parquet { .. } | StoreError::Json { .. } => 1,
         }
