@@ -17,8 +17,8 @@ use gfmswing_netsim::{
     RunOptions, SgSpec, ZipLoads,
 };
 use gfmswing_network::{
-    dyr, inline, matpower, powerflow, raw, read_file, BranchId, DeviceId, Network, Solution,
-    Warning,
+    dyr, inline, matpower, powerflow, raw, read_file, BranchId, BranchKind, DeviceId, Network,
+    Solution, Warning,
 };
 use gfmswing_params::{
     ArraySpec, ConfigError, Default as D, Kind, Origin, Param, Resolved, Schema, Value, Variant,
@@ -336,15 +336,17 @@ fn event_variants() -> Vec<Variant> {
     fault.extend([
         Param::new(
             "m",
+            // Nearer an end than 1e-4 of the line the fault point's section admittance
+            // swamps the network's (m = 1e-300 overflowed its factorisation): a bus fault.
             Kind::Float {
-                min: 0.0,
-                max: 1.0,
-                min_exclusive: true,
-                max_exclusive: true,
+                min: 1e-4,
+                max: 1.0 - 1e-4,
+                min_exclusive: false,
+                max_exclusive: false,
             },
             D::Float(0.5),
             "-",
-            "branch fault: position from the from end",
+            "branch fault: position from the from end (nearer an end: fault the bus)",
         ),
         Param::new(
             "r_f_pu",
@@ -1056,6 +1058,8 @@ fn devices(r: &Resolved, net: &Network, dyr_path: Option<PathBuf>) -> Result<Dev
 fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, StudyError> {
     let ids = dev.ids();
     let mut out = Vec::new();
+    // The branch faults so far: (event index, start, (branch, end)).
+    let mut on_branch_faults: Vec<(usize, f64, (BranchId, f64))> = Vec::new();
     for (k, e) in r.array("events").iter().enumerate() {
         let under = |x: ConfigError| x.under(&format!("events.{k}."));
         let kind = e.text("kind").to_string();
@@ -1128,10 +1132,39 @@ fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, S
                         }
                         FaultAt::Bus(b as u32)
                     }
-                    (None, true) => FaultAt::Branch {
-                        id: branch(e)?,
-                        m: e.f64("m"),
-                    },
+                    (None, true) => {
+                        let id = branch(e)?;
+                        if net
+                            .branches
+                            .iter()
+                            .any(|b| b.id == id && !matches!(b.kind, BranchKind::Line))
+                        {
+                            return Err(under(e.invalid(
+                                "branch.from",
+                                format!("{id} is a transformer: a fault inside it is not modelled"),
+                                "a line, or one of the transformer's buses (bus = N)",
+                            ))
+                            .into());
+                        }
+                        // A fault without a duration stays (until its breakers isolate
+                        // it): a second fault on the branch while one is on is not modelled.
+                        let until = t_s + e.opt_f64("duration_s").unwrap_or(f64::INFINITY);
+                        if let Some((k0, t0, _)) = on_branch_faults
+                            .iter()
+                            .find(|(_, t0, (b, t1))| *b == id && t_s < *t1 && *t0 < until)
+                        {
+                            return Err(under(e.invalid(
+                                "t_s",
+                                format!(
+                                    "{id} already has a fault from t = {t0} s (events.{k0}) at                                      this time: two faults on one branch at once are not modelled"
+                                ),
+                                "a time after the first fault is cleared (its duration_s), or                                  another branch",
+                            ))
+                            .into());
+                        }
+                        on_branch_faults.push((k, t_s, (id.clone(), until)));
+                        FaultAt::Branch { id, m: e.f64("m") }
+                    }
                     (Some(_), true) => {
                         return Err(under(e.invalid(
                             "bus",
@@ -1219,16 +1252,39 @@ fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, S
                     dp_pu: e.f64("dp_pu"),
                 }
             }
-            "phase_jump" => NetEvent::PhaseJump {
-                t_s,
-                device: device(e)?,
-                jump_rad: e.f64("jump_rad"),
-            },
-            "voltage_step" => NetEvent::VoltageStep {
-                t_s,
-                device: device(e)?,
-                dv_pu: e.f64("dv_pu"),
-            },
+            "phase_jump" => {
+                let d = device(e)?;
+                let infinite = dev.infinite.iter().any(|i| i.id == d);
+                if !infinite && !dev.gfm.iter().any(|g| g.id == d) {
+                    return Err(under(e.invalid(
+                        "bus",
+                        format!("{d} is a machine: its rotor angle cannot jump"),
+                        "a GFM or an infinite bus of the study",
+                    ))
+                    .into());
+                }
+                NetEvent::PhaseJump {
+                    t_s,
+                    device: d,
+                    jump_rad: e.f64("jump_rad"),
+                }
+            }
+            "voltage_step" => {
+                let d = device(e)?;
+                if !dev.infinite.iter().any(|i| i.id == d) {
+                    return Err(under(e.invalid(
+                        "bus",
+                        format!("{d} is not an infinite bus"),
+                        "an infinite bus of the study",
+                    ))
+                    .into());
+                }
+                NetEvent::VoltageStep {
+                    t_s,
+                    device: d,
+                    dv_pu: e.f64("dv_pu"),
+                }
+            }
             other => unreachable!("schema bug: event kind {other} declared but not read"),
         };
         out.push(ev);

@@ -125,6 +125,53 @@ fn bad_network_scenarios_name_the_field() {
         e.contains("events.0.open_from_s") && e.contains("before the fault"),
         "{e}"
     );
+    // Events the engine cannot model, named where they are written (the engine's own
+    // messages had no file, line or field).
+    for (ev, field, needle) in [
+        (
+            "kind = 'phase_jump'\nt_s = 1\nbus = 1\nid = '1'\njump_rad = 0.3\n",
+            "events.0.bus",
+            "is a machine",
+        ),
+        (
+            "kind = 'voltage_step'\nt_s = 1\nbus = 1\nid = '1'\ndv_pu = 0.1\n",
+            "events.0.bus",
+            "not an infinite bus",
+        ),
+        (
+            "kind = 'fault'\nt_s = 1\nbranch = { from = 1, to = 5 }\nduration_s = 0.1\n",
+            "events.0.branch.from",
+            "is a transformer",
+        ),
+        (
+            "kind = 'fault'\nt_s = 1\nbranch = { from = 7, to = 8 }\nm = 1e-300\nduration_s = 0.1\n",
+            "events.0.m",
+            "[0.0001, 0.9999]",
+        ),
+        (
+            "kind = 'fault'\nt_s = 1\nbranch = { from = 7, to = 8 }\n\
+             [[events]]\nkind = 'fault'\nt_s = 1.2\nbranch = { from = 7, to = 8 }\nm = 0.3\nduration_s = 0.1\n",
+            "events.1.t_s",
+            "already has a fault from t = 1 s (events.0)",
+        ),
+    ] {
+        let e = err(&format!("{base}[[events]]\n{ev}"));
+        assert!(
+            e.contains("s.toml:") && e.contains(&format!("`{field}`")) && e.contains(needle),
+            "{ev}: {e}"
+        );
+    }
+    // After the first fault is cleared, the branch may fault again.
+    NetworkScenario::from_text(
+        "s.toml",
+        &format!(
+            "{base}[[events]]\nkind = 'fault'\nt_s = 1\nbranch = {{ from = 7, to = 8 }}\nduration_s = 0.1\n\
+             [[events]]\nkind = 'fault'\nt_s = 1.2\nbranch = {{ from = 7, to = 8 }}\nduration_s = 0.1\n"
+        ),
+        Some(&cases()),
+        &[],
+    )
+    .expect("sequential faults on one branch");
     // A power-flow tolerance below what f64 mismatches can reach was accepted, then the
     // power flow could not converge (exit 1).
     let e = err(&format!("{base}powerflow.tolerance_pu = 1e-300\n"));
