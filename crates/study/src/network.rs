@@ -1025,7 +1025,18 @@ fn devices(r: &Resolved, net: &Network, dyr_path: Option<PathBuf>) -> Result<Dev
         for m in dy.classical_machines(net)? {
             if !taken.iter().any(|(t, _)| *t == m.machine) {
                 taken.push((m.machine.clone(), "the DYR file".into()));
-                d.sg.push(SgSpec::from(&m));
+                if m.h_s == 0.0 {
+                    // PSS/E's reading of H = 0: an infinite bus, its EMF behind the
+                    // generator's ZSORCE (N13).
+                    let (_, _, r_a, x) = m.on_system_base(net.sbase_mva);
+                    d.infinite.push(InfiniteSpec {
+                        id: m.machine.clone(),
+                        z_pu: Complex64::new(r_a, x),
+                        emf: None,
+                    });
+                } else {
+                    d.sg.push(SgSpec::from(&m));
+                }
             }
         }
     }

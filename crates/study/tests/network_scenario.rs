@@ -673,3 +673,30 @@ fn a_network_run_too_long_for_its_memory_is_refused() {
     );
     NetworkScenario::load(&f, &[]).expect("the shipped case loads");
 }
+
+/// A DYR `GENCLS` record with H = 0 is PSS/E's infinite bus: the study makes its generator
+/// an infinite bus behind its ZSORCE (the engine refused it as a machine with H = 0, without
+/// naming the file).
+#[test]
+fn a_gencls_with_zero_inertia_is_an_infinite_bus() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(cases().join("kundur_v33.raw"), dir.path().join("k.raw")).unwrap();
+    let dyr = std::fs::read_to_string(cases().join("kundur.dyr")).unwrap();
+    let zero = dyr.replacen("1 'GENCLS' 1 6.5 4.0 /", "1 'GENCLS' 1 0.0 4.0 /", 1);
+    assert_ne!(zero, dyr);
+    std::fs::write(dir.path().join("k.dyr"), zero).unwrap();
+    let text = "[network]\nraw = 'k.raw'\ndyr = 'k.dyr'\n[solver]\nt_end_s = 2\n\
+                [[events]]\nkind = 'fault'\nt_s = 0.5\nbus = 7\nduration_s = 0.05\n";
+    let sc = NetworkScenario::from_text("s.toml", text, Some(dir.path()), &[]).unwrap();
+    assert_eq!(sc.devices.infinite.len(), 1);
+    assert_eq!(sc.devices.infinite[0].id.bus, 1);
+    assert_eq!(sc.devices.sg.len(), 3);
+    // Behind ZSORCE (0.0025 + j0.3 on 900 MVA) on the 100-MVA system base.
+    let z = sc.devices.infinite[0].z_pu;
+    assert!(
+        (z.re - 0.0025 / 9.0).abs() < 1e-15 && (z.im - 0.3 / 9.0).abs() < 1e-15,
+        "{z}"
+    );
+    let r = run_network(&sc).unwrap();
+    assert_eq!(r.summary["stability"]["stable"], true, "{}", r.summary);
+}
