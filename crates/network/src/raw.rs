@@ -210,6 +210,28 @@ fn is_end_of_section(line: &str) -> bool {
     matches!(tokens(line).fields.first(), Some(Some(s)) if s == "0")
 }
 
+/// A quote left open runs to the end of its line and swallows the fields after it (a bus
+/// type read as its default: a PV bus silently PQ): the record is refused, naming its line.
+pub(crate) fn quotes_closed(
+    file: &str,
+    line: usize,
+    record: &str,
+    text: &str,
+) -> Result<(), NetworkError> {
+    if !tokens(text).unterminated {
+        return Ok(());
+    }
+    Err(NetworkError::from(RecordError {
+        file: file.into(),
+        line,
+        record: record.into(),
+        field: "text".into(),
+        value: text.trim().chars().take(40).collect(),
+        message: "a quote is not closed (it would swallow the fields after it)".into(),
+        allowed: "every ' or \" closed on its line".into(),
+    }))
+}
+
 fn is_end_of_data(line: &str) -> bool {
     matches!(tokens(line).fields.first(), Some(Some(s)) if s.eq_ignore_ascii_case("Q"))
 }
@@ -239,6 +261,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
             allowed: String::new(),
         })
     })?;
+    quotes_closed(file, ln, "case identification", first)?;
     let id = Rec {
         file,
         line: ln,
@@ -341,6 +364,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 };
                 continue 'sections;
             }
+            quotes_closed(file, ln, &format!("{name} record"), l)?;
             let rec = |record: String| Rec {
                 file,
                 line: ln,
@@ -397,10 +421,12 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                                 &format!("{} lines per record", lines + 1),
                             ));
                         };
+                        let record = format!("{what}, line {}", n + 2);
+                        quotes_closed(file, ln2, &record, l2)?;
                         more.push(Rec {
                             file,
                             line: ln2,
-                            record: format!("{what}, line {}", n + 2),
+                            record,
                             f: tokens(l2).fields,
                         });
                     }

@@ -9,6 +9,9 @@ pub(crate) type Field = Option<String>;
 pub(crate) struct Tokens {
     pub fields: Vec<Field>,
     pub slash: bool,
+    /// A quote that no quote closes (it runs to the end of the line, swallowing the
+    /// fields after it): the readers refuse the record.
+    pub unterminated: bool,
 }
 
 /// Split `line` into fields. Quotes (`'` or `"`) delimit strings; an unterminated quote
@@ -19,6 +22,7 @@ pub(crate) fn tokens(line: &str) -> Tokens {
     let mut i = 0;
     let mut expect_value = true;
     let mut slash = false;
+    let mut unterminated = false;
     while i < chars.len() {
         let c = chars[i];
         if c.is_whitespace() {
@@ -44,6 +48,7 @@ pub(crate) fn tokens(line: &str) -> Tokens {
             while i < chars.len() && chars[i] != q {
                 i += 1;
             }
+            unterminated |= i >= chars.len();
             fields.push(Some(chars[start..i].iter().collect()));
             i += 1;
         } else {
@@ -56,7 +61,11 @@ pub(crate) fn tokens(line: &str) -> Tokens {
         }
         expect_value = false;
     }
-    Tokens { fields, slash }
+    Tokens {
+        fields,
+        slash,
+        unterminated,
+    }
 }
 
 /// The comment after the first unquoted `/` (empty if none).
@@ -99,6 +108,9 @@ mod tests {
         assert_eq!(f("1 'GENCLS' 1 3.0 0.0 /"), f("1,'GENCLS',1,3.0,0.0/"));
         assert!(tokens("1 2 /").slash);
         assert!(!tokens("1 2").slash);
+        assert!(tokens("1,'BUS 1, 135.0, 2").unterminated);
+        assert!(!tokens("1,'BUS 1', 135.0, 2").unterminated);
+        assert!(!tokens("1,\"it's\", 2").unterminated);
         assert_eq!(f("'unterminated, quote"), [Some("unterminated, quote")]);
     }
 

@@ -269,6 +269,19 @@ fn bad_raw_records_are_named() {
         (line, record.as_str(), field.as_str()),
         (1, "case identification", "REV")
     );
+    // A quote left open swallowed the rest of the record: a PV bus (IDE 2) was read as PQ.
+    let (line, record, field, _) = record_error(&format!("{head}1, 'A, 230.0, 2\n"));
+    assert_eq!(
+        (line, record.as_str(), field.as_str()),
+        (4, "bus record", "text")
+    );
+    let e = gfmswing_network::dyr::parse("1 'GENCLS 1 6.5 4.0 /\n", "g.dyr").unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("g.dyr:1: DYR record: field `text`")
+            && e.to_string().contains("quote is not closed"),
+        "{e}"
+    );
     // A negative base frequency was read as unset (the scenario's 50 or 60 Hz).
     let (line, record, field, allowed) = record_error("0, 100.0, 33, 0, 0, -60.0\nt\nt\n");
     assert_eq!(
