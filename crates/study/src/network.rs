@@ -628,6 +628,7 @@ impl NetworkScenario {
             }
         };
         let mut network = read.network;
+        check_gfms_left_out(&r, &network)?;
         add_gfms(&r, &mut network)?;
         let devices = devices(&r, &network, r.opt_text(DYR).map(path_of))?;
         let events = events(&r, &network, &devices)?;
@@ -860,6 +861,38 @@ fn gfm_entries(r: &Resolved) -> Result<&[Resolved], StudyError> {
             )
             .into()),
     }
+}
+
+/// The `[[network.gfm]]` entries that `network.gfm_count` leaves out must still name a
+/// generator of the network (or, with `p_mw`, a bus to add one at): a sweep over the count
+/// would otherwise meet the mistake only at its larger counts, as failed rows.
+fn check_gfms_left_out(r: &Resolved, net: &Network) -> Result<(), StudyError> {
+    let all = r.array("network.gfm");
+    let used = gfm_entries(r)?.len();
+    for (k, e) in all.iter().enumerate().skip(used) {
+        let id = DeviceId {
+            bus: e.int("bus") as u32,
+            id: e.text("id").to_string(),
+        };
+        let known = if e.opt_f64("p_mw").is_some() {
+            net.buses.iter().any(|b| b.number == id.bus)
+        } else {
+            net.generator(&id).is_some()
+        };
+        if !known {
+            return Err(e
+                .invalid(
+                    "bus",
+                    format!(
+                        "there is no generator {id} in the network (this entry is past                          network.gfm_count = {used}, but a count that includes it would fail)"
+                    ),
+                    "the BUS and ID of a generator of the network (or p_mw and a bus)",
+                )
+                .under(&format!("network.gfm.{k}."))
+                .into());
+        }
+    }
+    Ok(())
 }
 
 /// GFMs with `p_mw` are added as new generators (issue 18 item 2: "replacing the generator

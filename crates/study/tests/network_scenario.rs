@@ -172,6 +172,14 @@ fn bad_network_scenarios_name_the_field() {
         &[],
     )
     .expect("sequential faults on one branch");
+    // An entry left out by network.gfm_count is still checked.
+    let e = err(&format!(
+        "{base}gfm_count = 1\n[[network.gfm]]\nbus = 2\n[[network.gfm]]\nbus = 99\n"
+    ));
+    assert!(
+        e.contains("s.toml:") && e.contains("network.gfm.1.bus") && e.contains("no generator 99:1"),
+        "{e}"
+    );
     // A power-flow tolerance below what f64 mismatches can reach was accepted, then the
     // power flow could not converge (exit 1).
     let e = err(&format!("{base}powerflow.tolerance_pu = 1e-300\n"));
