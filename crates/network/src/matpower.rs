@@ -67,6 +67,10 @@ fn strip(line: &str) -> &str {
     line
 }
 
+/// The largest power a bus or generator row may hold, MW or MVAr: ten times the largest
+/// interconnection's peak load (≈ 1e6 MW).
+const MAX_POWER: f64 = 1e7;
+
 /// Read a MATPOWER case from `text` (named `file` in messages).
 pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
     let mut warnings = Vec::new();
@@ -309,6 +313,16 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
                 Err(self.range(c, v, "finite"))
             }
         }
+        /// A power (MW, MVAr) no grid holds is a typing slip (1e308 overflowed the power
+        /// flow's mismatch to inf, reported as non-convergence).
+        fn power(&self, c: usize) -> Result<f64, NetworkError> {
+            let v = self.finite(c)?;
+            if v.abs() <= MAX_POWER {
+                Ok(v)
+            } else {
+                Err(self.range(c, v, "|value| <= 1e7 (MW or MVAr)"))
+            }
+        }
         fn range(&self, c: usize, v: f64, allowed: &str) -> NetworkError {
             NetworkError::from(RecordError {
                 file: self.file.into(),
@@ -345,7 +359,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         let kind = BusKind::from_code(code as i64)
             .filter(|_| code.fract() == 0.0)
             .ok_or_else(|| c.range(1, code, "1 (PQ), 2 (PV), 3 (slack), 4 (isolated)"))?;
-        let (pd, qd, gs, bs) = (c.finite(2)?, c.finite(3)?, c.finite(4)?, c.finite(5)?);
+        let (pd, qd, gs, bs) = (c.power(2)?, c.power(3)?, c.power(4)?, c.power(5)?);
         let area = c.num(6)?;
         let vm = c.finite(7)?;
         if vm < 0.0 {
@@ -423,7 +437,7 @@ pub fn parse(text: &str, file: &str) -> Result<Read, NetworkError> {
         };
         let bus = c.bus(0)?;
         check_bus(&c, 0, bus)?;
-        let (pg, qg) = (c.finite(1)?, c.finite(2)?);
+        let (pg, qg) = (c.power(1)?, c.power(2)?);
         let (qmax, qmin) = (c.num(3)?, c.num(4)?);
         if qmax.is_nan() || qmin.is_nan() || qmin > qmax {
             return Err(c.range(4, qmin, "QMIN <= QMAX (either may be ±Inf)"));

@@ -445,6 +445,11 @@ mpc.gencost = [ 2 0 0 3 0.1 20 0; ];
             "tiny.m:10: mpc.branch row 1: field `BR_STATUS` = -1: out of range; allowed: 0 (out of service) or 1 (in service)",
         ),
         (
+            "\t2\t1\t50\t10",
+            "\t2\t1\t1e308\t10",
+            "tiny.m:6: mpc.bus row 2: field `PD` = 1000000000000000000000",
+        ),
+        (
             "\t0.95\t5",
             "\t1e-300\t5",
             "tiny.m:11: mpc.branch row 2: field `TAP` = 0.000",
