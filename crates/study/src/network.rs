@@ -13,8 +13,8 @@ use gfmswing_netrelay::NetRelays;
 
 use crate::netrelays::RelayRun;
 use gfmswing_netsim::{
-    Devices, Ends, FaultAt, GfmLimiter, GfmSpec, InfiniteSpec, LoadModel, NetEvent, NetRun, Plant,
-    RunOptions, SgSpec, ZipLoads,
+    DeviceKind, Devices, Ends, FaultAt, GfmLimiter, GfmSpec, InfiniteSpec, LoadModel, NetEvent,
+    NetRun, Plant, RunOptions, SgSpec, ZipLoads,
 };
 use gfmswing_network::{
     dyr, inline, matpower, powerflow, raw, read_file, BranchId, BranchKind, DeviceId, Network,
@@ -1123,6 +1123,23 @@ fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, S
                 )))
             }
         };
+        // The event's device, which must be of one of `kinds` (`not`: what it is otherwise).
+        let device_of = |e: &Resolved,
+                         kinds: &[DeviceKind],
+                         not: &str,
+                         allowed: &str|
+         -> Result<DeviceId, ConfigError> {
+            let d = device(e)?;
+            if ids.iter().any(|(i, k)| *i == d && kinds.contains(k)) {
+                Ok(d)
+            } else {
+                Err(under(e.invalid(
+                    "bus",
+                    format!("{d} {not}"),
+                    format!("{allowed} of the study"),
+                )))
+            }
+        };
         let branch = |e: &Resolved| -> Result<BranchId, ConfigError> {
             let (Some(from), Some(to)) = (opt_int(e, "branch.from"), opt_int(e, "branch.to"))
             else {
@@ -1280,55 +1297,31 @@ fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, S
                     dq_pu: e.f64("dq_mvar") / net.sbase_mva,
                 }
             }
-            "p0_step" => {
-                let d = device(e)?;
-                if !dev.gfm.iter().any(|g| g.id == d) {
-                    return Err(under(e.invalid(
-                        "bus",
-                        format!("{d} is not a GFM"),
-                        "a GFM of the study",
-                    ))
-                    .into());
-                }
-                NetEvent::P0Step {
-                    t_s,
-                    device: d,
-                    dp_pu: e.f64("dp_pu"),
-                }
-            }
-            "phase_jump" => {
-                let d = device(e)?;
-                let infinite = dev.infinite.iter().any(|i| i.id == d);
-                if !infinite && !dev.gfm.iter().any(|g| g.id == d) {
-                    return Err(under(e.invalid(
-                        "bus",
-                        format!("{d} is a machine: its rotor angle cannot jump"),
-                        "a GFM or an infinite bus of the study",
-                    ))
-                    .into());
-                }
-                NetEvent::PhaseJump {
-                    t_s,
-                    device: d,
-                    jump_rad: e.f64("jump_rad"),
-                }
-            }
-            "voltage_step" => {
-                let d = device(e)?;
-                if !dev.infinite.iter().any(|i| i.id == d) {
-                    return Err(under(e.invalid(
-                        "bus",
-                        format!("{d} is not an infinite bus"),
-                        "an infinite bus of the study",
-                    ))
-                    .into());
-                }
-                NetEvent::VoltageStep {
-                    t_s,
-                    device: d,
-                    dv_pu: e.f64("dv_pu"),
-                }
-            }
+            "p0_step" => NetEvent::P0Step {
+                t_s,
+                device: device_of(e, &[DeviceKind::Gfm], "is not a GFM", "a GFM")?,
+                dp_pu: e.f64("dp_pu"),
+            },
+            "phase_jump" => NetEvent::PhaseJump {
+                t_s,
+                device: device_of(
+                    e,
+                    &[DeviceKind::Gfm, DeviceKind::Infinite],
+                    "is a machine: its rotor angle cannot jump",
+                    "a GFM or an infinite bus",
+                )?,
+                jump_rad: e.f64("jump_rad"),
+            },
+            "voltage_step" => NetEvent::VoltageStep {
+                t_s,
+                device: device_of(
+                    e,
+                    &[DeviceKind::Infinite],
+                    "is not an infinite bus",
+                    "an infinite bus",
+                )?,
+                dv_pu: e.f64("dv_pu"),
+            },
             other => unreachable!("schema bug: event kind {other} declared but not read"),
         };
         out.push(ev);
