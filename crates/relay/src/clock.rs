@@ -76,7 +76,8 @@ pub struct ClockedRelay {
     interval: f64,
     mode: Evaluation,
     next: u64,
-    /// The measurement at the last evaluated instant (`None`: nothing evaluated yet).
+    /// The reference: the measurement at the last evaluated instant, or at a later skipped
+    /// one after a rebase (`None`: nothing evaluated yet).
     z_ref: Option<Option<Complex64>>,
     /// The voltage there.
     v_ref: Complex64,
@@ -234,7 +235,8 @@ impl ClockedRelay {
     }
 
     /// Instant `next`, before its deadline, on its measurement `(v, i)`: skipped when it
-    /// keeps every membership of the last evaluated instant — the certificate of rule 2
+    /// keeps every membership of the reference (the last evaluated instant, or a skipped one
+    /// after a rebase) — the certificate of rule 2
     /// with one probe at the instant itself, exact there (no path between probes to bound:
     /// `|z − z_ref| < m(z_ref)`, and the voltage's magnitude on its side) — else evaluated.
     fn look_at(&mut self, (v, i): (Complex64, Complex64)) {
@@ -284,8 +286,7 @@ impl ClockedRelay {
         }
     }
 
-    /// The relay's margin at the last evaluated measurement `zr`, computed once per
-    /// evaluation.
+    /// The relay's margin at the reference `zr`, computed once per reference.
     fn margin_ref(&mut self, zr: Complex64) -> f64 {
         if self.m_ref.is_nan() {
             self.m_ref = self.relay.margin(zr);
