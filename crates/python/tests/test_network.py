@@ -223,7 +223,12 @@ def test_emt_is_refused_as_the_cli_refuses_it(in_repo, tmp_path):
             make()
         assert e.value.field == "fidelity" and e.value.allowed == "phasor"
         assert "EMT" in str(e.value)
-    assert gfmswing.run(sc.with_(**{"solver.t_end_s": 0.5}), fidelity="phasor").fidelity == "phasor"
+    # (A shortened run moves its fault inside it: an event at or after the end is refused.)
+    short = sc.with_(**{"solver.t_end_s": 0.5, "events.0.t_s": 0.2})
+    assert gfmswing.run(short, fidelity="phasor").fidelity == "phasor"
+    with pytest.raises(gfmswing.ConfigError) as e:
+        sc.with_(**{"solver.t_end_s": 0.5})
+    assert e.value.field == "events.0.t_s" and "not before the end of the run" in str(e.value)
     p = subprocess.run([str(_binary()), "run", KUNDUR, "--fidelity", "emt", "--out", str(tmp_path)],
                        capture_output=True, text=True)
     assert p.returncode == 2 and "EMT" in p.stderr
