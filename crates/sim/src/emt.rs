@@ -55,12 +55,42 @@ fn record(tr: &mut Trace, m: &EmtModel, s: &EmtState, net: &EmtNet, t: f64, thet
     tr.faulted.push(net.fault.is_some());
 }
 
+/// Whether an RK4 step from `x0` to `x1` moved no state by more than rounding: at most
+/// [`REST_ULPS`] units in the last place of `max(|x|, 1e-3)` (the floor: states at rest near
+/// zero, e.g. Δω, move by rounding of the terms that cancel in their rates, ≈ 1e-26 pu).
+/// Measured on Case A before its event: every state moves by 0 or ≤ 4 ulp a step (the
+/// current PI's q-axis integrator by −4.2e-22 at 7.4e-7), steadily, i.e. rounding, not
+/// dynamics (whose steps are ≈ 1e-5 here). Only the run's first step is tested: a state
+/// that comes to rest after a transient still moves, by less and less, and holding it
+/// would cut off the tail.
+fn at_rest(x0: &[f64; N], x1: &[f64; N]) -> bool {
+    x0.iter()
+        .zip(x1)
+        .all(|(a, b)| (b - a).abs() <= REST_ULPS * f64::EPSILON * a.abs().max(1e-3))
+}
+
+/// The rounding a step at rest may add to a state, in units of `ε·max(|x|, 1e-3)`.
+const REST_ULPS: f64 = 16.0;
+
 /// Run the EMT model from the quasi-static equilibrium (which is its exact steady state).
+/// A state at rest is held until the next event (`at_rest`).
 pub fn run_emt(
     sys: &System,
     params: &EmtParams,
     events: &[Event],
     solver: &EmtSolver,
+) -> Result<Trace, SimError> {
+    run_emt_with(sys, params, events, solver, true)
+}
+
+/// [`run_emt`], holding a state at rest (`hold`) or stepping it on (the reference the hold
+/// is tested against).
+fn run_emt_with(
+    sys: &System,
+    params: &EmtParams,
+    events: &[Event],
+    solver: &EmtSolver,
+    hold: bool,
 ) -> Result<Trace, SimError> {
     check_step(solver.step_s, solver.t_end_s)?;
     let model = EmtModel {
@@ -104,19 +134,27 @@ pub fn run_emt(
     let mut net = net_of(&cond, theta_g);
     let mut prepared = model.prepare(&net);
     record(&mut tr, &model, &s, &net, 0.0, theta_g);
+    // The run starts at the steady state: when the first step moves no state beyond
+    // rounding (`at_rest`), the state is held until the first event (the conditions
+    // between events do not depend on time, so the steps would only add rounding).
+    // `held_row`: the last row was recorded at the held state.
+    let (mut held, mut held_row) = (false, false);
     for w in grid.windows(2) {
         let (t0, t1) = (w[0], w[1]);
-        let x = rk4_located(&s.to_array(), t1 - t0, &b, &mut |a: &[f64; N]| {
-            prepared.rates(&EmtState::from_array(a)).0.to_array()
-        });
-        if x.iter().any(|v| !v.is_finite()) {
-            return Err(SimError::Diverged {
-                t_s: t1,
-                state: x.to_vec(),
+        if !held {
+            let x = rk4_located(&s.to_array(), t1 - t0, &b, &mut |a: &[f64; N]| {
+                prepared.rates(&EmtState::from_array(a)).0.to_array()
             });
+            if x.iter().any(|v| !v.is_finite()) {
+                return Err(SimError::Diverged {
+                    t_s: t1,
+                    state: x.to_vec(),
+                });
+            }
+            check_delta_step(sys, (t0, t1), (s.swing.delta, x[0]), &mut tr)?;
+            held = hold && t0 == 0.0 && at_rest(&s.to_array(), &x);
+            s = EmtState::from_array(&x);
         }
-        check_delta_step(sys, (t0, t1), (s.swing.delta, x[0]), &mut tr)?;
-        s = EmtState::from_array(&x);
         let k = (t1 / solver.step_s).round();
         let on_grid = (t1 - k * solver.step_s).abs() < 1e-9;
         let is_break = breaks.binary_search_by(|v| v.total_cmp(&t1)).is_ok();
@@ -124,9 +162,15 @@ pub fn run_emt(
             || is_break
             || w[1] == *grid.last().unwrap_or(&t1)
         {
-            record(&mut tr, &model, &s, &net, t1, theta_g);
+            if held && held_row {
+                tr.repeat_last(t1);
+            } else {
+                record(&mut tr, &model, &s, &net, t1, theta_g);
+            }
+            held_row = held;
         }
         if is_break {
+            (held, held_row) = (false, false);
             for e in events.iter().filter(|e| e.t_s() == t1) {
                 s.swing.delta += e.delta_jump();
                 theta_g -= e.delta_jump();
@@ -178,5 +222,79 @@ mod tests {
             2,
             "pre- and post-event rows"
         );
+    }
+
+    /// The hold at rest changes nothing but rounding: against stepping on through the
+    /// rest, every row (δ, Δω, V_B, I_line) is the same to 1e-12 on four sources and
+    /// limiters with a phase jump and a line fault; and it does hold (the rows before the
+    /// first event repeat the same state bit for bit).
+    #[test]
+    fn a_state_at_rest_is_held_to_the_next_event_as_stepping_on_would_give() {
+        let ev = [
+            Event::PhaseJump {
+                t_s: 0.3,
+                jump_rad: -0.4,
+            },
+            Event::Fault {
+                t_s: 0.8,
+                duration_s: 0.1,
+                site: gfmswing_model::FaultSite::Line { m: 0.5 },
+                r_f_pu: 0.0,
+            },
+        ];
+        let sol = EmtSolver {
+            step_s: 1e-4,
+            t_end_s: 1.5,
+            record_every: 10,
+        };
+        for text in [
+            "",
+            "[limiter]\nkind = \"adaptive\"",
+            "[limiter]\nkind = \"sat_circular\"",
+            "[source]\nkind = \"sg\"",
+        ] {
+            let sys = system(text);
+            let p = EmtParams::default();
+            let held = run_emt_with(&sys, &p, &ev, &sol, true).unwrap();
+            let stepped = run_emt_with(&sys, &p, &ev, &sol, false).unwrap();
+            assert_eq!(held.t, stepped.t, "{text}: the same rows");
+            let d = |a: &[Complex64], b: &[Complex64]| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).norm())
+                    .fold(0.0, f64::max)
+            };
+            let r = |a: &[f64], b: &[f64]| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x - y).abs())
+                    .fold(0.0, f64::max)
+            };
+            let worst = [
+                r(&held.delta, &stepped.delta),
+                r(&held.dw, &stepped.dw),
+                d(&held.v_b, &stepped.v_b),
+                d(&held.i_line, &stepped.i_line),
+            ];
+            assert!(worst.iter().all(|w| *w < 1e-12), "{text}: {worst:?}");
+            let pre: Vec<usize> = (0..held.len())
+                .filter(|&k| held.t[k] > 0.05 && held.t[k] < 0.3)
+                .collect();
+            assert!(pre.len() > 200, "{text}");
+            assert!(
+                pre.iter().all(
+                    |&k| held.v_b[k] == held.v_b[pre[0]] && held.delta[k] == held.delta[pre[0]]
+                ),
+                "{text}: held before the jump"
+            );
+            // An event at t = 0 leaves no state at rest: nothing is held, the runs are one.
+            let at0 = [Event::PhaseJump {
+                t_s: 0.0,
+                jump_rad: -0.4,
+            }];
+            let held = run_emt_with(&sys, &p, &at0, &sol, true).unwrap();
+            let stepped = run_emt_with(&sys, &p, &at0, &sol, false).unwrap();
+            assert!(held == stepped, "{text}: disturbed at the start");
+        }
     }
 }

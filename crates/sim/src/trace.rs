@@ -33,6 +33,29 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// Repeat the last row at time `t` (a state held at rest); nothing without a row.
+    pub fn repeat_last(&mut self, t: f64) {
+        if self.t.is_empty() {
+            return;
+        }
+        fn again<T: Copy>(v: &mut Vec<T>) {
+            if let Some(&x) = v.last() {
+                v.push(x);
+            }
+        }
+        self.t.push(t);
+        again(&mut self.delta);
+        again(&mut self.dw);
+        again(&mut self.p);
+        again(&mut self.i);
+        again(&mut self.i_line);
+        again(&mut self.v_b);
+        again(&mut self.z_vi);
+        again(&mut self.dv);
+        again(&mut self.theta_g);
+        again(&mut self.faulted);
+    }
+
     /// Bytes one row holds: six `f64` columns (t, δ, Δω, P, ΔV, θ_g), four complex columns
     /// (I, I_line, V_B, Z_VI) and the fault flag.
     pub const BYTES_PER_ROW: usize = 6 * std::mem::size_of::<f64>()
