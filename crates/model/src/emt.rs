@@ -11,7 +11,7 @@ use num_complex::Complex64;
 use crate::apcl::SwingState;
 use crate::blocks::pi_clamped;
 use crate::events::{Fault, FaultSite};
-use crate::limiter::{mag, CurrentLimiter};
+use crate::limiter::{mag, polar, CurrentLimiter};
 use crate::network::Network;
 use crate::system::{Source, System};
 
@@ -337,7 +337,7 @@ impl EmtPrepared {
     pub fn rates(&self, s: &EmtState) -> (EmtState, EmtOutputs) {
         let (m, net, wn) = (&self.m, &self.net, self.wn);
         let theta = s.swing.delta + self.theta_g;
-        let rot = Complex64::from_polar(1.0, theta); // GFM frame → global
+        let rot = polar(1.0, theta); // GFM frame → global (libm's sincos: below 1 ulp, faster than glibc's)
         let mut d = EmtState::default();
         let mut out = EmtOutputs::default();
         let gfm = matches!(m.sys.source, Source::Gfm { .. });
