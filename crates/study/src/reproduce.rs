@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::margin::{margin, MarginResult};
-use crate::run::{run, theory_of, trajectory_deviation, RunResult};
+use crate::run::{narrowed, run, theory_of, trajectory_deviation, RunResult};
 use crate::scenario::Scenario;
 use crate::sweep::Sweep;
 use crate::table::{Column, Table};
@@ -256,9 +256,12 @@ fn compare_jobs(
     Ok(v)
 }
 
-fn compare_one(job: CompareJob) -> CompareRow {
+/// One comparison row, and the run itself when `keep` (a case's run it serves).
+fn compare_one(job: CompareJob, keep: bool) -> (CompareRow, Option<Result<RunResult, String>>) {
     let (case, file, limiter, fidelity, sc) = job;
-    let result = run(&sc)
+    let full = run(&sc).map_err(|e| e.to_string());
+    let result = full
+        .as_ref()
         .map(|r| {
             let cells = r
                 .schemes
@@ -273,14 +276,15 @@ fn compare_one(job: CompareJob) -> CompareRow {
                 .collect();
             (r.truth, cells)
         })
-        .map_err(|e| e.to_string());
-    CompareRow {
+        .map_err(|e| e.clone());
+    let row = CompareRow {
         case,
         file,
         limiter,
         fidelity,
         result,
-    }
+    };
+    (row, keep.then_some(full))
 }
 
 /// Everything the report shows.
@@ -561,10 +565,37 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
     // are looked up by key, so the order changes no output but the order of reproduction.json.
     specs.sort_by_key(|s| if s.1 == Fidelity::Emt { 0 } else { 1 });
     progress.start("runs", (jobs.len() + compare.len() + specs.len()) as u64, 0);
+    // A run of the comparison that is also a case's run (the same file, fidelity and
+    // source: the comparison only judges it by every scheme) serves both (`narrowed`).
+    let key = |sc: &Scenario| (sc.file.clone(), sc.fidelity, sc.strategy());
+    let serves: Vec<Option<usize>> = jobs
+        .iter()
+        .map(|j| compare.iter().position(|c| key(&c.4) == key(&j.scenario)))
+        .collect();
+    let kept: Vec<bool> = (0..compare.len())
+        .map(|c| serves.contains(&Some(c)))
+        .collect();
+    let (comparison, shared): (Vec<CompareRow>, Vec<Option<Result<RunResult, String>>>) = compare
+        .into_par_iter()
+        .zip(kept)
+        .map(|(j, keep)| {
+            let (row, result) = compare_one(j, keep);
+            progress.advance(1);
+            (row, result)
+        })
+        .unzip();
     let runs: Vec<Done> = jobs
         .into_par_iter()
-        .map(|j| {
-            let result = run(&j.scenario).map_err(|e| e.to_string());
+        .zip(serves)
+        .map(|(j, serve)| {
+            let result = match serve.and_then(|c| shared[c].as_ref()) {
+                Some(Ok(wider)) => match narrowed(&j.scenario, wider) {
+                    Some(r) => Ok(r),
+                    None => run(&j.scenario).map_err(|e| e.to_string()),
+                },
+                Some(Err(e)) => Err(e.clone()),
+                None => run(&j.scenario).map_err(|e| e.to_string()),
+            };
             progress.advance(1);
             Done {
                 case: j.case,
@@ -572,14 +603,6 @@ pub fn reproduce(opts: &Options, progress: &dyn Progress) -> Result<Reproduction
                 scenario: j.scenario,
                 result,
             }
-        })
-        .collect();
-    let comparison: Vec<CompareRow> = compare
-        .into_par_iter()
-        .map(|j| {
-            let row = compare_one(j);
-            progress.advance(1);
-            row
         })
         .collect();
     let margins: Vec<MarginRow> = specs

@@ -307,6 +307,30 @@ pub fn run(sc: &Scenario) -> Result<RunResult, StudyError> {
     run_with(sc, Detail::Full)
 }
 
+/// `sc`'s result from a run of the same system and events judged by more schemes (`wider`,
+/// e.g. by every scheme, as the report's comparison runs them): `sc`'s schemes in its order
+/// and the summary written for `sc` — what [`run`] of `sc` gives, since every scheme's relay
+/// only observes the run (tested). `None` when `wider` lacks one of `sc`'s schemes.
+pub fn narrowed(sc: &Scenario, wider: &RunResult) -> Option<RunResult> {
+    let schemes: Vec<SchemeRun> = sc
+        .scheme_list()
+        .into_iter()
+        .map(|k| wider.schemes.iter().find(|r| r.scheme == k).cloned())
+        .collect::<Option<_>>()?;
+    let first = schemes.first()?;
+    let (relay, verdict) = (first.relay.clone(), first.verdict);
+    let summary = summary(sc, &wider.trace, &wider.analysis, wider.truth, &schemes);
+    Some(RunResult {
+        trace: wider.trace.clone(),
+        analysis: wider.analysis,
+        truth: wider.truth,
+        relay,
+        verdict,
+        schemes,
+        summary,
+    })
+}
+
 /// The phasor path's relays: one per scheme, each on its own clock
 /// (`relay.processing_interval_s`).
 fn clocked_relays(sc: &Scenario, mode: Evaluation) -> Vec<(SchemeKind, ClockedRelay)> {
