@@ -51,7 +51,7 @@ pub struct Analysis {
 
 /// Which 360° band δ is in: band k covers (180° + (k−1)·360°, 180° + k·360°].
 #[inline]
-fn band(delta: f64) -> i64 {
+pub(crate) fn band(delta: f64) -> i64 {
     ((delta - PI) / (2.0 * PI)).ceil() as i64
 }
 

@@ -6,8 +6,9 @@ use gfmswing_model::emt::{EmtModel, EmtNet, EmtParams, EmtState, N};
 use gfmswing_model::{conditions_at, Conditions, CurrentLimiter, Event, Source, System};
 use num_complex::Complex64;
 
+use crate::analysis::band;
 use crate::integrate::rk4_located;
-use crate::phasor::{check_delta_step, check_step, time_grid};
+use crate::phasor::{check_delta_step, check_step, time_grid, EarlyExit};
 use crate::trace::Trace;
 use crate::SimError;
 
@@ -69,6 +70,15 @@ fn at_rest(x0: &[f64; N], x1: &[f64; N]) -> bool {
         .all(|(a, b)| (b - a).abs() <= REST_ULPS * f64::EPSILON * a.abs().max(1e-3))
 }
 
+/// Whether the last row's δ is in another band than the row before's (a pole slip as
+/// `analysis::analyse` counts them).
+fn slipped_at_last_row(tr: &Trace) -> bool {
+    match tr.delta.as_slice() {
+        [.., a, b] => band(*a) != band(*b),
+        _ => false,
+    }
+}
+
 /// The rounding a step at rest may add to a state, in units of `ε·max(|x|, 1e-3)`.
 const REST_ULPS: f64 = 16.0;
 
@@ -80,17 +90,32 @@ pub fn run_emt(
     events: &[Event],
     solver: &EmtSolver,
 ) -> Result<Trace, SimError> {
-    run_emt_with(sys, params, events, solver, true)
+    run_emt_with(sys, params, events, solver, true, EarlyExit::default())
 }
 
-/// [`run_emt`], holding a state at rest (`hold`) or stepping it on (the reference the hold
-/// is tested against).
+/// [`run_emt`] that may stop early: with `exit.at_first_slip`, at the first row whose δ is
+/// in another band (180° + k·360°) than the row before — where the trace's analysis counts
+/// its first pole slip, so the run is unstable whatever follows. (`exit.when_settled` is
+/// the adaptive phasor engine's and is not applied here.)
+pub fn run_emt_until(
+    sys: &System,
+    params: &EmtParams,
+    events: &[Event],
+    solver: &EmtSolver,
+    exit: EarlyExit,
+) -> Result<Trace, SimError> {
+    run_emt_with(sys, params, events, solver, true, exit)
+}
+
+/// [`run_emt_until`], holding a state at rest (`hold`) or stepping it on (the reference the
+/// hold is tested against).
 fn run_emt_with(
     sys: &System,
     params: &EmtParams,
     events: &[Event],
     solver: &EmtSolver,
     hold: bool,
+    exit: EarlyExit,
 ) -> Result<Trace, SimError> {
     check_step(solver.step_s, solver.t_end_s)?;
     let model = EmtModel {
@@ -168,6 +193,9 @@ fn run_emt_with(
                 record(&mut tr, &model, &s, &net, t1, theta_g);
             }
             held_row = held;
+            if exit.at_first_slip && slipped_at_last_row(&tr) {
+                return Ok(tr);
+            }
         }
         if is_break {
             (held, held_row) = (false, false);
@@ -185,6 +213,9 @@ fn run_emt_with(
             net = net_of(&cond, theta_g);
             prepared = model.prepare(&net);
             record(&mut tr, &model, &s, &net, t1, theta_g);
+            if exit.at_first_slip && slipped_at_last_row(&tr) {
+                return Ok(tr);
+            }
         }
     }
     Ok(tr)
@@ -255,8 +286,8 @@ mod tests {
         ] {
             let sys = system(text);
             let p = EmtParams::default();
-            let held = run_emt_with(&sys, &p, &ev, &sol, true).unwrap();
-            let stepped = run_emt_with(&sys, &p, &ev, &sol, false).unwrap();
+            let held = run_emt_with(&sys, &p, &ev, &sol, true, EarlyExit::default()).unwrap();
+            let stepped = run_emt_with(&sys, &p, &ev, &sol, false, EarlyExit::default()).unwrap();
             assert_eq!(held.t, stepped.t, "{text}: the same rows");
             let d = |a: &[Complex64], b: &[Complex64]| {
                 a.iter()
@@ -292,9 +323,45 @@ mod tests {
                 t_s: 0.0,
                 jump_rad: -0.4,
             }];
-            let held = run_emt_with(&sys, &p, &at0, &sol, true).unwrap();
-            let stepped = run_emt_with(&sys, &p, &at0, &sol, false).unwrap();
+            let held = run_emt_with(&sys, &p, &at0, &sol, true, EarlyExit::default()).unwrap();
+            let stepped = run_emt_with(&sys, &p, &at0, &sol, false, EarlyExit::default()).unwrap();
             assert!(held == stepped, "{text}: disturbed at the start");
         }
+    }
+
+    /// At the first slip: the trace is the full run's up to the first row in another band,
+    /// and ends there (its analysis counts the slip, as the full run's does).
+    #[test]
+    fn at_first_slip_the_run_stops_at_the_row_the_analysis_counts_it_at() {
+        let ev = [Event::PhaseJump {
+            t_s: 0.1,
+            jump_rad: -3.0,
+        }];
+        let sol = EmtSolver {
+            step_s: 1e-4,
+            t_end_s: 4.0,
+            record_every: 10,
+        };
+        let sys = system("[controls]\np0_pu = 0.6");
+        let p = EmtParams::default();
+        let full = run_emt(&sys, &p, &ev, &sol).unwrap();
+        let crit = crate::SettleCriteria::default();
+        let a = crate::analyse(&full, &crit, 0.1);
+        assert!(a.pole_slips > 0, "the case slips: {a:?}");
+        let exit = EarlyExit {
+            at_first_slip: true,
+            when_settled: false,
+        };
+        let cut = run_emt_until(&sys, &p, &ev, &sol, exit).unwrap();
+        let n = cut.len();
+        assert!(n < full.len() && n > 2);
+        assert_eq!(cut.t[..], full.t[..n]);
+        assert_eq!(cut.delta[..], full.delta[..n]);
+        assert_eq!(
+            cut.t[n - 1],
+            a.first_slip_s.unwrap(),
+            "where the analysis counts it"
+        );
+        assert_eq!(crate::analyse(&cut, &crit, 0.1).pole_slips, 1);
     }
 }

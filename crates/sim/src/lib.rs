@@ -14,7 +14,7 @@ pub mod stability;
 pub mod trace;
 
 pub use analysis::{analyse, Analysis, SettleCriteria};
-pub use emt::{run_emt, EmtSolver};
+pub use emt::{run_emt, run_emt_until, EmtSolver};
 pub use integrate::rk4_step;
 pub use phasor::{
     run_phasor, run_phasor_adaptive, AdaptiveOptions, AdaptiveRun, EarlyExit, Integration, Method,

@@ -10,7 +10,7 @@ use gfmswing_relay::{
 };
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
-    analyse, emt_step_check, phasor_step_check, run_emt, run_phasor, run_phasor_adaptive,
+    analyse, emt_step_check, phasor_step_check, run_emt_until, run_phasor, run_phasor_adaptive,
     AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, SimError, Trace,
 };
 use gfmswing_theory::Trajectory;
@@ -400,7 +400,14 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             t_end_s: sc.solver.t_end_s,
             record_every: sc.emt_substeps,
         };
-        let tr = run_emt(&sc.system, &sc.emt, &sc.events, &solver).map_err(|e| sim_error(sc, e))?;
+        // Lean runs may stop at the first pole slip (`when_settled` is the adaptive
+        // engine's: the EMT runs on).
+        let exit = match detail {
+            Detail::Full => EarlyExit::default(),
+            Detail::Lean(exit) => exit,
+        };
+        let tr = run_emt_until(&sc.system, &sc.emt, &sc.events, &solver, exit)
+            .map_err(|e| sim_error(sc, e))?;
         let a = analyse(&tr, &sc.settle, t_first);
         (tr, a)
     } else if sc.integration.method == Method::Dopri5 {
