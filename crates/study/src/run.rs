@@ -424,9 +424,27 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             exit,
             max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
+        // The schemes' relays share one clock, so they look at the same instants: each
+        // instant's measurement is taken once a step and shared (`memo`, in time order; the
+        // same values whoever asks first, so each relay's log is the one it has alone).
+        let shared = clocked.len() > 1;
+        let mut memo: Vec<(f64, (Complex64, Complex64))> = Vec::new();
         let out = run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
+            memo.clear();
             for (_, r) in &mut clocked {
-                r.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+                r.advance(v.t1, v.is_last, &mut |t| {
+                    if !shared {
+                        return v.phasors(t);
+                    }
+                    match memo.binary_search_by(|e| e.0.total_cmp(&t)) {
+                        Ok(j) => memo[j].1,
+                        Err(j) => {
+                            let m = v.phasors(t);
+                            memo.insert(j, (t, m));
+                            m
+                        }
+                    }
+                });
             }
             true
         })

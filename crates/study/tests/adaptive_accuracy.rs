@@ -268,3 +268,25 @@ fn report_sweep_points_match_the_fine_reference() {
     assert!(n >= 24, "{n} points");
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
+
+/// The schemes judged together share each instant's measurement (`run::run_with`): every
+/// scheme's outcome (events, flags, verdict) is the one it has run alone, on every paper
+/// case.
+#[test]
+fn schemes_judged_together_see_what_each_sees_alone() {
+    let mut compared = 0;
+    for f in paper_cases() {
+        let together = run(&load(&f, &[])).unwrap();
+        assert_eq!(together.schemes.len(), SCHEMES.len());
+        for k in SCHEMES {
+            let mut sc = load(&f, &[]);
+            sc.set_schemes(&[k]);
+            let alone = run(&sc).unwrap();
+            let t = together.schemes.iter().find(|r| r.scheme == k).unwrap();
+            assert_eq!(t.relay, alone.relay, "{}: {}", f.display(), k.name());
+            assert_eq!(t.verdict, alone.verdict, "{}: {}", f.display(), k.name());
+            compared += t.relay.events.len();
+        }
+    }
+    assert!(compared > 100, "{compared} events compared");
+}
