@@ -5,8 +5,8 @@ use num_complex::Complex64;
 
 use crate::apcl::{Apcl, ClassicalSg};
 use crate::events::{Conditions, Fault, FaultSite};
-use crate::limiter::QsPoint;
 use crate::limiter::{k_vi, AdaptivePi, CurrentLimiter, LimiterKind, Strategy};
+use crate::limiter::{polar, QsPoint};
 use crate::network::{polar_deg, LineReading, Network, Thevenin};
 
 /// What drives the PCC.
@@ -236,25 +236,24 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Operating point, bus-B voltage and the current through bus B at δ with the adaptive
-    /// PI at `x_pi`. Away from a PCC fault the bus-B current is the source current.
-    #[inline]
     /// `|E_ref − V_th(δ)|/|Z_th|` minus the limiter's activation current
     /// ([`CurrentLimiter::activation_current`]): its sign says whether the limiter acts.
     /// `None` where there is no such threshold.
     pub fn activation_margin(&self, delta: f64) -> Option<f64> {
         let i_act = self.limiter.activation_current()?;
-        let (s, c) = libm::sincos(delta);
-        let de = self.e_ref - self.k_v * Complex64::new(c, -s);
+        let de = self.e_ref - self.k_v * polar(1.0, delta).conj();
         let z = self.z_th.norm();
         (z > 0.0).then(|| de.norm() / z - i_act)
     }
 
+    /// Operating point, bus-B voltage and the current through bus B at δ with the adaptive
+    /// PI at `x_pi`. Away from a PCC fault the bus-B current is the source current.
+    #[inline]
     pub fn solve(&self, delta: f64, x_pi: f64) -> (QsPoint, Complex64, Complex64) {
-        // libm's sincos (musl's, from fdlibm; error below 1 ulp): ≈ 70 instructions against
-        // glibc's ≈ 120, on the phasor engine's and the relay's every solve.
-        let (s, c) = libm::sincos(delta);
-        let rot = Complex64::new(c, -s);
+        // libm's sincos (`limiter::polar`; musl's, from fdlibm; error below 1 ulp): ≈ 70
+        // instructions against glibc's ≈ 120, on the phasor engine's and the relay's every
+        // solve.
+        let rot = polar(1.0, delta).conj();
         let th = Thevenin {
             v: self.k_v * rot,
             z: self.z_th,

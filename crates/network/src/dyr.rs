@@ -138,7 +138,7 @@ pub fn parse(text: &str, file: &str) -> Result<Dyr, NetworkError> {
     let mut start = 0;
     for (k, line) in text.lines().enumerate() {
         let t = tokens(line);
-        crate::raw::quotes_closed(file, k + 1, "DYR record", line)?;
+        crate::text::quotes_closed(file, k + 1, "DYR record", line)?;
         if fields.is_empty() && t.fields.is_empty() && !t.slash {
             continue;
         }

@@ -21,7 +21,7 @@
 use num_complex::Complex64;
 
 use crate::model::*;
-use crate::text::{comment, tokens, Field};
+use crate::text::{comment, quotes_closed, tokens, Field};
 use crate::{NetworkError, Read, RecordError, Warning, WarningKind};
 
 /// The sections of a RAW file in order, as (name in messages, name in `BEGIN … DATA`).
@@ -208,28 +208,6 @@ impl<'a> Cursor<'a> {
 
 fn is_end_of_section(line: &str) -> bool {
     matches!(tokens(line).fields.first(), Some(Some(s)) if s == "0")
-}
-
-/// A quote left open runs to the end of its line and swallows the fields after it (a bus
-/// type read as its default: a PV bus silently PQ): the record is refused, naming its line.
-pub(crate) fn quotes_closed(
-    file: &str,
-    line: usize,
-    record: &str,
-    text: &str,
-) -> Result<(), NetworkError> {
-    if !tokens(text).unterminated {
-        return Ok(());
-    }
-    Err(NetworkError::from(RecordError {
-        file: file.into(),
-        line,
-        record: record.into(),
-        field: "text".into(),
-        value: text.trim().chars().take(40).collect(),
-        message: "a quote is not closed (it would swallow the fields after it)".into(),
-        allowed: "every ' or \" closed on its line".into(),
-    }))
 }
 
 fn is_end_of_data(line: &str) -> bool {

@@ -1,6 +1,8 @@
 //! Tokens of PSS/E records (RAW and DYR): fields separated by commas or blanks, quoted
 //! strings that may hold commas, blanks and slashes, and a comment after an unquoted `/`.
 
+use crate::{NetworkError, RecordError};
+
 /// One field of a record: `None` for an empty field (`1,,3`), which takes its default.
 pub(crate) type Field = Option<String>;
 
@@ -81,6 +83,28 @@ pub(crate) fn comment(line: &str) -> &str {
         }
     }
     ""
+}
+
+/// A quote left open runs to the end of its line and swallows the fields after it (a bus
+/// type read as its default: a PV bus silently PQ): the record is refused, naming its line.
+pub(crate) fn quotes_closed(
+    file: &str,
+    line: usize,
+    record: &str,
+    text: &str,
+) -> Result<(), NetworkError> {
+    if !tokens(text).unterminated {
+        return Ok(());
+    }
+    Err(NetworkError::from(RecordError {
+        file: file.into(),
+        line,
+        record: record.into(),
+        field: "text".into(),
+        value: text.trim().chars().take(40).collect(),
+        message: "a quote is not closed (it would swallow the fields after it)".into(),
+        allowed: "every ' or \" closed on its line".into(),
+    }))
 }
 
 #[cfg(test)]
