@@ -82,3 +82,33 @@ fn one_point_1ms(bencher: Bencher, what: &str) {
         }),
     }
 }
+
+/// The report's six verdict-map sweeps of issue 17 (1 908 points: Case A over (H, D_p) and
+/// Case D over (Z_l, Z_g), each without limitation, with the variable and the adaptive VI;
+/// `sweeps/case-a-h-dp-*.toml`, `sweeps/case-d-zl-zg-*.toml`), every point through the
+/// sweep path as `gfmswing sweep` runs it (the sweep files' own settings: no early exit, the
+/// relay's own scheme), files not written. The 234 points without a pre-fault equilibrium
+/// are refused at once and count as points, as in the results table.
+#[divan::bench(consts = [1, 2], sample_count = 5, sample_size = 1)]
+fn report_sweeps_1908_points<const THREADS: usize>(bencher: Bencher) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../sweeps");
+    let sweeps: Vec<Sweep> = ["case-a-h-dp", "case-d-zl-zg"]
+        .iter()
+        .flat_map(|m| ["none", "variable", "adaptive"].map(|l| format!("{m}-{l}.toml")))
+        .map(|f| Sweep::load(&dir.join(f)).expect("sweep file"))
+        .collect();
+    let total: usize = sweeps.iter().map(Sweep::len).sum();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(THREADS)
+        .build()
+        .expect("pool");
+    bencher.counter(ItemsCount::new(total)).bench(|| {
+        sweeps
+            .iter()
+            .map(|s| {
+                let indices: Vec<usize> = (0..s.len()).collect();
+                run_points_in(s, &indices, &pool, gfmswing_study::NO_PROGRESS).len()
+            })
+            .sum::<usize>()
+    });
+}
