@@ -167,22 +167,34 @@ impl Regions {
         (rb, m)
     }
 
-    /// A lower bound on the distance from `z` to every boundary the regions test: the four
-    /// lines of each quadrilateral (eq. R4) and the blinder axis `r_b = 0` that decides the
-    /// side (R2). A measurement that stays closer to `z` than this keeps every membership and
-    /// the side (docs/relay.md §2.5).
+    /// A lower bound on the distance from `z` to every boundary the regions test: each
+    /// quadrilateral's boundary (eq. R4) and the blinder axis `r_b = 0` that decides the side
+    /// (R2). A measurement that stays closer to `z` than this keeps every membership and the
+    /// side (docs/relay.md §2.5). A quadrilateral is the intersection of two strips (between
+    /// its blinders, between its reaches): inside it the distance is to its nearest edge;
+    /// outside, at least the larger of the distances to the two strips (each 0 inside its
+    /// strip) — not the distance to an edge's line, which is far smaller beside an edge's
+    /// extension (a load point level with a reverse reach, say). Non-finite `z`: 0.
     pub fn margin(&self, z: Complex64) -> f64 {
         let rb = z.re - z.im * self.cot;
         let s = match self.reading {
             ReachReading::Reactance => z.im,
             ReachReading::AlongAngle => (z * self.unrotate).re,
         };
+        if !(rb.is_finite() && s.is_finite()) {
+            return 0.0;
+        }
         let sin = self.sin;
         self.levels.iter().fold(rb.abs() * sin, |d, l| {
-            d.min((rb - l.left).abs() * sin)
-                .min((rb - l.right).abs() * sin)
-                .min((s - l.rev).abs())
-                .min((s - l.fwd).abs())
+            // Signed distances inside each strip (negative: outside, by that much).
+            let across = (rb - l.left).min(l.right - rb) * sin;
+            let along = (s - l.rev).min(l.fwd - s);
+            let m = if across >= 0.0 && along >= 0.0 {
+                across.min(along)
+            } else {
+                (-across).max(-along)
+            };
+            d.min(m)
         })
     }
 
@@ -462,6 +474,56 @@ mod tests {
                 prop_assert_eq!(m[k], ch.contains(z), "level {}", k);
             }
         }
+    }
+
+    proptest! {
+        /// The margin is a valid bound: every measurement closer to `z` than it has `z`'s
+        /// memberships and side (probed on the circle at 0.999 of it, in 16 directions);
+        /// and it is the distance itself where that is plain: inside a strip beside a
+        /// quadrilateral, to the quadrilateral's edge.
+        #[test]
+        fn the_region_margin_keeps_every_membership_and_the_side(
+            r in -2.5f64..2.5, x in -1.0f64..2.5, along in proptest::bool::ANY,
+            ang in 60.0f64..90.0,
+        ) {
+            let settings = RelaySettings {
+                reach_reading: if along { ReachReading::AlongAngle } else { ReachReading::Reactance },
+                blinder_angle_deg: ang,
+                ..RelaySettings::default()
+            };
+            let regions = Regions::new(&settings);
+            let z = Complex64::new(r, x);
+            let m = regions.margin(z);
+            prop_assert!(m >= 0.0);
+            let (rb, now) = regions.classify(Some(z));
+            for k in 0..16 {
+                let dz = Complex64::from_polar(0.999 * m, k as f64 * std::f64::consts::PI / 8.0);
+                let (rb2, now2) = regions.classify(Some(z + dz));
+                prop_assert_eq!(now2, now, "moved {} of margin {}", dz, m);
+                prop_assert_eq!(rb2 > 0.0, rb > 0.0);
+            }
+        }
+    }
+
+    /// Beside a quadrilateral, level with its reverse reach (where the old bound, the
+    /// distance to the reach's line, was 0): the margin is the distance to the quadrilateral
+    /// or to the blinder axis, whichever is nearer, not 0.
+    #[test]
+    fn a_point_beside_a_quadrilateral_keeps_its_distance() {
+        let settings = RelaySettings {
+            reach_reading: ReachReading::Reactance,
+            blinder_angle_deg: 90.0,
+            ..RelaySettings::default()
+        };
+        let regions = Regions::new(&settings);
+        let outer = &regions.levels[0];
+        let z = Complex64::new(outer.right + 0.3, outer.rev);
+        let m = regions.margin(z);
+        let expected = 0.3_f64.min(z.re);
+        assert!(
+            (m - expected).abs() < 1e-12,
+            "margin {m}, expected {expected}"
+        );
     }
 
     #[test]
