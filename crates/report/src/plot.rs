@@ -624,9 +624,8 @@ where
                 if !(xr.0..=xr.1).contains(&p.0) || !(yr.0..=yr.1).contains(&p.1) {
                     continue;
                 }
-                if k % 5 == 4 {
+                if let (4, Some((ux, uy))) = (k % 5, dir) {
                     // An arrowhead 11 px long, 8 px wide, pointing along `dir` (pixels).
-                    let (ux, uy) = dir;
                     let at = |a: f64, b: f64| {
                         (
                             p.0 + (a * ux - b * uy) / scale.0,
@@ -790,14 +789,13 @@ pub fn total_size(fig: &Figure) -> (u32, u32) {
     (fig.size.0, fig.size.1 + notes_height(&notes_of(fig)))
 }
 
+/// A time mark: where (data coordinates) and the unit direction of motion (pixels).
+pub type TimeMark = ((f64, f64), Option<(f64, f64)>);
+
 /// The positions of a trajectory at every multiple of [`time_mark_interval`] (linear
 /// interpolation between rows; at a repeated time stamp the later row), each with the unit
-/// direction of motion there in pixel space (y up).
-pub fn time_marks(
-    pts: &[(f64, f64)],
-    t: &[f64],
-    scale: (f64, f64),
-) -> Vec<((f64, f64), (f64, f64))> {
+/// direction of motion there in pixel space (y up), `None` where the trajectory stands still.
+pub fn time_marks(pts: &[(f64, f64)], t: &[f64], scale: (f64, f64)) -> Vec<TimeMark> {
     let n = pts.len().min(t.len());
     if n < 2 {
         return vec![];
@@ -827,12 +825,10 @@ pub fn time_marks(
             (pts[j1].0 - pts[j0].0) * scale.0,
             (pts[j1].1 - pts[j0].1) * scale.1,
         );
+        // No direction where the trajectory stands still (a steady state held, or moving
+        // by rounding): less than half a pixel over those rows.
         let len = (dx * dx + dy * dy).sqrt();
-        let dir = if len > 0.0 && len.is_finite() {
-            (dx / len, dy / len)
-        } else {
-            (1.0, 0.0)
-        };
+        let dir = (len >= 0.5 && len.is_finite()).then(|| (dx / len, dy / len));
         if p.0.is_finite() && p.1.is_finite() {
             out.push((p, dir));
         }
@@ -1027,7 +1023,7 @@ mod tests {
         let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
         let pts: Vec<(f64, f64)> = t.iter().map(|t| (2.0 * t, -t)).collect();
         assert_eq!(time_mark_interval(1.0), 0.02);
-        let m = time_marks(&pts, &t, (1.0, 1.0));
+        let m = time_marks(&pts, &t, (500.0, 500.0));
         assert_eq!(m.len(), 51);
         let (p, d) = m[10];
         assert!(
@@ -1035,9 +1031,25 @@ mod tests {
             "{p:?}"
         );
         let s5 = 5f64.sqrt();
+        let d = d.expect("a direction");
         assert!(
             (d.0 - 2.0 / s5).abs() < 1e-12 && (d.1 + 1.0 / s5).abs() < 1e-12,
             "{d:?}"
         );
+    }
+
+    /// A trajectory standing still (a held steady state) has no direction at its marks (a
+    /// dot, not an arrowhead pointing anywhere), and one that moves by less than half a
+    /// pixel over the rows around a mark neither.
+    #[test]
+    fn time_marks_of_a_standing_trajectory_have_no_direction() {
+        let t: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
+        let still: Vec<(f64, f64)> = t.iter().map(|_| (0.3, 0.4)).collect();
+        let m = time_marks(&still, &t, (500.0, 500.0));
+        assert!(!m.is_empty() && m.iter().all(|(_, d)| d.is_none()));
+        let creep: Vec<(f64, f64)> = t.iter().map(|t| (0.3 + 1e-13 * t, 0.4)).collect();
+        assert!(time_marks(&creep, &t, (500.0, 500.0))
+            .iter()
+            .all(|(_, d)| d.is_none()));
     }
 }
