@@ -449,6 +449,20 @@ mod tests {
 
     use proptest::prelude::*;
 
+    /// The default relay with its reaches read along the blinder angle or as reactances,
+    /// and the blinders at `ang` degrees.
+    fn blinders(along: bool, ang: f64) -> RelaySettings {
+        RelaySettings {
+            reach_reading: if along {
+                ReachReading::AlongAngle
+            } else {
+                ReachReading::Reactance
+            },
+            blinder_angle_deg: ang,
+            ..RelaySettings::default()
+        }
+    }
+
     proptest! {
         /// The precomputed region test agrees with `Characteristic::contains`.
         #[test]
@@ -456,11 +470,7 @@ mod tests {
             r in -2.5f64..2.5, x in -1.0f64..2.5, along in proptest::bool::ANY,
             ang in 60.0f64..90.0,
         ) {
-            let settings = RelaySettings {
-                reach_reading: if along { ReachReading::AlongAngle } else { ReachReading::Reactance },
-                blinder_angle_deg: ang,
-                ..RelaySettings::default()
-            };
+            let settings = blinders(along, ang);
             let regions = Regions::new(&settings);
             let z = Complex64::new(r, x);
             let (_, m) = regions.classify(Some(z));
@@ -478,19 +488,13 @@ mod tests {
 
     proptest! {
         /// The margin is a valid bound: every measurement closer to `z` than it has `z`'s
-        /// memberships and side (probed on the circle at 0.999 of it, in 16 directions);
-        /// and it is the distance itself where that is plain: inside a strip beside a
-        /// quadrilateral, to the quadrilateral's edge.
+        /// memberships and side (probed on the circle at 0.999 of it, in 16 directions).
         #[test]
         fn the_region_margin_keeps_every_membership_and_the_side(
             r in -2.5f64..2.5, x in -1.0f64..2.5, along in proptest::bool::ANY,
             ang in 60.0f64..90.0,
         ) {
-            let settings = RelaySettings {
-                reach_reading: if along { ReachReading::AlongAngle } else { ReachReading::Reactance },
-                blinder_angle_deg: ang,
-                ..RelaySettings::default()
-            };
+            let settings = blinders(along, ang);
             let regions = Regions::new(&settings);
             let z = Complex64::new(r, x);
             let m = regions.margin(z);
@@ -510,12 +514,7 @@ mod tests {
     /// or to the blinder axis, whichever is nearer, not 0.
     #[test]
     fn a_point_beside_a_quadrilateral_keeps_its_distance() {
-        let settings = RelaySettings {
-            reach_reading: ReachReading::Reactance,
-            blinder_angle_deg: 90.0,
-            ..RelaySettings::default()
-        };
-        let regions = Regions::new(&settings);
+        let regions = Regions::new(&blinders(false, 90.0));
         let outer = &regions.levels[0];
         let z = Complex64::new(outer.right + 0.3, outer.rev);
         let m = regions.margin(z);
