@@ -517,6 +517,9 @@ pub struct NetworkScenario {
     pub coords: Option<Coords>,
     pub powerflow: powerflow::Options,
     pub resolved: Resolved,
+    /// The DYR file the classical machines were read from, if any (messages name its
+    /// records).
+    pub dyr: Option<PathBuf>,
 }
 
 /// A finished network run.
@@ -630,7 +633,8 @@ impl NetworkScenario {
         let mut network = read.network;
         check_gfms_left_out(&r, &network)?;
         add_gfms(&r, &mut network)?;
-        let devices = devices(&r, &network, r.opt_text(DYR).map(path_of))?;
+        let dyr = r.opt_text(DYR).map(path_of);
+        let devices = devices(&r, &network, dyr.clone())?;
         let events = events(&r, &network, &devices)?;
         let solver = Solver::from_resolved(&r);
         // An event at or after the end would never happen: refused, as on the SMIB.
@@ -680,6 +684,7 @@ impl NetworkScenario {
                 .map_or(file.to_string(), |s| s.to_string_lossy().into_owned())
         });
         Ok(NetworkScenario {
+            dyr,
             file: file.to_string(),
             name,
             description: r.opt_text(DESCRIPTION).map(str::to_string),
@@ -884,7 +889,8 @@ fn check_gfms_left_out(r: &Resolved, net: &Network) -> Result<(), StudyError> {
                 .invalid(
                     "bus",
                     format!(
-                        "there is no generator {id} in the network (this entry is past                          network.gfm_count = {used}, but a count that includes it would fail)"
+                        "there is no generator {id} in the network (this entry is past \
+                         network.gfm_count = {used}, but a count that includes it would fail)"
                     ),
                     "the BUS and ID of a generator of the network (or p_mw and a bus)",
                 )
@@ -1217,9 +1223,11 @@ fn events(r: &Resolved, net: &Network, dev: &Devices) -> Result<Vec<NetEvent>, S
                             return Err(under(e.invalid(
                                 "t_s",
                                 format!(
-                                    "{id} already has a fault from t = {t0} s (events.{k0}) at                                      this time: two faults on one branch at once are not modelled"
+                                    "{id} already has a fault from t = {t0} s (events.{k0}) at \
+                                     this time: two faults on one branch at once are not modelled"
                                 ),
-                                "a time after the first fault is cleared (its duration_s), or                                  another branch",
+                                "a time after the first fault is cleared (its duration_s), or \
+                                 another branch",
                             ))
                             .into());
                         }
@@ -1340,6 +1348,165 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
 /// [`run_network`], with each relay's impedance at every instant recorded
 /// (`relay_measurements`, the R-X figures) only if `measurements` (a sweep point needs none:
 /// 68 relays over 10 s are 680 000 samples).
+/// DOPRI5's stability limit on the real axis, `h·|λ| ≲ 3.3` (and ≈ 3.3 on the imaginary
+/// axis): the longest step a mode of rate `|λ|` allows.
+const DOPRI5_REACH: f64 = 3.3;
+
+/// Why a network run failed to integrate (`NetSimError::Sim`: its steps underflowed or
+/// exceeded their budget), when a device explains it: the fastest of every machine's own
+/// modes — a classical machine's swing `√(ω_n/(2H·X′d))` (synchronising power ≈ 1/X′d on its
+/// base, `|E| ≈ |V| ≈ 1`) and damping `D/(2H)`, a GFM's APCL root `1/(2H·D_p)` and P filter
+/// `1/T_f` — would need more steps than the budget at DOPRI5's stability limit. Then the
+/// input is refused (exit 2) naming where that machine's parameter comes from: its DYR
+/// record (file, line, `H`), or the scenario field. Otherwise the run's own error stands
+/// (exit 1).
+fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyError {
+    use gfmswing_sim::adaptive::MAX_STEPS;
+    let gfmswing_netsim::NetSimError::Sim { t_s, what } = &e else {
+        return e.into();
+    };
+    let t_end = sc.options.t_end_s;
+    // The fastest mode a run of `MAX_STEPS` steps can follow.
+    let reach = DOPRI5_REACH * MAX_STEPS as f64 / t_end;
+    let wn = 2.0 * std::f64::consts::PI * sc.f_nominal_hz;
+    let failed = format!("the network simulation failed at t = {t_s} s ({what})");
+    // Parameters as read (1e-12, not 0.000000000001).
+    let num = |v: f64| {
+        if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e6) {
+            format!("{v:e}")
+        } else {
+            v.to_string()
+        }
+    };
+    let needs = |rate: f64| {
+        format!(
+            "a mode of ≈ {rate:.3e} 1/s, which needs steps below ≈ {:.3e} s: ≈ {:.2e} steps \
+             for the {t_end} s run, more than the {MAX_STEPS} it may take",
+            DOPRI5_REACH / rate,
+            rate * t_end / DOPRI5_REACH
+        )
+    };
+    // The stiffest classical machine and the stiffest GFM: (rate, index).
+    let sg_rate = |g: &SgSpec| {
+        (wn / (2.0 * g.h_s * g.x_d_prime_pu))
+            .sqrt()
+            .max(g.d_pu / (2.0 * g.h_s))
+    };
+    let gfm_rate = |g: &GfmSpec| {
+        let a = &g.apcl;
+        let apcl = 1.0 / (2.0 * a.h_s * a.d_p);
+        (
+            apcl,
+            if a.p_filter_s > 0.0 {
+                1.0 / a.p_filter_s
+            } else {
+                0.0
+            },
+        )
+    };
+    let worst = |v: Vec<f64>| {
+        v.into_iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_nan())
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let sg = worst(sc.devices.sg.iter().map(sg_rate).collect());
+    let gfm = worst(
+        sc.devices
+            .gfm
+            .iter()
+            .map(|g| {
+                let (a, f) = gfm_rate(g);
+                a.max(f)
+            })
+            .collect(),
+    );
+    let r = &sc.resolved;
+    match (sg, gfm) {
+        (Some((k, rate)), g) if rate > reach && g.is_none_or(|(_, gr)| gr <= rate) => {
+            let m = &sc.devices.sg[k];
+            // The machine's H and D at DOPRI5's reach: H ≥ max(ω_n/(2·X′d·reach²), D/(2·reach)).
+            let h_min = (wn / (2.0 * m.x_d_prime_pu * reach * reach)).max(m.d_pu / (2.0 * reach));
+            let why = format!(
+                "{failed}: classical machine {} (H = {} s, X′d = {} pu, D = {}) has {}",
+                m.id,
+                num(m.h_s),
+                num(m.x_d_prime_pu),
+                num(m.d_pu),
+                needs(rate)
+            );
+            let allowed = format!(
+                "H ≥ {h_min:.3e} s for this machine (classical machines have 1–10 s), or a \
+                 shorter solver.t_end_s"
+            );
+            // Where its H comes from: a [[network.sg]] entry, the DYR file, or the default.
+            let entry = r
+                .array("network.sg")
+                .iter()
+                .position(|e| e.int("bus") as u32 == m.id.bus && e.text("id") == m.id.id);
+            if let Some(j) = entry {
+                return StudyError::Config(
+                    r.array("network.sg")[j]
+                        .invalid("h_s", why, allowed)
+                        .under(&format!("network.sg.{j}.")),
+                );
+            }
+            let record = sc.dyr.as_ref().and_then(|p| {
+                let dy = read_file(p, dyr::parse).ok()?;
+                let g = dy.gencls.iter().find(|g| g.machine == m.id)?;
+                Some((p.display().to_string(), g.line))
+            });
+            match record {
+                Some((file, line)) => {
+                    gfmswing_network::NetworkError::from(gfmswing_network::RecordError {
+                        file,
+                        line,
+                        record: format!("'GENCLS' record of machine {}", m.id),
+                        field: "H".into(),
+                        value: num(m.h_s),
+                        message: why,
+                        allowed,
+                    })
+                    .into()
+                }
+                None => StudyError::Config(r.invalid(DEF_H, why, allowed)),
+            }
+        }
+        (_, Some((k, rate))) if rate > reach => {
+            let a = &sc.devices.gfm[k].apcl;
+            let (apcl, filter) = gfm_rate(&sc.devices.gfm[k]);
+            let field = if filter > apcl {
+                "controls.p_filter_s"
+            } else if a.h_s / Apcl::default().h_s <= a.d_p / Apcl::default().d_p {
+                "controls.h_s"
+            } else {
+                "controls.d_p"
+            };
+            let why = format!(
+                "{failed}: GFM {} (H = {} s, D_p = {}, T_f = {} s) has {}",
+                sc.devices.gfm[k].id,
+                num(a.h_s),
+                num(a.d_p),
+                num(a.p_filter_s),
+                needs(rate)
+            );
+            let allowed = format!(
+                "an inertia, droop constant and P-filter time constant with \
+                 1/(2·H·D_p) and 1/T_f below ≈ {reach:.3e} 1/s, or a shorter solver.t_end_s"
+            );
+            match gfm_entries(r) {
+                Ok(entries) if k < entries.len() => StudyError::Config(
+                    entries[k]
+                        .invalid(field, why, allowed)
+                        .under(&format!("network.gfm.{k}.")),
+                ),
+                _ => e.into(),
+            }
+        }
+        _ => e.into(),
+    }
+}
+
 pub fn run_network_with(
     sc: &NetworkScenario,
     measurements: bool,
@@ -1347,7 +1514,12 @@ pub fn run_network_with(
     let pf = powerflow::solve(&sc.network, &sc.powerflow)?;
     let plant = Plant::with_loads(&sc.network, &pf, &sc.devices, sc.f_nominal_hz, sc.loads)?;
     let (run, relays) = match &sc.relays {
-        None => (plant.run(&sc.events, &sc.options)?, None),
+        None => (
+            plant
+                .run(&sc.events, &sc.options)
+                .map_err(|e| stiff_device(sc, e))?,
+            None,
+        ),
         Some(plan) => {
             let built = crate::netrelays::build(plan, &sc.network, &pf).map_err(|m| {
                 StudyError::NetSim(Box::new(gfmswing_netsim::NetSimError::Device(m)))
@@ -1359,7 +1531,9 @@ pub fn run_network_with(
                 measurements,
             )
             .map_err(|m| StudyError::NetSim(Box::new(gfmswing_netsim::NetSimError::Device(m))))?;
-            let run = plant.run_observed(&sc.events, &sc.options, Some(&mut obs))?;
+            let run = plant
+                .run_observed(&sc.events, &sc.options, Some(&mut obs))
+                .map_err(|e| stiff_device(sc, e))?;
             let reports = obs.finish();
             let truth = crate::netrelays::truth(
                 &sc.network,

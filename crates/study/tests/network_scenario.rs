@@ -708,3 +708,55 @@ fn a_gencls_with_zero_inertia_is_an_infinite_bus() {
     let r = run_network(&sc).unwrap();
     assert_eq!(r.summary["stability"]["stable"], true, "{}", r.summary);
 }
+
+/// A machine whose own mode is far too fast for the run (a typo'd inertia) stops the
+/// integration; the failure is blamed on that machine's parameter where it was given — its
+/// DYR record (file, line, `H`) or the scenario field — with exit 2 and the inertia the run
+/// could integrate.
+#[test]
+fn a_machine_too_fast_to_integrate_is_named_where_its_inertia_was_given() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        cases().join("ieee9_v33.raw"),
+        dir.path().join("ieee9_v33.raw"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("ieee9.dyr"),
+        "1 'GENCLS' 1 9.55 8.0 /\n2 'GENCLS' 1 1e-12 5.0 /\n3 'GENCLS' 1 2.35 2.0 /\n",
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(cases().join("ieee9-line-fault.toml")).unwrap();
+    let sc = NetworkScenario::from_text("s.toml", &text, Some(dir.path()), &[]).unwrap();
+    let e = run_network(&sc).expect_err("H = 1e-12 s cannot be integrated");
+    let m = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{m}");
+    assert!(m.contains("ieee9.dyr:2") && m.contains("`H`"), "{m}");
+    assert!(
+        m.contains("classical machine 2") && m.contains("H ≥"),
+        "{m}"
+    );
+    // The same machine through the scenario's own entry: named by its field.
+    let entry = format!("{text}\n[[network.sg]]\nbus = 3\nid = \"1\"\nh_s = 1e-12\nd_pu = 0.0\n");
+    std::fs::write(
+        dir.path().join("ieee9.dyr"),
+        "1 'GENCLS' 1 9.55 8.0 /\n2 'GENCLS' 1 3.33 5.0 /\n",
+    )
+    .unwrap();
+    let sc = NetworkScenario::from_text("s.toml", &entry, Some(dir.path()), &[]).unwrap();
+    let e = run_network(&sc).expect_err("H = 1e-12 s cannot be integrated");
+    let m = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{m}");
+    assert!(m.contains("network.sg.0.h_s"), "{m}");
+    // A GFM with a tiny inertia: its APCL root 1/(2·H·D_p).
+    let text = std::fs::read_to_string(cases().join("kundur-gfm-fault.toml")).unwrap();
+    let gfm = text.replace(
+        "mbase_mva = 900.0",
+        "mbase_mva = 900.0\ncontrols.h_s = 1e-9",
+    );
+    let sc = NetworkScenario::from_text("s.toml", &gfm, Some(&cases()), &[]).unwrap();
+    let e = run_network(&sc).expect_err("H = 1e-9 s cannot be integrated");
+    let m = e.to_string();
+    assert_eq!(e.exit_code(), 2, "{m}");
+    assert!(m.contains("network.gfm.0.controls.h_s"), "{m}");
+}
