@@ -478,11 +478,13 @@ fn run_network(
     let r = commands::run_network_and_write(&sc, out)?;
     let st = &r.run.stability;
     let devices = &r.run.trace.devices;
-    let lost: Vec<String> = devices
+    // Devices that lost synchronism, the first to go first (ties in device order).
+    let mut lost: Vec<(f64, String)> = devices
         .iter()
         .zip(&st.lost_at_s)
-        .filter_map(|((id, _), l)| l.map(|t| format!("{id} at {t:.3} s")))
+        .filter_map(|((id, _), l)| l.map(|t| (t, format!("{id} at {t:.3} s"))))
         .collect();
+    lost.sort_by(|a, b| a.0.total_cmp(&b.0));
     say!(
         "{}: {} buses, {} devices; power flow converged in {} iteration{}",
         sc.name,
@@ -505,10 +507,23 @@ fn run_network(
             None => say!("no device in service"),
         }
     } else {
+        // A large grid may lose hundreds: the first few here, every one in summary.json.
+        const SHOWN: usize = 8;
+        let first: Vec<&str> = lost.iter().take(SHOWN).map(|l| l.1.as_str()).collect();
+        let more = if lost.len() > SHOWN {
+            format!(
+                ", and {} more (every device's time: summary.json, stability.devices)",
+                lost.len() - SHOWN
+            )
+        } else {
+            String::new()
+        };
         say!(
-            "lost synchronism (relative to the {}): {}",
+            "lost synchronism (relative to the {}): {} of {} devices, first {}{more}",
             st.reference,
-            lost.join(", ")
+            lost.len(),
+            devices.len(),
+            first.join(", ")
         );
     }
     if !r.relays.is_empty() {

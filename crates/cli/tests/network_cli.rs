@@ -219,3 +219,45 @@ fn relays_at_every_line_end_write_their_events_settings_verdicts_and_measurement
     assert_eq!(s["relays"].as_array().unwrap().len(), 16);
     assert_eq!(s["fault_windows"][0]["end_s"], 0.55);
 }
+
+/// A run that loses synchronism says how many devices of how many, the first to go first,
+/// and keeps the line short on a large grid (the rest are in summary.json).
+#[test]
+fn the_devices_that_lost_synchronism_are_listed_first_to_go_first() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("k");
+    let stdout = ok(bin()
+        .arg("run")
+        .arg(network_case("kundur-gfm-fault.toml"))
+        .args([
+            "--set",
+            "events.0.duration_s=0.6",
+            "--set",
+            "solver.t_end_s=4",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("lost synchronism"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains(": 4 of 4 devices, first "), "{line}");
+    let times: Vec<f64> = line
+        .split(" at ")
+        .skip(1)
+        .map(|s| s.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 4, "{line}");
+    assert!(times.windows(2).all(|w| w[0] <= w[1]), "{line}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let first = s["stability"]["devices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|d| d["lost_at_s"].as_f64())
+        .fold(f64::INFINITY, f64::min);
+    assert!((first - times[0]).abs() < 1e-3, "{first} vs {line}");
+}
