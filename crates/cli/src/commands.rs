@@ -280,10 +280,11 @@ pub fn fidelities(one: Option<Fidelity>) -> Vec<Fidelity> {
 pub fn run_network_and_write(
     sc: &gfmswing_study::network::NetworkScenario,
     out: &Path,
+    progress: &dyn gfmswing_study::Progress,
 ) -> Result<gfmswing_study::network::NetworkRunResult, Error> {
     use gfmswing_report::network as fig;
     use gfmswing_store::network as files;
-    let r = gfmswing_study::network::run_network(sc)?;
+    let r = gfmswing_study::network::run_network_progress(sc, true, progress)?;
     let folder = OutputFolder::claim(out)?;
     let mut known = files::network_run_files();
     known.extend(fig::network_figure_files());

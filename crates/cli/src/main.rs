@@ -451,6 +451,7 @@ fn run_network(
     fidelity: Option<Fidelity>,
     comtrade: bool,
     schemes: &[SchemeArg],
+    progress: &dyn gfmswing_study::Progress,
 ) -> Result<(), Error> {
     let file = scenario.display();
     if let Some(f) = fidelity.filter(|f| *f != Fidelity::Phasor) {
@@ -475,7 +476,7 @@ fn run_network(
     for w in &sc.warnings {
         eprintln!("warning: {w}");
     }
-    let r = commands::run_network_and_write(&sc, out)?;
+    let r = commands::run_network_and_write(&sc, out, progress)?;
     let st = &r.run.stability;
     let devices = &r.run.trace.devices;
     // Devices that lost synchronism, the first to go first (ties in device order).
@@ -693,7 +694,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                 .unwrap_or(false);
             if network {
                 let fidelity = fidelity.map(Fidelity::from);
-                return run_network(&scenario, &out, &sets, fidelity, comtrade, &schemes);
+                return run_network(
+                    &scenario, &out, &sets, fidelity, comtrade, &schemes, progress,
+                );
             }
             if let Some(f) = fidelity {
                 sets.push(format!("fidelity={}", Fidelity::from(f).name()));

@@ -1507,16 +1507,85 @@ fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyE
     }
 }
 
+/// How much of a run its progress counts (thousandths of `t_end`).
+const PROGRESS_STEPS: u64 = 1000;
+
+/// An observer that reports the simulated time to a [`crate::Progress`] (in thousandths of
+/// the run) around another observer (the relays), or alone on a clock of `t_end/1000`
+/// whose instants it takes without looking at the network (so it costs nothing and
+/// schedules nothing: the run is the one without it, tested).
+struct Timed<'a> {
+    inner: Option<&'a mut dyn gfmswing_netsim::Observer>,
+    progress: &'a dyn crate::Progress,
+    t_end: f64,
+    done: u64,
+}
+
+impl Timed<'_> {
+    fn reached(&mut self, t: f64) {
+        let now = ((t / self.t_end).clamp(0.0, 1.0) * PROGRESS_STEPS as f64) as u64;
+        if now > self.done {
+            self.progress.advance(now - self.done);
+            self.done = now;
+        }
+    }
+}
+
+impl gfmswing_netsim::Observer for Timed<'_> {
+    fn interval_s(&self) -> f64 {
+        self.inner
+            .as_ref()
+            .map_or(self.t_end / PROGRESS_STEPS as f64, |o| o.interval_s())
+    }
+
+    fn observe(&mut self, snap: &gfmswing_netsim::Snapshot<'_>) -> Vec<NetEvent> {
+        self.reached(snap.t_s);
+        match self.inner.as_deref_mut() {
+            Some(o) => o.observe(snap),
+            None => Vec::new(),
+        }
+    }
+
+    fn observe_span(&mut self, span: &mut dyn gfmswing_netsim::Instants) -> (u64, Vec<NetEvent>) {
+        let (first, end) = span.range();
+        let taken = match self.inner.as_deref_mut() {
+            Some(o) => o.observe_span(span),
+            None => (end, Vec::new()),
+        };
+        if taken.0 > first {
+            self.reached(span.time(taken.0 - 1));
+        }
+        taken
+    }
+}
+
 pub fn run_network_with(
     sc: &NetworkScenario,
     measurements: bool,
 ) -> Result<NetworkRunResult, StudyError> {
+    run_network_progress(sc, measurements, crate::NO_PROGRESS)
+}
+
+/// [`run_network_with`], reporting the simulated time to `progress` (one stage named after
+/// the scenario, in thousandths of the run).
+pub fn run_network_progress(
+    sc: &NetworkScenario,
+    measurements: bool,
+    progress: &dyn crate::Progress,
+) -> Result<NetworkRunResult, StudyError> {
     let pf = powerflow::solve(&sc.network, &sc.powerflow)?;
     let plant = Plant::with_loads(&sc.network, &pf, &sc.devices, sc.f_nominal_hz, sc.loads)?;
+    progress.start(&sc.name, PROGRESS_STEPS, 0);
+    let timed = |inner| Timed {
+        inner,
+        progress,
+        t_end: sc.options.t_end_s,
+        done: 0,
+    };
     let (run, relays) = match &sc.relays {
         None => (
             plant
-                .run(&sc.events, &sc.options)
+                .run_observed(&sc.events, &sc.options, Some(&mut timed(None)))
                 .map_err(|e| stiff_device(sc, e))?,
             None,
         ),
@@ -1532,7 +1601,7 @@ pub fn run_network_with(
             )
             .map_err(|m| StudyError::NetSim(Box::new(gfmswing_netsim::NetSimError::Device(m))))?;
             let run = plant
-                .run_observed(&sc.events, &sc.options, Some(&mut obs))
+                .run_observed(&sc.events, &sc.options, Some(&mut timed(Some(&mut obs))))
                 .map_err(|e| stiff_device(sc, e))?;
             let reports = obs.finish();
             let truth = crate::netrelays::truth(
@@ -1546,6 +1615,7 @@ pub fn run_network_with(
             (run, Some((relays, truth)))
         }
     };
+    progress.finish();
     let st = &run.stability;
     let devices: Vec<Json> = run
         .trace

@@ -760,3 +760,52 @@ fn a_machine_too_fast_to_integrate_is_named_where_its_inertia_was_given() {
     assert_eq!(e.exit_code(), 2, "{m}");
     assert!(m.contains("network.gfm.0.controls.h_s"), "{m}");
 }
+
+/// A network run reports its simulated time as progress (one stage of 1 000 steps, all of
+/// them by the end), and reporting it changes nothing: the rows and the relays' events are
+/// those of the run without it, with relays and without.
+#[test]
+fn a_network_run_reports_its_progress_and_is_the_same_run() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    use std::sync::Mutex;
+    #[derive(Default)]
+    struct Count {
+        total: AtomicU64,
+        done: AtomicU64,
+        stages: Mutex<Vec<String>>,
+    }
+    impl gfmswing_study::Progress for Count {
+        fn start(&self, stage: &str, total: u64, _: u64) {
+            self.total.store(total, Ordering::SeqCst);
+            self.stages.lock().unwrap().push(stage.to_string());
+        }
+        fn advance(&self, n: u64) {
+            self.done.fetch_add(n, Ordering::SeqCst);
+        }
+        fn finish(&self) {}
+    }
+    for name in ["kundur-gfm-fault.toml", "kundur-gfm-relays.toml"] {
+        let sc = NetworkScenario::load(&cases().join(name), &[]).unwrap();
+        let count = Count::default();
+        let with = gfmswing_study::network::run_network_progress(&sc, true, &count).unwrap();
+        let without = run_network(&sc).unwrap();
+        assert_eq!(count.total.load(Ordering::SeqCst), 1000, "{name}");
+        assert_eq!(count.done.load(Ordering::SeqCst), 1000, "{name}");
+        assert_eq!(
+            count.stages.lock().unwrap().as_slice(),
+            std::slice::from_ref(&sc.name)
+        );
+        let (a, b) = (&with.run.trace, &without.run.trace);
+        assert!(
+            a.t == b.t && a.delta_rad == b.delta_rad && a.v == b.v,
+            "{name}"
+        );
+        let ev = |r: &gfmswing_study::network::NetworkRunResult| -> Vec<String> {
+            r.relays
+                .iter()
+                .flat_map(|x| x.report.outcome.events.iter().map(|e| format!("{e:?}")))
+                .collect()
+        };
+        assert_eq!(ev(&with), ev(&without), "{name}");
+    }
+}
