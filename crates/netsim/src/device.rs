@@ -23,6 +23,20 @@ pub struct GfmSpec {
     pub z_c_pu: Complex64,
 }
 
+impl GfmSpec {
+    /// The rates of its own fast modes, 1/s: the APCL's root `1/(2H·D_p)` and the P
+    /// filter's `1/T_f` (0 without a filter).
+    pub fn own_rates(&self) -> (f64, f64) {
+        let a = &self.apcl;
+        let filter = if a.p_filter_s > 0.0 {
+            1.0 / a.p_filter_s
+        } else {
+            0.0
+        };
+        (1.0 / (2.0 * a.h_s * a.d_p), filter)
+    }
+}
+
 /// How a GFM's current limiter is given.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GfmLimiter {
@@ -56,6 +70,22 @@ pub struct SgSpec {
     pub d_pu: f64,
     pub r_a_pu: f64,
     pub x_d_prime_pu: f64,
+}
+
+impl SgSpec {
+    /// The fastest rate of its own modes, 1/s, at nominal angular frequency `omega_n`: the
+    /// swing `√(ω_n/(2H·X′d))` (synchronising power ≈ 1/X′d on its base, `|E| ≈ |V| ≈ 1`,
+    /// an upper bound: the network's reactance lowers it) or the damping `D/(2H)`.
+    pub fn own_rate(&self, omega_n: f64) -> f64 {
+        (omega_n / (2.0 * self.h_s * self.x_d_prime_pu))
+            .sqrt()
+            .max(self.d_pu / (2.0 * self.h_s))
+    }
+
+    /// The smallest inertia whose [`SgSpec::own_rate`] stays at or below `rate`.
+    pub fn h_for_rate(&self, omega_n: f64, rate: f64) -> f64 {
+        (omega_n / (2.0 * self.x_d_prime_pu * rate * rate)).max(self.d_pu / (2.0 * rate))
+    }
 }
 
 /// An infinite bus in place of generator `id`: a constant EMF behind `z_pu` (system base;
@@ -190,5 +220,38 @@ impl ZipLoads {
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sg(h_s: f64, d_pu: f64) -> SgSpec {
+        SgSpec {
+            id: DeviceId {
+                bus: 1,
+                id: "1".into(),
+            },
+            mbase_mva: 100.0,
+            h_s,
+            d_pu,
+            r_a_pu: 0.0,
+            x_d_prime_pu: 0.25,
+        }
+    }
+
+    /// The swing's rate is `√(ω_n/(2H·X′d))` (hand value: ω_n = 100π, H = 5, X′d = 0.25:
+    /// √(314.159/2.5) = 11.21 1/s) unless the damping `D/(2H)` is faster; the smallest
+    /// inertia for a rate inverts it, whichever term binds.
+    #[test]
+    fn a_classical_machine_s_own_rate_and_the_inertia_for_a_rate() {
+        let wn = 100.0 * std::f64::consts::PI;
+        assert!((sg(5.0, 0.0).own_rate(wn) - 11.2100).abs() < 1e-4);
+        assert!((sg(5.0, 400.0).own_rate(wn) - 40.0).abs() < 1e-12);
+        for m in [sg(1e-6, 0.0), sg(2.0, 2e3), sg(7.0, 1.0)] {
+            let h = m.h_for_rate(wn, m.own_rate(wn));
+            assert!((h - m.h_s).abs() < 1e-9 * m.h_s, "{h} vs {}", m.h_s);
+        }
     }
 }

@@ -29,6 +29,10 @@ pub fn over_budget(steps: usize, t: f64, t_end: f64, budget: usize) -> Option<f6
     (steps > budget || (checkpoint && projected > budget as f64)).then_some(projected)
 }
 
+/// DOPRI5's stability limit on the negative real axis, `h·|λ| ≈ 3.31` (about the same on
+/// the imaginary axis): the longest step a mode of rate `|λ|` allows.
+pub const REAL_AXIS_LIMIT: f64 = 3.31;
+
 /// DOPRI5's stability limit on the negative real axis relative to RK4's (3.31 / 2.785): the
 /// adaptive engine's longest stable step on a fast damped mode is this many times the
 /// fixed-step RK4's.

@@ -1345,23 +1345,15 @@ pub fn run_network(sc: &NetworkScenario) -> Result<NetworkRunResult, StudyError>
     run_network_with(sc, true)
 }
 
-/// [`run_network`], with each relay's impedance at every instant recorded
-/// (`relay_measurements`, the R-X figures) only if `measurements` (a sweep point needs none:
-/// 68 relays over 10 s are 680 000 samples).
-/// DOPRI5's stability limit on the real axis, `h·|λ| ≲ 3.3` (and ≈ 3.3 on the imaginary
-/// axis): the longest step a mode of rate `|λ|` allows.
-const DOPRI5_REACH: f64 = 3.3;
-
 /// Why a network run failed to integrate (`NetSimError::Sim`: its steps underflowed or
 /// exceeded their budget), when a device explains it: the fastest of every machine's own
-/// modes — a classical machine's swing `√(ω_n/(2H·X′d))` (synchronising power ≈ 1/X′d on its
-/// base, `|E| ≈ |V| ≈ 1`) and damping `D/(2H)`, a GFM's APCL root `1/(2H·D_p)` and P filter
-/// `1/T_f` — would need more steps than the budget at DOPRI5's stability limit. Then the
+/// modes ([`SgSpec::own_rate`], [`GfmSpec::own_rates`]) would need more steps than the
+/// budget at DOPRI5's stability limit (`sim::adaptive::REAL_AXIS_LIMIT`). Then the
 /// input is refused (exit 2) naming where that machine's parameter comes from: its DYR
 /// record (file, line, `H`), or the scenario field. Otherwise the run's own error stands
 /// (exit 1).
 fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyError {
-    use gfmswing_sim::adaptive::MAX_STEPS;
+    use gfmswing_sim::adaptive::{MAX_STEPS, REAL_AXIS_LIMIT as DOPRI5_REACH};
     let gfmswing_netsim::NetSimError::Sim { t_s, what } = &e else {
         return e.into();
     };
@@ -1386,37 +1378,20 @@ fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyE
             rate * t_end / DOPRI5_REACH
         )
     };
-    // The stiffest classical machine and the stiffest GFM: (rate, index).
-    let sg_rate = |g: &SgSpec| {
-        (wn / (2.0 * g.h_s * g.x_d_prime_pu))
-            .sqrt()
-            .max(g.d_pu / (2.0 * g.h_s))
-    };
-    let gfm_rate = |g: &GfmSpec| {
-        let a = &g.apcl;
-        let apcl = 1.0 / (2.0 * a.h_s * a.d_p);
-        (
-            apcl,
-            if a.p_filter_s > 0.0 {
-                1.0 / a.p_filter_s
-            } else {
-                0.0
-            },
-        )
-    };
+    // The stiffest classical machine and the stiffest GFM: (index, rate).
     let worst = |v: Vec<f64>| {
         v.into_iter()
             .enumerate()
             .filter(|(_, r)| !r.is_nan())
             .max_by(|a, b| a.1.total_cmp(&b.1))
     };
-    let sg = worst(sc.devices.sg.iter().map(sg_rate).collect());
+    let sg = worst(sc.devices.sg.iter().map(|g| g.own_rate(wn)).collect());
     let gfm = worst(
         sc.devices
             .gfm
             .iter()
             .map(|g| {
-                let (a, f) = gfm_rate(g);
+                let (a, f) = g.own_rates();
                 a.max(f)
             })
             .collect(),
@@ -1425,8 +1400,7 @@ fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyE
     match (sg, gfm) {
         (Some((k, rate)), g) if rate > reach && g.is_none_or(|(_, gr)| gr <= rate) => {
             let m = &sc.devices.sg[k];
-            // The machine's H and D at DOPRI5's reach: H ≥ max(ω_n/(2·X′d·reach²), D/(2·reach)).
-            let h_min = (wn / (2.0 * m.x_d_prime_pu * reach * reach)).max(m.d_pu / (2.0 * reach));
+            let h_min = m.h_for_rate(wn, reach);
             let why = format!(
                 "{failed}: classical machine {} (H = {} s, X′d = {} pu, D = {}) has {}",
                 m.id,
@@ -1474,7 +1448,7 @@ fn stiff_device(sc: &NetworkScenario, e: gfmswing_netsim::NetSimError) -> StudyE
         }
         (_, Some((k, rate))) if rate > reach => {
             let a = &sc.devices.gfm[k].apcl;
-            let (apcl, filter) = gfm_rate(&sc.devices.gfm[k]);
+            let (apcl, filter) = sc.devices.gfm[k].own_rates();
             let field = if filter > apcl {
                 "controls.p_filter_s"
             } else if a.h_s / Apcl::default().h_s <= a.d_p / Apcl::default().d_p {
@@ -1559,6 +1533,9 @@ impl gfmswing_netsim::Observer for Timed<'_> {
     }
 }
 
+/// [`run_network`], with each relay's impedance at every instant recorded
+/// (`relay_measurements`, the R-X figures) only if `measurements` (a sweep point needs none:
+/// 68 relays over 10 s are 680 000 samples).
 pub fn run_network_with(
     sc: &NetworkScenario,
     measurements: bool,
