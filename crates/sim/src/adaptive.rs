@@ -360,14 +360,14 @@ enum Probed {
 }
 
 /// The held states' outward rates `g` (f on an upper bound, −f on a lower one) at
-/// θ = j/16, j = `from`…16.
+/// θ = j/16 for the probes `js` (increasing).
 fn held_rates_at_probes<S: State>(
     dense: &DenseStep<S>,
     (t, hh): (f64, f64),
     held: &S::Mask,
     b: &[(f64, f64)],
     f: &mut dyn FnMut(&S) -> S,
-    from: usize,
+    js: impl Iterator<Item = usize>,
 ) -> Probed {
     let held = held.as_ref();
     // Per state: the smallest outward rate, the largest change between probes, the last.
@@ -377,7 +377,7 @@ fn held_rates_at_probes<S: State>(
     let mut prev = lo.zeros_like();
     prev.as_mut_slice().fill(f64::NAN);
     let (lo, jump, prev) = (lo.as_mut_slice(), jump.as_mut_slice(), prev.as_mut_slice());
-    for j in from..=16 {
+    for j in js {
         let y = dense.at(t + hh * j as f64 / 16.0);
         let d = f(&y);
         let (ys, ds) = (y.as_slice(), d.as_slice());
@@ -430,7 +430,17 @@ fn held_release<S: State>(
     from: usize,
     short: bool,
 ) -> Result<Option<f64>, ()> {
-    match held_rates_at_probes(dense, step, held, b, f, from) {
+    // Five of the probes first (θ = from/16, ¼, ½, ¾, 1): when every held rate is outward
+    // there and larger than twice its change between them, it is so at the sixteen too
+    // whenever it is monotone between quarters (each change between the sixteen is then no
+    // larger than its quarter's), and the step keeps its states held without the other
+    // twelve looks. Anything else is decided on the sixteen, as without this look.
+    let coarse = std::iter::once(from).chain([4, 8, 12, 16].into_iter().filter(|j| *j > from));
+    if let Probed::Outward { certain: true } = held_rates_at_probes(dense, step, held, b, f, coarse)
+    {
+        return Ok(None);
+    }
+    match held_rates_at_probes(dense, step, held, b, f, from..=16) {
         Probed::Turns(0) => Ok(Some(0.0)),
         Probed::Turns(j) => {
             // Inward at probe j, outward at j − 1: bisect between them.
@@ -452,6 +462,38 @@ fn held_release<S: State>(
         Probed::Outward { certain } if certain || short => Ok(None),
         Probed::Outward { .. } => Err(()),
     }
+}
+
+/// The length of a retry ending at the first sign change of the switching function `sw`
+/// from `side` on a rejected step's dense output, when it has one and the retry is at
+/// least 10 % shorter than the step (`None` otherwise). The dense output of a rejected step
+/// is only an estimate; it serves to choose the next try's length, never as a result: the
+/// retry that is accepted ends a little before the kink (the next step then straddles it
+/// near its start, where its own estimate is sharp) or a little after it (located on the
+/// accepted step and recomputed to end there).
+fn kink_in_rejected<S: State>(
+    sw: &mut dyn FnMut(&S) -> f64,
+    side: i8,
+    (t, hh): (f64, f64),
+    x: &S,
+    y1: &S,
+    k: &[S; 7],
+) -> Option<f64> {
+    let s1 = sign(sw(y1));
+    if side == 0 || s1 == 0 || s1 == side || !y1.as_slice().iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let dense = DenseStep::new(t, hh, x, y1, k);
+    let (mut lo, mut hi) = (0.0, 1.0);
+    while hi - lo > 1e-12 {
+        let m = 0.5 * (lo + hi);
+        if sign(sw(&dense.at(t + hh * m))) == side {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    (hi <= 0.9).then_some(hh * hi)
 }
 
 /// The earliest θ ∈ (0, 1] at which `event(θ)` holds, if it holds at some of 16 probes:
@@ -547,6 +589,16 @@ pub fn integrate<S: State>(
                 } else {
                     0.2
                 };
+            // A kink crossed in the rejected step inflates its error estimate, and the
+            // shrinking above would step up to it in several rejected tries; the next try
+            // ends where the dense output crosses it instead ([`kink_in_rejected`]). Only a
+            // real shortening (by 10 % at least) is taken, so the tries always shrink.
+            if let Some(hk) = switch
+                .as_deref_mut()
+                .and_then(|sw| kink_in_rejected(sw, side, (t, hh), &x, &y1, &k))
+            {
+                h = hk;
+            }
             if h < 1e-12 * (1.0 + t.abs()) {
                 st.underflow = Some(t);
                 return (x, st);
@@ -587,6 +639,16 @@ pub fn integrate<S: State>(
         } else {
             None
         };
+        // The states that leave there, through their upper and their lower bound.
+        let (mut up, mut down) = (x.mask_like(), x.mask_like());
+        if let Some(th) = exit {
+            let y = dense.at(t + hh * th);
+            let (ys, hd) = (y.as_slice(), held.as_ref());
+            for (i, (u, d)) in up.as_mut().iter_mut().zip(down.as_mut()).enumerate() {
+                *u = !hd[i] && ys[i] > b[i].1;
+                *d = !hd[i] && ys[i] < b[i].0;
+            }
+        }
         let short = hh <= tol.h_held_max;
         let mut release = if held.as_ref().iter().any(|h| *h) {
             // The held states' outward rates at the 16 probes: a release between two probes
@@ -699,12 +761,23 @@ pub fn integrate<S: State>(
                         side = s;
                     }
                 }
+                // At a located exit the states that left are on their bounds (the step
+                // recomputed to end there may stop short of one, by the dense output's
+                // error): they are set on them.
+                let at_exit = exit == Some(th);
                 let mut reached = x.mask_like();
                 {
                     let (rs, hd) = (reached.as_mut(), held.as_ref());
+                    let (up, down) = (up.as_ref(), down.as_ref());
                     for (i, (v, (lo, hi))) in yc.as_mut_slice().iter_mut().zip(b).enumerate() {
-                        rs[i] = !hd[i] && (*v >= *hi || *v <= *lo);
-                        *v = v.clamp(*lo, *hi);
+                        let on_hi = *v >= *hi || (at_exit && up[i]);
+                        let on_lo = *v <= *lo || (at_exit && down[i]);
+                        rs[i] = !hd[i] && (on_hi || on_lo);
+                        if on_hi {
+                            *v = *hi;
+                        } else if on_lo {
+                            *v = *lo;
+                        }
                     }
                 }
                 st.accepted += 1;
@@ -939,6 +1012,50 @@ mod tests {
         );
     }
 
+    /// A step that straddles a marked kink is rejected on its inflated error estimate; the
+    /// next try ends where that step's dense output crosses the kink, so a kink costs a try
+    /// or two, not a cascade of shrinking ones. Nine kinks (y' = 50·(sin 2πx)⁺, x = t, a kink
+    /// at every half period) at rtol 1e-8: the crossings are step ends, y(5) is the closed
+    /// form 250/π to the tolerance, and 20 tries are rejected in all (115 when the retry
+    /// takes the error estimate's shrinking alone; 1 438 evaluations against 593).
+    #[test]
+    fn a_kink_costs_a_try_or_two() {
+        use std::f64::consts::PI;
+        let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: 1e-10,
+            h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
+        };
+        let mut f = |s: &[f64; 2]| [1.0, 50.0 * (2.0 * PI * s[0]).sin().max(0.0)];
+        let mut sw = |s: &[f64; 2]| (2.0 * PI * s[0]).sin();
+        let mut ends = vec![];
+        let lim = Limits {
+            bounds: &free,
+            raw: None,
+            switch: Some(&mut sw),
+        };
+        let (x, st) = integrate(&[0.0, 0.0], (0.0, 5.0), lim, &tol, 0.01, &mut f, &mut |d| {
+            ends.push(d.t0 + d.h);
+            true
+        });
+        let exact = 50.0 * 5.0 / PI;
+        assert!(
+            (x[1] - exact).abs() < 1e-6 * exact,
+            "y(5) = {} vs {exact}",
+            x[1]
+        );
+        for k in 1..10 {
+            let tk = 0.5 * k as f64;
+            assert!(
+                ends.iter().any(|t| (t - tk).abs() < 1e-10),
+                "a step ends at {tk}: {ends:?}"
+            );
+        }
+        assert!(st.rejected <= 30, "{st:?}");
+    }
+
     /// A limited state driven into its bound: the crossing is located on the dense output
     /// (x = t − 0.37 reaches 0.5 at t = 0.87) and y' = x integrates the piecewise-linear x
     /// exactly: y(1) = 0.87²/2 − 0.37·0.87 + 0.5·0.13 (the case `rk4_located` gets wrong).
@@ -972,6 +1089,55 @@ mod tests {
         assert!(
             ends.iter().any(|t| (t - 0.87).abs() < 1e-11),
             "a step ends at the crossing: {ends:?}"
+        );
+    }
+
+    /// Bound crossings from 400 starting points, x' = 1 + 0.3 sin 5τ (τ' = 1) under x ≤ 0.5,
+    /// f without clamp logic: wherever the step recomputed to end at the located crossing
+    /// stops (on the bound, beyond it, or a rounding short of it), the state is held from
+    /// there: no later step's dense output has x beyond the bound. (Before, a state left a
+    /// rounding short of its bound stayed free and ran past it for a whole step, clamped
+    /// only at that step's end: by up to 0.1 here.) The recomputed crossing step itself ends
+    /// within the dense output's error of the bound (4e-8 at worst here, at rtol 1e-8) and
+    /// is set on it.
+    #[test]
+    fn a_state_stopped_a_rounding_short_of_its_bound_is_held() {
+        let b = [(f64::NEG_INFINITY, 0.5), (f64::NEG_INFINITY, f64::INFINITY)];
+        let mut f = |s: &[f64; 2]| [1.0 + 0.3 * (5.0 * s[1]).sin(), 1.0];
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: 1e-10,
+            h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
+        };
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for j in 0..400 {
+            let x0 = -0.45 + 0.9 * j as f64 / 400.0;
+            let mut over = 0.0_f64;
+            let (x, _) = integrate(
+                &[x0, 0.0],
+                (0.0, 2.0),
+                Limits::new(&b),
+                &tol,
+                0.1,
+                &mut f,
+                &mut |d| {
+                    for k in 0..=16 {
+                        over = over.max(d.at(d.t0 + d.h * k as f64 / 16.0)[0] - 0.5);
+                    }
+                    true
+                },
+            );
+            assert_eq!(x[0], 0.5, "x0 = {x0}");
+            if over > worst.0 {
+                worst = (over, x0);
+            }
+        }
+        assert!(
+            worst.0 <= 1e-7,
+            "x beyond its bound by {:e} (x0 = {})",
+            worst.0,
+            worst.1
         );
     }
 
@@ -1126,7 +1292,14 @@ mod tests {
                 },
             )
         };
-        assert!(sa.events >= 2, "the kink crossed up and down: {sa:?}");
+        // The kink, x = τ − τ²/2 = 0.2, crossed up and down, each at a step's end (to the
+        // run's `tiny`: a retry may land within it of the kink).
+        for tk in [1.0 - 0.6_f64.sqrt(), 1.0 + 0.6_f64.sqrt()] {
+            assert!(
+                steps_a.iter().any(|(t0, _, _)| (t0 - tk).abs() < 1e-8),
+                "a step starts at the kink {tk}: {sa:?}"
+            );
+        }
         assert_eq!(sa, sv);
         assert_eq!(steps_a, steps_v);
         assert_eq!(xa.to_vec(), xv);

@@ -182,6 +182,16 @@ impl Online {
         self.final_delta = delta;
     }
 
+    /// The latest point's time and δ.
+    pub fn last_point(&self) -> Option<(f64, f64)> {
+        self.last
+    }
+
+    /// The time of the first pole slip so far.
+    pub fn first_slip_s(&self) -> Option<f64> {
+        self.first
+    }
+
     pub fn finish(&self) -> Analysis {
         let (wmin, wmax, dwmax) = self.win;
         let settled = self.points > 1

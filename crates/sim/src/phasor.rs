@@ -160,9 +160,9 @@ pub(crate) fn rates(sys: &System, net: &Prepared, c: &Conditions, x: &[f64; 4]) 
     rates_with(sys, net, c, x, true)
 }
 
-/// The right-hand side with (`limited`) or without the limited integrators' clamps: the
-/// adaptive engine integrates the clamped one and reads a held state's distance from
-/// release off the raw one.
+/// The right-hand side with (`limited`, the fixed-step engine's) or without the limited
+/// integrators' clamps (the adaptive engine's: it holds a state on its bound itself and
+/// reads a held state's distance from release off these rates).
 #[inline]
 fn rates_with(
     sys: &System,
@@ -530,12 +530,14 @@ pub fn run_phasor_adaptive(
         let last_segment = si + 1 == ends.len();
         let mut failure: Option<SimError> = None;
         let mut stop = false;
-        let mut raw = |s: &[f64; 4]| rates_with(sys, &n, &c, s, false);
         // The limiter's activation (a kink of the network solution) is located.
         let mut kink = |s: &[f64; 4]| n.activation_margin(s[0]).unwrap_or(f64::NAN);
+        // The rates without the limited integrators' clamps: the integrator holds a state on
+        // its bound itself, and a clamp in `f` would put a kink in every step whose stages
+        // pass a bound (Δω nearing Δω_max was retried a dozen times at ever shorter steps).
         let lim = crate::adaptive::Limits {
             bounds: &b,
-            raw: Some(&mut raw),
+            raw: None,
             switch: n
                 .activation_margin(x[0])
                 .is_some()
@@ -547,7 +549,7 @@ pub fn run_phasor_adaptive(
             lim,
             tol,
             h,
-            &mut |s: &[f64; 4]| rates(sys, &n, &c, s),
+            &mut |s: &[f64; 4]| rates_with(sys, &n, &c, s, false),
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
                 steps += 1;
@@ -580,6 +582,7 @@ pub fn run_phasor_adaptive(
                     let xr = d.at(grid[gi]);
                     let from = tr.t.last().copied().unwrap_or(t0).max(t0);
                     extremum_points(&mut online, d, from, grid[gi]);
+                    first_slip_point(&mut online, d, grid[gi], xr[0]);
                     record(&mut tr, sys, &n, &c, grid[gi], &xr, theta_g);
                     online.point(grid[gi], xr[0], xr[1], tr.i.last().map(|i| i.norm()));
                     gi += 1;
@@ -588,10 +591,13 @@ pub fn run_phasor_adaptive(
                 if window_start > from && window_start < t1 {
                     extremum_points(&mut online, d, from, window_start);
                     let xw = d.at(window_start);
+                    first_slip_point(&mut online, d, window_start, xw[0]);
                     online.point(window_start, xw[0], xw[1], None);
                     from = window_start;
                 }
                 extremum_points(&mut online, d, from, t1);
+                // (At a segment's end the point at `te` comes after the integration.)
+                first_slip_point(&mut online, d, t1, x1[0]);
                 let (q1, _, _) = n.solve(x1[0], x1[3]);
                 if t1 < te - 1e-12 {
                     online.point(t1, x1[0], x1[1], Some(q1.i.norm()));
@@ -747,10 +753,50 @@ fn extremum_points(
                 }
             }
             let xm = d.at(0.5 * (lo + hi));
+            first_slip_point(online, d, 0.5 * (lo + hi), xm[0]);
             online.point(0.5 * (lo + hi), xm[0], xm[1], None);
         }
         tp = tq;
         wp = wq;
+    }
+}
+
+/// Before a point at `to` with δ = `delta_to` in another 360° band than the last point's,
+/// while no slip has been counted: the first instant of the new band on the step's dense
+/// output (δ is monotone between points), bisected to 1e-12 s and added as a point, so that
+/// the first slip's time is where δ passes 180° + k·360° and not the next point's (a step's
+/// end may be a long step on). Later slips are counted as before; a band change across a
+/// jump of δ (the last point before the step) stays at the point after it.
+fn first_slip_point(
+    online: &mut crate::analysis::Online,
+    d: &DenseStep<[f64; 4]>,
+    to: f64,
+    delta_to: f64,
+) {
+    use crate::analysis::band;
+    let Some((t_last, d_last)) = online.last_point() else {
+        return;
+    };
+    let b = band(d_last);
+    if online.first_slip_s().is_some() || band(delta_to) == b {
+        return;
+    }
+    let from = t_last.max(d.t0);
+    if to <= from || to.is_nan() || band(d.at(from)[0]) != b {
+        return;
+    }
+    let (mut lo, mut hi) = (from, to);
+    while hi - lo > 1e-12 {
+        let m = 0.5 * (lo + hi);
+        if band(d.at(m)[0]) == b {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    if hi < to {
+        let x = d.at(hi);
+        online.point(hi, x[0], x[1], None);
     }
 }
 

@@ -8,7 +8,9 @@ at its defaults against a fine fixed-step reference, for the table in docs/sweep
     python3 crates/study/benches/accuracy_table.py acc
 
 Reads `results.csv` (standard library only). Equal: verdict, ground truth, pole slips, error;
-max δ within 0.01° where no slip; first trip within one processing instant (1 ms).
+max δ within 0.01° where no slip; first trip within one processing instant (1 ms); the
+largest difference in the first pole slip's time (the adaptive engine's is where δ passes
+180° + k·360° on the dense output, the reference's the first 0.05-ms row beyond it).
 """
 import csv
 import sys
@@ -25,13 +27,14 @@ def rows(p):
 def main(root):
     root = Path(root)
     total = {"points": 0, "errors": 0, "verdict": 0, "truth": 0, "slips": 0, "trip_shift": 0,
-             "trip_other": 0, "max_ddelta": 0.0}
+             "trip_other": 0, "max_ddelta": 0.0, "max_dslip": 0.0}
     for ad in sorted(root.glob("ad_*")):
         ref = root / ("ref_" + ad.name[3:])
         a_rows, r_rows = rows(ad), rows(ref)
         assert len(a_rows) == len(r_rows), ad
         c = {k: 0 for k in total}
         c["max_ddelta"] = 0.0
+        c["max_dslip"] = 0.0
         for a, r in zip(a_rows, r_rows):
             c["points"] += 1
             if a["error"] or r["error"]:
@@ -44,6 +47,9 @@ def main(root):
             if a["pole_slips"] == "0" and r["pole_slips"] == "0":
                 c["max_ddelta"] = max(c["max_ddelta"],
                                       abs(float(a["max_delta_deg"]) - float(r["max_delta_deg"])))
+            if a["first_slip_s"] and r["first_slip_s"]:
+                c["max_dslip"] = max(c["max_dslip"],
+                                     abs(float(a["first_slip_s"]) - float(r["first_slip_s"])))
             ta, tr = a["first_trip_s"], r["first_trip_s"]
             if ta != tr:
                 if ta and tr and abs(float(ta) - float(tr)) <= DT * (1 + 1e-6):
@@ -51,12 +57,14 @@ def main(root):
                 else:
                     c["trip_other"] += 1
         print(f"| {ad.name[3:]} | {c['points']} | {c['errors']} | {c['verdict']} | {c['truth']} | "
-              f"{c['slips']} | {c['max_ddelta']:.1e}° | {c['trip_shift']} | {c['trip_other']} |")
+              f"{c['slips']} | {c['max_ddelta']:.1e}° | {c['max_dslip'] * 1e3:.3f} ms | {c['trip_shift']} | "
+              f"{c['trip_other']} |")
         for k in total:
-            total[k] = max(total[k], c[k]) if k == "max_ddelta" else total[k] + c[k]
+            total[k] = max(total[k], c[k]) if k.startswith("max_") else total[k] + c[k]
     t = total
     print(f"| all | {t['points']} | {t['errors']} | {t['verdict']} | {t['truth']} | {t['slips']} | "
-          f"{t['max_ddelta']:.1e}° | {t['trip_shift']} | {t['trip_other']} |")
+          f"{t['max_ddelta']:.1e}° | {t['max_dslip'] * 1e3:.3f} ms | {t['trip_shift']} | "
+          f"{t['trip_other']} |")
 
 
 if __name__ == "__main__":

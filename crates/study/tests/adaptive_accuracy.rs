@@ -258,6 +258,13 @@ fn report_sweep_points_match_the_fine_reference() {
                 ));
             }
             let dt = sw.scenario_at(i).unwrap().relay.processing_interval_s;
+            // The first slip where δ passes 180° + k·360° (the reference's: the first 0.05-ms
+            // row beyond it), not at the end of the adaptive step that crossed it.
+            match (a.analysis.first_slip_s, r.analysis.first_slip_s) {
+                (None, None) => {}
+                (Some(x), Some(y)) if (x - y).abs() <= 2e-4 => {}
+                (x, y) => bad.push(format!("{at}: first slip {x:?} vs {y:?}")),
+            }
             match (a.relay.first_trip_s, r.relay.first_trip_s) {
                 (None, None) => {}
                 (Some(x), Some(y)) if (x - y).abs() <= dt * (1.0 + 1e-6) => {}
