@@ -4,7 +4,6 @@
 //! segments, rows from the dense output, and loss of synchronism per device.
 
 use gfmswing_model::apcl::{Apcl, ClassicalSg, SwingState};
-use gfmswing_model::blocks::pi_clamped;
 use gfmswing_model::limiter::{mag, polar, CurrentLimiter, QsPoint};
 use gfmswing_model::network::Thevenin;
 use gfmswing_network::{BranchId, DeviceId, Network, Solution};
@@ -1020,8 +1019,9 @@ impl Plant {
         ))
     }
 
-    /// Rates at `x` with (`limited`) or without the limited integrators' clamps (N18).
-    fn rates(&self, red: &Reduced, inp: &Inputs, x: &[f64], op: &Op, limited: bool) -> Vec<f64> {
+    /// Rates at `x` without the limited integrators' clamps (N18): the integrator holds a
+    /// state on its bound itself.
+    fn rates(&self, red: &Reduced, inp: &Inputs, x: &[f64], op: &Op) -> Vec<f64> {
         let mut dx = vec![0.0; x.len()];
         let ng = self.gfm.len();
         for (g, d) in self.gfm.iter().enumerate() {
@@ -1034,19 +1034,11 @@ impl Plant {
                 dw: x[d.s + 1],
                 p_meas: x[d.s + 2],
             };
-            let r = if limited {
-                d.apcl.rates(&s, q.p(), inp.p0[g], self.omega_n, 0.0)
-            } else {
-                d.apcl
-                    .rates_unlimited(&s, q.p(), inp.p0[g], self.omega_n, 0.0)
-            };
+            let r = d
+                .apcl
+                .rates_unlimited(&s, q.p(), inp.p0[g], self.omega_n, 0.0);
             let dx_pi = match d.limiter {
-                CurrentLimiter::AdaptiveVi { i_max, pi, .. } if !limited => {
-                    pi.ki * (mag(q.i) - i_max)
-                }
-                CurrentLimiter::AdaptiveVi { i_max, pi, .. } => {
-                    pi_clamped(x[d.s + 3], mag(q.i) - i_max, pi.kp, pi.ki, 0.0, pi.dv_max).1
-                }
+                CurrentLimiter::AdaptiveVi { i_max, pi, .. } => pi.ki * (mag(q.i) - i_max),
                 _ => 0.0,
             };
             dx[d.s..d.s + 4].copy_from_slice(&[r.delta, r.dw, r.p_meas, dx_pi]);
@@ -1212,12 +1204,11 @@ impl Plant {
                 }
             };
             let nan = || vec![f64::NAN; x.len()];
+            // The rates without the limited integrators' clamps (as the SMIB engine's): the
+            // integrator holds a state on its bound itself, and a clamp in `f` would put a
+            // kink in every step whose stages pass a bound.
             let mut f = |s: &Vec<f64>| match solve(s) {
-                Some(op) => self.rates(&red, &inp, s, &op, true),
-                None => nan(),
-            };
-            let mut raw = |s: &Vec<f64>| match solve(s) {
-                Some(op) => self.rates(&red, &inp, s, &op, false),
+                Some(op) => self.rates(&red, &inp, s, &op),
                 None => nan(),
             };
             let mut kink = |s: &Vec<f64>| match solve(s) {
@@ -1227,7 +1218,7 @@ impl Plant {
             let has_kink = self.activation(&red, &inp, &x, &op).is_some();
             let lim = Limits {
                 bounds: &self.bounds,
-                raw: Some(&mut raw),
+                raw: None,
                 switch: has_kink.then_some(&mut kink as gfmswing_sim::adaptive::Switch<Vec<f64>>),
             };
             let mut rows: Vec<(f64, Vec<f64>)> = Vec::new();
