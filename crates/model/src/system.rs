@@ -182,9 +182,31 @@ impl System {
             0.5 * (lo + hi)
         };
         let mid = n / 2;
-        let (mut right, mut left) = (f(mid), f(mid));
+        // A walk at 1° first (every tenth point): the 0.1° walk then starts a degree short
+        // of the first 1° level that brackets a crossing. The two agree unless P − P0 is
+        // above zero for less than a degree nearer zero than that level (a grazing of P0 by
+        // a local maximum of P, which the 0.1° grid may miss as well); without a 1° bracket
+        // the 0.1° walk covers every level, as before.
+        let coarse = {
+            let s = 10;
+            let (mut left, mut right) = (f(mid), f(mid));
+            let mut found = None;
+            let mut m = 0;
+            while m + s <= mid {
+                let (l_next, r_next) = (f(mid - m - s), f(mid + m + s));
+                if (l_next <= 0.0 && left > 0.0) || (right <= 0.0 && r_next > 0.0) {
+                    found = Some(m);
+                    break;
+                }
+                (left, right) = (l_next, r_next);
+                m += s;
+            }
+            found
+        };
+        let m0 = coarse.map_or(0, |m| m.saturating_sub(10));
+        let (mut right, mut left) = (f(mid + m0), f(mid - m0));
         let mut best: Option<(f64, f64)> = None;
-        for m in 0..mid {
+        for m in m0..mid {
             // Left interval [k−1, k] with k = mid − m, then right [k, k+1] with k = mid + m.
             let l_next = f(mid - m - 1);
             if l_next <= 0.0 && left > 0.0 {
@@ -666,6 +688,64 @@ mod tests {
             s.equilibrium(&c).is_none(),
             "1.2 pu exceeds P_max of every strategy"
         );
+    }
+
+    /// The equilibrium against a brute-force scan of the settled P-δ curve on the 0.1° grid,
+    /// for every limiter and loads from reverse to beyond P_max: P(δ0) = P0 with P rising
+    /// there, and no rising crossing of P0 nearer δ = 0 on the grid; none found only when
+    /// the grid has no rising crossing at all. (The search walks at 1° first.)
+    #[test]
+    fn the_equilibrium_is_the_rising_root_nearest_zero() {
+        use std::f64::consts::PI;
+        let kinds = [
+            "none",
+            "variable",
+            "adaptive",
+            "hybrid",
+            "sat_circular",
+            "sat_d",
+            "sat_q",
+        ];
+        let mut found = 0;
+        for kind in kinds {
+            let text = format!("[limiter]\nkind = '{kind}'\n");
+            let r = Resolved::from_toml(&schema(), "sys.toml", &text).unwrap();
+            let sys = System::from_resolved(&r).unwrap();
+            let lim = sys.active_limiter();
+            for k in 0..25 {
+                let c = Conditions {
+                    p0_pu: -0.4 + 0.07 * k as f64,
+                    ..sys.initial_conditions()
+                };
+                let p = |d: f64| lim.settled(sys.e_ref(), sys.thevenin_at(d, &c)).p() - c.p0_pu;
+                let at = |j: usize| -PI + 2.0 * PI * j as f64 / 3600.0;
+                // Every rising crossing of the grid: the interval's nearer end to zero.
+                let rising: Vec<f64> = (0..3600)
+                    .filter(|&j| p(at(j)) <= 0.0 && p(at(j + 1)) > 0.0)
+                    .map(|j| if at(j + 1) <= 0.0 { at(j + 1) } else { at(j) })
+                    .collect();
+                match sys.equilibrium(&c) {
+                    None => assert!(rising.is_empty(), "{kind} P0 {}: {rising:?}", c.p0_pu),
+                    Some((d0, _)) => {
+                        found += 1;
+                        assert!(p(d0).abs() < 1e-9, "{kind} P0 {}: {}", c.p0_pu, p(d0));
+                        assert!(
+                            p(d0 + 1e-4) > p(d0 - 1e-4),
+                            "{kind} P0 {}: falling",
+                            c.p0_pu
+                        );
+                        let step = 2.0 * PI / 3600.0;
+                        let nearest = rising.iter().map(|d| d.abs()).fold(f64::INFINITY, f64::min);
+                        assert!(
+                            d0.abs() <= nearest + step,
+                            "{kind} P0 {}: δ0 {d0} but a rising crossing at |δ| {nearest}",
+                            c.p0_pu
+                        );
+                    }
+                }
+            }
+        }
+        assert!(found > 100, "{found} equilibria");
     }
 
     #[test]
