@@ -17,7 +17,10 @@
 //!    with `z_ref` the measurement at the last evaluated instant, `g` the largest distance
 //!    between consecutive probes (how far the path may stray between them) and `m` the
 //!    relay's distance to its nearest boundary ([`Relay::margin`], exact for circles and
-//!    lines). No measurement (`None`) at `z_ref` and at every probe keeps everything too.
+//!    lines) — or, for a path that travels further, `m(z_ref) > g` and `m(z_p) > g` at
+//!    every probe (a chain of boundary-free discs, each overlapping the next, holds the
+//!    path in `z_ref`'s region; [`path_keeps`]). No measurement (`None`) at `z_ref` and at
+//!    every probe keeps everything too.
 //!    A memory-polarised relay also needs the voltage to keep its side of the memory
 //!    threshold: the same test on the voltage's magnitude against [`Relay::voltage_margin`];
 //!    the voltage at the run's last instant then refreshes its memory ([`Relay::remember`]),
@@ -345,6 +348,7 @@ impl ClockedRelay {
                 }
                 *m_ref
             }),
+            |z| relay.margin(z),
             (self.v_ref, relay.voltage_margin(self.v_ref)),
             &zs,
             &vs,
@@ -386,19 +390,26 @@ impl ClockedRelay {
 
 /// The certificate of the module docs (rule 2): the measurements `zs` and voltages `vs` at
 /// the probes of a run, in time order, keep every membership of a relay last evaluated at
-/// `(z_ref, v_ref)`: `max|z_p − z_ref| + g < m(z_ref)` with `g` the largest step between
-/// consecutive probes (from `z_ref` to the first, then probe to probe) and `m` the relay's
-/// margin there (`z_margin`), the same on the voltage against `v_margin` (`+∞`: no memory
-/// threshold to keep); no measurement at `z_ref` needs none at every probe. Anything not
-/// finite fails it.
+/// `(z_ref, v_ref)`. With `g` the largest step between consecutive probes (from `z_ref` to
+/// the first, then probe to probe) — every point of the path is taken to lie within `g` of
+/// some probe — either `max|z_p − z_ref| + g < m(z_ref)` (the whole path inside the
+/// boundary-free disc around `z_ref`; `m` is the relay's margin, `z_margin` at `z_ref`,
+/// `p_margin` elsewhere), or every probe's own disc and `z_ref`'s reach beyond `g`:
+/// `m(z_ref) > g` and `m(z_p) > g` for every probe (the path then stays in a chain of
+/// boundary-free discs, each overlapping the next, so in `z_ref`'s connected region: a path
+/// that travels far from `z_ref` but keeps away from every boundary keeps its
+/// memberships). The same on the voltage's magnitude against `v_margin` (`+∞`: no memory
+/// threshold to keep) with the first form; no measurement at `z_ref` needs none at every
+/// probe. Anything not finite fails it.
 pub fn path_keeps(
     (z_ref, z_margin): (Option<Complex64>, impl FnOnce(Complex64) -> f64),
+    mut p_margin: impl FnMut(Complex64) -> f64,
     (v_ref, v_margin): (Complex64, f64),
     zs: &[Option<Complex64>],
     vs: &[Complex64],
 ) -> bool {
-    /// `max|p − r| + max gap` along `r, p_1, p_2, …`.
-    fn spread(r: Complex64, ps: impl Iterator<Item = Complex64>) -> f64 {
+    /// `(max|p − r|, max gap)` along `r, p_1, p_2, …`.
+    fn spread(r: Complex64, ps: impl Iterator<Item = Complex64>) -> (f64, f64) {
         let (mut far, mut gap, mut prev) = (0.0_f64, 0.0_f64, r);
         for p in ps {
             // (`sqrt` of the square: `norm` is `hypot`, several times slower.)
@@ -406,21 +417,26 @@ pub fn path_keeps(
             gap = gap.max((p - prev).norm_sqr().sqrt());
             prev = p;
         }
-        far + gap
+        (far, gap)
     }
     // The threshold is on the voltage's magnitude, so its spread is too (a phasor that
     // turns, as the whole network's frequency drifts, keeps its side). A non-finite
     // voltage (NaN: not `<`) is evaluated.
     let mag = |v: Complex64| Complex64::new(v.norm_sqr().sqrt(), 0.0);
-    let keeps_side = spread(mag(v_ref), vs.iter().map(|v| mag(*v))) < v_margin;
+    let (v_far, v_gap) = spread(mag(v_ref), vs.iter().map(|v| mag(*v)));
+    let keeps_side = v_far + v_gap < v_margin;
     if v_margin < f64::INFINITY && !keeps_side {
         return false;
     }
     match z_ref {
         None => zs.iter().all(Option::is_none),
         Some(zr) => {
-            zs.iter().all(Option::is_some)
-                && spread(zr, zs.iter().flatten().copied()) < z_margin(zr)
+            if !zs.iter().all(Option::is_some) {
+                return false;
+            }
+            let (far, gap) = spread(zr, zs.iter().flatten().copied());
+            let m = z_margin(zr);
+            far + gap < m || (m > gap && zs.iter().flatten().all(|p| p_margin(*p) > gap))
         }
     }
 }
@@ -543,6 +559,38 @@ mod tests {
             let (driven, _) = run(&s, &path, &ends, Evaluation::EventDriven);
             prop_assert_eq!(&driven.events, &every.events);
         }
+    }
+
+    /// The certificate's two forms, on a margin that is the distance to the line Re z = 0
+    /// (one boundary). A path from z_ref = 1 out to 3.5 in steps of 0.5 leaves the disc
+    /// around z_ref (m = 1) but keeps every probe's disc beyond the gap: kept, by the
+    /// chain of discs. The same path bent to touch Re z = 0.3 (a probe's margin below the
+    /// gap) fails, as does a probe on the other side and a gap beyond z_ref's margin.
+    #[test]
+    fn a_path_clear_of_every_boundary_keeps_its_memberships_far_from_its_reference() {
+        let m = |z: Complex64| z.re.abs();
+        let inf = f64::INFINITY;
+        let v = [Complex64::new(1.0, 0.0); 5];
+        let zr = Complex64::new(1.0, 0.0);
+        let keeps = |zs: [f64; 5]| {
+            let zs = zs.map(|x| Some(Complex64::new(x, 0.0)));
+            path_keeps((Some(zr), m), m, (v[0], inf), &zs, &v)
+        };
+        // Inside the disc around z_ref: the first form.
+        assert!(keeps([1.1, 1.2, 1.3, 1.2, 1.1]));
+        // Far from z_ref, clear of the boundary: the second.
+        assert!(keeps([1.5, 2.0, 2.5, 3.0, 3.5]));
+        // A probe closer to the boundary than the gap (0.5): not certified.
+        assert!(!keeps([1.5, 1.0, 0.3, 1.0, 1.5]));
+        // Across it.
+        assert!(!keeps([0.5, 0.0, -0.5, -1.0, -1.5]));
+        // A first step beyond z_ref's own margin.
+        assert!(!keeps([2.5, 3.0, 3.5, 4.0, 4.5]));
+        // The voltage keeps the first form only: a magnitude spread beyond its margin fails.
+        let vs = [0.9, 0.95, 1.0, 1.05, 1.1].map(|x| Complex64::new(x, 0.0));
+        let zs = [1.1, 1.2, 1.3, 1.2, 1.1].map(|x| Some(Complex64::new(x, 0.0)));
+        assert!(!path_keeps((Some(zr), m), m, (v[0], 0.15), &zs, &vs));
+        assert!(path_keeps((Some(zr), m), m, (v[0], 0.25), &zs, &vs));
     }
 
     #[test]
