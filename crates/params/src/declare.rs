@@ -13,7 +13,13 @@ pub fn join(prefix: &str, field: &str) -> String {
     if prefix.is_empty() {
         field.to_string()
     } else {
-        format!("{prefix}.{field}")
+        // (Not `format!`: a sweep builds every point's scenario through these paths, and
+        // the formatting machinery cost ten times the copies.)
+        let mut s = String::with_capacity(prefix.len() + 1 + field.len());
+        s.push_str(prefix);
+        s.push('.');
+        s.push_str(field);
+        s
     }
 }
 

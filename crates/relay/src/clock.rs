@@ -27,8 +27,10 @@
 //!    as evaluating every instant would.
 //!
 //! Runs are tried at a length that doubles after a success and halves after a failure
-//! (at least [`MIN_RUN`] instants). An instant outside such a run (the next [`MIN_RUN`]
-//! after a failure, or one of a span too short for a run) is measured on its own and
+//! (at least [`MIN_RUN`] instants); a failed run longer than that is tried again at once
+//! from the same instant at half its length (the probes already measured are reused). An
+//! instant outside such a run (the next [`MIN_RUN`] after a failed run of [`MIN_RUN`], or
+//! one of a span too short for a run) is measured on its own and
 //! skipped when it keeps the memberships exactly, `|z − z_ref| < m(z_ref)`, else evaluated.
 //! A skipped instant's memberships are the relay's, so the latest one becomes the reference
 //! (a rebase) before a run is tried and when a single instant fails against the older
@@ -61,6 +63,9 @@ pub enum Evaluation {
 
 /// The shortest run of instants the event-driven relay tries to skip.
 pub const MIN_RUN: u64 = 16;
+/// The shortest run tried in a span too short for [`MIN_RUN`] (five probes for eight
+/// instants or more).
+pub const SHORT_RUN: u64 = 8;
 /// The longest run tried at once.
 const MAX_RUN: u64 = 1 << 20;
 
@@ -192,7 +197,7 @@ impl ClockedRelay {
                 // Candidates to skip: next ..= stop, all before the deadline.
                 if fire > self.next {
                     let stop = last.min(fire - 1);
-                    if self.one_by_one == 0 && stop + 1 - self.next >= MIN_RUN {
+                    if self.one_by_one == 0 && stop + 1 - self.next >= SHORT_RUN {
                         let b = stop.min(self.next + self.run - 1);
                         self.rebase();
                         match self.keeps_memberships(self.next, b, measure) {
@@ -203,8 +208,15 @@ impl ClockedRelay {
                                 continue;
                             }
                             Err(first) => {
+                                let tried = b + 1 - self.next;
                                 self.run = (self.run / 2).max(MIN_RUN);
-                                self.one_by_one = MIN_RUN;
+                                if tried > MIN_RUN {
+                                    // A shorter run from the same instant at once (its
+                                    // probes' measurements are kept): most failed runs
+                                    // change nothing in their first half.
+                                    continue;
+                                }
+                                self.one_by_one = tried;
                                 // The first probe is this instant's measurement.
                                 self.look_at(first);
                                 continue;
@@ -322,23 +334,24 @@ impl ClockedRelay {
         let z_ref = self.z_ref.unwrap_or(None);
         let n = b - a;
         let probes = [a, a + n / 4, a + n / 2, a + 3 * n / 4, b];
-        let first = measure(self.time(a));
-        let mut zs = [impedance(first.0, first.1), None, None, None, None];
-        let mut vs = [first.0; 5];
-        let mut vis = [first; 5];
-        for (((z, vp), vi), &k) in zs
-            .iter_mut()
-            .zip(vs.iter_mut())
-            .zip(vis.iter_mut())
-            .zip(&probes)
-            .skip(1)
-        {
-            *vi = measure(self.time(k));
-            *z = impedance(vi.0, vi.1);
-            *vp = vi.0;
+        // The instants before this run are done with; a failed run's probes serve the next
+        // try and the instants looked at one by one.
+        self.probed.retain(|p| p.0 >= a);
+        let mut vis = [(Complex64::default(), Complex64::default()); 5];
+        for (vi, &k) in vis.iter_mut().zip(&probes) {
+            *vi = match self.probed.iter().find(|p| p.0 == k) {
+                Some(p) => p.1,
+                None => {
+                    let m = measure(self.time(k));
+                    self.probed.push((k, m));
+                    m
+                }
+            };
         }
+        let first = vis[0];
+        let zs = vis.map(|(v, i)| impedance(v, i));
+        let vs = vis.map(|(v, _)| v);
         self.stats.probes += 5;
-        self.probed.clear();
         let relay = &self.relay;
         let m_ref = &mut self.m_ref;
         let ok = path_keeps(
@@ -356,18 +369,9 @@ impl ClockedRelay {
         if ok {
             self.relay.remember(vs[4]);
             self.latest = Some((zs[4], vs[4]));
+            self.probed.retain(|p| p.0 > b);
             Ok(())
         } else {
-            // The later probes' measurements serve the instants looked at one by one next.
-            self.probed.extend(
-                probes
-                    .iter()
-                    .zip(vis)
-                    .skip(1)
-                    .filter(|(k, _)| **k > a && **k < a + MIN_RUN)
-                    .map(|(k, vi)| (*k, vi)),
-            );
-            self.probed.dedup_by_key(|p| p.0);
             Err(first)
         }
     }
