@@ -18,7 +18,7 @@ pub use emt::{run_emt, run_emt_until, EmtSolver};
 pub use integrate::rk4_step;
 pub use phasor::{
     run_phasor, run_phasor_adaptive, AdaptiveOptions, AdaptiveRun, EarlyExit, Integration, Method,
-    Solver, StepView,
+    OwnedStep, Solver, StepView,
 };
 pub use stability::{emt_step_check, phasor_step_check, UnstableStep};
 pub use trace::Trace;

@@ -414,6 +414,49 @@ impl StepView<'_> {
     }
 }
 
+impl StepView<'_> {
+    /// The step kept past the observer's call (an observer that looks at several steps at
+    /// once: the relay's runs of instants may then span steps).
+    pub fn to_owned(&self) -> OwnedStep {
+        OwnedStep {
+            t0: self.t0,
+            t1: self.t1,
+            ends_segment: self.ends_segment,
+            is_last: self.is_last,
+            held: self.held,
+            dense: self.dense.cloned(),
+            net: *self.net,
+        }
+    }
+}
+
+/// A [`StepView`] owned ([`StepView::to_owned`]).
+#[derive(Debug, Clone)]
+pub struct OwnedStep {
+    pub t0: f64,
+    pub t1: f64,
+    pub ends_segment: bool,
+    pub is_last: bool,
+    held: Option<[f64; 4]>,
+    dense: Option<DenseStep<[f64; 4]>>,
+    net: Prepared,
+}
+
+impl OwnedStep {
+    /// The step as its observer saw it.
+    pub fn view(&self) -> StepView<'_> {
+        StepView {
+            t0: self.t0,
+            t1: self.t1,
+            ends_segment: self.ends_segment,
+            is_last: self.is_last,
+            held: self.held,
+            dense: self.dense.as_ref(),
+            net: &self.net,
+        }
+    }
+}
+
 /// When the adaptive engine may stop before `t_end` (issue 17 item 7; docs/equations.md
 /// §8.6). Off by default: a run always covers `t_end`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -11,7 +11,7 @@ use gfmswing_relay::{
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
     analyse, emt_step_check, phasor_step_check, run_emt_until, run_phasor, run_phasor_adaptive,
-    AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, SimError, Trace,
+    AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, OwnedStep, SimError, Trace,
 };
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
@@ -333,6 +333,51 @@ pub fn narrowed(sc: &Scenario, wider: &RunResult) -> Option<RunResult> {
 
 /// The phasor path's relays: one per scheme, each on its own clock
 /// (`relay.processing_interval_s`).
+/// How much simulated time the relays may lag behind the adaptive engine (the longest run
+/// of instants they can skip at once within a segment).
+const RELAY_SPAN_S: f64 = 1.0;
+
+/// Advance the clocked relays over `steps` (consecutive, of one segment): each instant is
+/// measured on the step it falls in as [`ClockedRelay::advance`] places it (an instant
+/// within `1e-9` of an interval of a step's end belongs to the next step). The schemes'
+/// relays share one clock, so they look at the same instants: each instant's measurement
+/// is taken once and shared (`memo`, in time order; the same values whoever asks first, so
+/// each relay's log is the one it has alone).
+fn advance_relays(
+    clocked: &mut [(SchemeKind, ClockedRelay)],
+    memo: &mut Vec<(f64, (Complex64, Complex64))>,
+    steps: &[OwnedStep],
+    interval: f64,
+) {
+    let Some(last) = steps.last() else {
+        return;
+    };
+    let eps = 1e-9 * interval;
+    let at = |t: f64| {
+        let j = steps
+            .partition_point(|s| s.t1 - eps <= t)
+            .min(steps.len() - 1);
+        steps[j].view().phasors(t)
+    };
+    let shared = clocked.len() > 1;
+    memo.clear();
+    for (_, r) in clocked.iter_mut() {
+        r.advance(last.t1, last.is_last, &mut |t| {
+            if !shared {
+                return at(t);
+            }
+            match memo.binary_search_by(|e| e.0.total_cmp(&t)) {
+                Ok(j) => memo[j].1,
+                Err(j) => {
+                    let m = at(t);
+                    memo.insert(j, (t, m));
+                    m
+                }
+            }
+        });
+    }
+}
+
 fn clocked_relays(sc: &Scenario, mode: Evaluation) -> Vec<(SchemeKind, ClockedRelay)> {
     sc.scheme_list()
         .into_iter()
@@ -424,31 +469,25 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             exit,
             max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
-        // The schemes' relays share one clock, so they look at the same instants: each
-        // instant's measurement is taken once a step and shared (`memo`, in time order; the
-        // same values whoever asks first, so each relay's log is the one it has alone).
-        let shared = clocked.len() > 1;
-        let mut memo: Vec<(f64, (Complex64, Complex64))> = Vec::new();
+        // The relays look at several steps at once, so that a run of instants they skip may
+        // span steps (never an event: the steps are kept until a segment's end, the run's
+        // end, or `RELAY_SPAN_S`).
+        let interval = sc.relay.processing_interval_s;
+        let mut memo = Vec::new();
+        let mut pending: Vec<OwnedStep> = Vec::new();
         let out = run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
-            memo.clear();
-            for (_, r) in &mut clocked {
-                r.advance(v.t1, v.is_last, &mut |t| {
-                    if !shared {
-                        return v.phasors(t);
-                    }
-                    match memo.binary_search_by(|e| e.0.total_cmp(&t)) {
-                        Ok(j) => memo[j].1,
-                        Err(j) => {
-                            let m = v.phasors(t);
-                            memo.insert(j, (t, m));
-                            m
-                        }
-                    }
-                });
+            pending.push(v.to_owned());
+            if v.ends_segment || v.is_last || v.t1 - pending[0].t0 >= RELAY_SPAN_S {
+                advance_relays(&mut clocked, &mut memo, &pending, interval);
+                pending.clear();
             }
             true
         })
         .map_err(|e| sim_error(sc, e))?;
+        // A run stopped early ends on a step not yet looked at.
+        if !pending.is_empty() {
+            advance_relays(&mut clocked, &mut memo, &pending, interval);
+        }
         relays = clocked.into_iter().map(|(k, r)| (k, r.finish())).collect();
         (out.trace, out.analysis)
     } else {
