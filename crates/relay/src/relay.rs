@@ -210,10 +210,12 @@ impl Relay {
     /// membership changes (a scheme timer or a zone delay running out; `+∞`: none, `−∞`: the
     /// scheme reads every sample). Used by the event-driven clock (`ClockedRelay`).
     pub fn next_deadline(&self) -> f64 {
-        self.zones
-            .iter()
-            .map(Zone::deadline)
-            .fold(self.scheme.deadline(), f64::min)
+        let scheme = self.scheme.deadline();
+        // A scheme that looks at every instant (−∞) decides alone, the zones unasked.
+        if scheme == f64::NEG_INFINITY {
+            return scheme;
+        }
+        self.zones.iter().map(Zone::deadline).fold(scheme, f64::min)
     }
 
     /// A lower bound on the distance from `z` to every boundary the relay tests (blinder

@@ -341,11 +341,11 @@ const RELAY_SPAN_S: f64 = 1.0;
 /// measured on the step it falls in as [`ClockedRelay::advance`] places it (an instant
 /// within `1e-9` of an interval of a step's end belongs to the next step). The schemes'
 /// relays share one clock, so they look at the same instants: each instant's measurement
-/// is taken once and shared (`memo`, in time order; the same values whoever asks first, so
+/// is taken once and shared (`memo`, by instant; the same values whoever asks first, so
 /// each relay's log is the one it has alone).
 fn advance_relays(
     clocked: &mut [(SchemeKind, ClockedRelay)],
-    memo: &mut Vec<(f64, (Complex64, Complex64))>,
+    memo: &mut Vec<Option<(Complex64, Complex64)>>,
     steps: &[OwnedStep],
     interval: f64,
 ) {
@@ -360,21 +360,25 @@ fn advance_relays(
         steps[j].view().phasors(t)
     };
     let shared = clocked.len() > 1;
+    // By instant index from the first the steps can hold (the relays ask for `k·interval`).
+    // (Times are non-negative: `as` truncates, rounding to nearest with the half added.)
+    let index = |t: f64| (t / interval + 0.5) as usize;
+    let k0 = index(steps[0].t0).saturating_sub(1);
     memo.clear();
+    if shared {
+        let n = (index(last.t1) + 2).saturating_sub(k0);
+        memo.resize(n.min(10_000_000), None);
+    }
     for (_, r) in clocked.iter_mut() {
-        r.advance(last.t1, last.is_last, &mut |t| {
-            if !shared {
-                return at(t);
-            }
-            match memo.binary_search_by(|e| e.0.total_cmp(&t)) {
-                Ok(j) => memo[j].1,
-                Err(j) => {
-                    let m = at(t);
-                    memo.insert(j, (t, m));
-                    m
-                }
-            }
-        });
+        r.advance(
+            last.t1,
+            last.is_last,
+            &mut |t| match memo.get_mut(index(t).wrapping_sub(k0)) {
+                Some(Some(m)) => *m,
+                Some(slot) => *slot.insert(at(t)),
+                None => at(t),
+            },
+        );
     }
 }
 
