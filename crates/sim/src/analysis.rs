@@ -187,11 +187,6 @@ impl Online {
         self.last
     }
 
-    /// The time of the first pole slip so far.
-    pub fn first_slip_s(&self) -> Option<f64> {
-        self.first
-    }
-
     pub fn finish(&self) -> Analysis {
         let (wmin, wmax, dwmax) = self.win;
         let settled = self.points > 1

@@ -573,6 +573,8 @@ pub fn run_phasor_adaptive(
         let last_segment = si + 1 == ends.len();
         let mut failure: Option<SimError> = None;
         let mut stop = false;
+        // The current's magnitude at a state (the analysis's located points carry it).
+        let i_abs = &|s: &[f64; 4]| n.solve(s[0], s[3]).0.i.norm();
         // The limiter's activation (a kink of the network solution) is located.
         let mut kink = |s: &[f64; 4]| n.activation_margin(s[0]).unwrap_or(f64::NAN);
         // The rates without the limited integrators' clamps: the integrator holds a state on
@@ -624,23 +626,23 @@ pub fn run_phasor_adaptive(
                 while gi < grid.len() && grid[gi] < te - 1e-12 && grid[gi] <= t1 + 1e-12 {
                     let xr = d.at(grid[gi]);
                     let from = tr.t.last().copied().unwrap_or(t0).max(t0);
-                    extremum_points(&mut online, d, from, grid[gi]);
-                    first_slip_point(&mut online, d, grid[gi], xr[0]);
+                    extremum_points(&mut online, d, from, grid[gi], i_abs);
+                    slip_point(&mut online, d, grid[gi], xr[0], i_abs);
                     record(&mut tr, sys, &n, &c, grid[gi], &xr, theta_g);
                     online.point(grid[gi], xr[0], xr[1], tr.i.last().map(|i| i.norm()));
                     gi += 1;
                 }
                 let mut from = tr.t.last().copied().unwrap_or(t0).max(t0);
                 if window_start > from && window_start < t1 {
-                    extremum_points(&mut online, d, from, window_start);
+                    extremum_points(&mut online, d, from, window_start, i_abs);
                     let xw = d.at(window_start);
-                    first_slip_point(&mut online, d, window_start, xw[0]);
+                    slip_point(&mut online, d, window_start, xw[0], i_abs);
                     online.point(window_start, xw[0], xw[1], None);
                     from = window_start;
                 }
-                extremum_points(&mut online, d, from, t1);
+                extremum_points(&mut online, d, from, t1, i_abs);
                 // (At a segment's end the point at `te` comes after the integration.)
-                first_slip_point(&mut online, d, t1, x1[0]);
+                slip_point(&mut online, d, t1, x1[0], i_abs);
                 let (q1, _, _) = n.solve(x1[0], x1[3]);
                 if t1 < te - 1e-12 {
                     online.point(t1, x1[0], x1[1], Some(q1.i.norm()));
@@ -760,12 +762,14 @@ fn online_slipped(o: &crate::analysis::Online) -> bool {
 }
 
 /// The extrema of δ in `(from, to)` on a step's dense output (where Δω changes sign), added
-/// as analysis points so that δ is monotone between points.
+/// as analysis points so that δ is monotone between points, with the current's magnitude
+/// there (`i_abs` of the state: the swing's largest current is at its largest angle).
 fn extremum_points(
     online: &mut crate::analysis::Online,
     d: &DenseStep<[f64; 4]>,
     from: f64,
     to: f64,
+    i_abs: &dyn Fn(&[f64; 4]) -> f64,
 ) {
     if to <= from {
         return;
@@ -796,32 +800,34 @@ fn extremum_points(
                 }
             }
             let xm = d.at(0.5 * (lo + hi));
-            first_slip_point(online, d, 0.5 * (lo + hi), xm[0]);
-            online.point(0.5 * (lo + hi), xm[0], xm[1], None);
+            slip_point(online, d, 0.5 * (lo + hi), xm[0], i_abs);
+            online.point(0.5 * (lo + hi), xm[0], xm[1], Some(i_abs(&xm)));
         }
         tp = tq;
         wp = wq;
     }
 }
 
-/// Before a point at `to` with δ = `delta_to` in another 360° band than the last point's,
-/// while no slip has been counted: the first instant of the new band on the step's dense
-/// output (δ is monotone between points), bisected to 1e-12 s and added as a point, so that
-/// the first slip's time is where δ passes 180° + k·360° and not the next point's (a step's
-/// end may be a long step on). Later slips are counted as before; a band change across a
-/// jump of δ (the last point before the step) stays at the point after it.
-fn first_slip_point(
+/// Before a point at `to` with δ = `delta_to` in another 360° band than the last point's:
+/// the first instant of the new band on the step's dense output (δ is monotone between
+/// points), bisected to 1e-12 s and added as a point with the current's magnitude there, so
+/// that a slip's time is where δ passes 180° + k·360° and not the next point's (a step's
+/// end may be a long step on) — the first slip's time is this one's — and the current's
+/// peak near the crossing is seen. A band change across a jump of δ (the last point before
+/// the step) stays at the point after it.
+fn slip_point(
     online: &mut crate::analysis::Online,
     d: &DenseStep<[f64; 4]>,
     to: f64,
     delta_to: f64,
+    i_abs: &dyn Fn(&[f64; 4]) -> f64,
 ) {
     use crate::analysis::band;
     let Some((t_last, d_last)) = online.last_point() else {
         return;
     };
     let b = band(d_last);
-    if online.first_slip_s().is_some() || band(delta_to) == b {
+    if band(delta_to) == b {
         return;
     }
     let from = t_last.max(d.t0);
@@ -839,7 +845,7 @@ fn first_slip_point(
     }
     if hi < to {
         let x = d.at(hi);
-        online.point(hi, x[0], x[1], None);
+        online.point(hi, x[0], x[1], Some(i_abs(&x)));
     }
 }
 

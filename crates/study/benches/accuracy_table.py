@@ -10,7 +10,8 @@ at its defaults against a fine fixed-step reference, for the table in docs/sweep
 Reads `results.csv` (standard library only). Equal: verdict, ground truth, pole slips, error;
 max δ within 0.01° where no slip; first trip within one processing instant (1 ms); the
 largest difference in the first pole slip's time (the adaptive engine's is where δ passes
-180° + k·360° on the dense output, the reference's the first 0.05-ms row beyond it).
+180° + k·360° on the dense output, the reference's the first 0.05-ms row beyond it); the
+largest difference in max |I| (pu).
 """
 import csv
 import sys
@@ -24,10 +25,17 @@ def rows(p):
         return list(csv.DictReader(f))
 
 
+def slip(c):
+    """The largest first-slip difference, over how many slipping points."""
+    if not c["n_slip"]:
+        return "— (no slip)"
+    return f"{c['max_dslip'] * 1e3:.3f} ms ({c['n_slip']})"
+
+
 def main(root):
     root = Path(root)
     total = {"points": 0, "errors": 0, "verdict": 0, "truth": 0, "slips": 0, "trip_shift": 0,
-             "trip_other": 0, "max_ddelta": 0.0, "max_dslip": 0.0}
+             "trip_other": 0, "max_ddelta": 0.0, "max_dslip": 0.0, "n_slip": 0, "max_di": 0.0}
     for ad in sorted(root.glob("ad_*")):
         ref = root / ("ref_" + ad.name[3:])
         a_rows, r_rows = rows(ad), rows(ref)
@@ -35,6 +43,8 @@ def main(root):
         c = {k: 0 for k in total}
         c["max_ddelta"] = 0.0
         c["max_dslip"] = 0.0
+        c["n_slip"] = 0
+        c["max_di"] = 0.0
         for a, r in zip(a_rows, r_rows):
             c["points"] += 1
             if a["error"] or r["error"]:
@@ -47,7 +57,9 @@ def main(root):
             if a["pole_slips"] == "0" and r["pole_slips"] == "0":
                 c["max_ddelta"] = max(c["max_ddelta"],
                                       abs(float(a["max_delta_deg"]) - float(r["max_delta_deg"])))
+            c["max_di"] = max(c["max_di"], abs(float(a["max_i_pu"]) - float(r["max_i_pu"])))
             if a["first_slip_s"] and r["first_slip_s"]:
+                c["n_slip"] += 1
                 c["max_dslip"] = max(c["max_dslip"],
                                      abs(float(a["first_slip_s"]) - float(r["first_slip_s"])))
             ta, tr = a["first_trip_s"], r["first_trip_s"]
@@ -57,13 +69,13 @@ def main(root):
                 else:
                     c["trip_other"] += 1
         print(f"| {ad.name[3:]} | {c['points']} | {c['errors']} | {c['verdict']} | {c['truth']} | "
-              f"{c['slips']} | {c['max_ddelta']:.1e}° | {c['max_dslip'] * 1e3:.3f} ms | {c['trip_shift']} | "
+              f"{c['slips']} | {c['max_ddelta']:.1e}° | {slip(c)} | {c['max_di']:.1e} | {c['trip_shift']} | "
               f"{c['trip_other']} |")
         for k in total:
             total[k] = max(total[k], c[k]) if k.startswith("max_") else total[k] + c[k]
     t = total
     print(f"| all | {t['points']} | {t['errors']} | {t['verdict']} | {t['truth']} | {t['slips']} | "
-          f"{t['max_ddelta']:.1e}° | {t['max_dslip'] * 1e3:.3f} ms | {t['trip_shift']} | "
+          f"{t['max_ddelta']:.1e}° | {slip(t)} | {t['max_di']:.1e} | {t['trip_shift']} | "
           f"{t['trip_other']} |")
 
 

@@ -270,6 +270,14 @@ fn report_sweep_points_match_the_fine_reference() {
                 (Some(x), Some(y)) if (x - y).abs() <= dt * (1.0 + 1e-6) => {}
                 (x, y) => bad.push(format!("{at}: first trip {x:?} vs {y:?}")),
             }
+            // The largest current where it is, at δ's extrema and crossings, not at the
+            // step ends only.
+            if (a.analysis.max_i_pu - r.analysis.max_i_pu).abs() > 1e-6 {
+                bad.push(format!(
+                    "{at}: max |I| {} vs {}",
+                    a.analysis.max_i_pu, r.analysis.max_i_pu
+                ));
+            }
         }
     }
     assert!(n >= 24, "{n} points");
