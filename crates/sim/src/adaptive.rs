@@ -430,12 +430,14 @@ fn held_release<S: State>(
     from: usize,
     short: bool,
 ) -> Result<Option<f64>, ()> {
-    // Five of the probes first (θ = from/16, ¼, ½, ¾, 1): when every held rate is outward
-    // there and larger than twice its change between them, it is so at the sixteen too
-    // whenever it is monotone between quarters (each change between the sixteen is then no
-    // larger than its quarter's), and the step keeps its states held without the other
-    // twelve looks. Anything else is decided on the sixteen, as without this look.
-    let coarse = std::iter::once(from).chain([4, 8, 12, 16].into_iter().filter(|j| *j > from));
+    // Three of the probes first (θ = from/16, ½, 1): when every held rate is outward there
+    // and larger than twice its change between them, it is so at the sixteen too whenever
+    // it is monotone between them (each change between the sixteen is then no larger than
+    // its half's), and the step keeps its states held without the other looks. Anything
+    // else is decided on the sixteen, as without this look. (Five probes cost 5 % more on
+    // the adaptive-VI sweeps for the same results; the two ends alone let a release
+    // through that the sixteen see.)
+    let coarse = std::iter::once(from).chain([8, 16].into_iter().filter(|j| *j > from));
     if let Probed::Outward { certain: true } = held_rates_at_probes(dense, step, held, b, f, coarse)
     {
         return Ok(None);
