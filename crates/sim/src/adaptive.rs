@@ -485,17 +485,23 @@ fn kink_in_rejected<S: State>(
     if side == 0 || s1 == 0 || s1 == side || !y1.as_slice().iter().all(|v| v.is_finite()) {
         return None;
     }
-    let dense = DenseStep::new(t, hh, x, y1, k);
+    let hi = crossing_on(sw, side, &DenseStep::new(t, hh, x, y1, k));
+    (hi <= 0.9).then_some(hh * hi)
+}
+
+/// The first θ of the step `dense` at which the switching function `sw` has left `side`,
+/// bisected to 1e-12 (the step's end having left it).
+fn crossing_on<S: State>(sw: &mut dyn FnMut(&S) -> f64, side: i8, dense: &DenseStep<S>) -> f64 {
     let (mut lo, mut hi) = (0.0, 1.0);
     while hi - lo > 1e-12 {
         let m = 0.5 * (lo + hi);
-        if sign(sw(&dense.at(t + hh * m))) == side {
+        if sign(sw(&dense.at(dense.t0 + dense.h * m))) == side {
             lo = m;
         } else {
             hi = m;
         }
     }
-    (hi <= 0.9).then_some(hh * hi)
+    hi
 }
 
 /// The earliest θ ∈ (0, 1] at which `event(θ)` holds, if it holds at some of 16 probes:
@@ -719,15 +725,7 @@ pub fn integrate<S: State>(
                 let s1 = sign(sw(&y1));
                 end_side = if s1 != 0 { s1 } else { side };
                 if side != 0 && s1 != 0 && s1 != side {
-                    let (mut lo, mut hi) = (0.0, 1.0);
-                    while hi - lo > 1e-12 {
-                        let m = 0.5 * (lo + hi);
-                        if sign(sw(&dense.at(t + hh * m))) == side {
-                            lo = m;
-                        } else {
-                            hi = m;
-                        }
-                    }
+                    let hi = crossing_on(sw, side, &dense);
                     (hi * hh > tiny).then_some(hi)
                 } else {
                     None
@@ -975,27 +973,45 @@ mod tests {
     /// end, located on the dense output: each piece is a polynomial DOPRI5 integrates
     /// exactly, so y(1) = 0.7²/2 to rounding even at a loose tolerance (without the switch
     /// a step straddles the kink).
-    #[test]
-    fn a_kink_marked_by_a_switch_is_a_step_end() {
+    /// Free states `[x, y]` from 0 over `(0, t1)` with a switching function: the end
+    /// state, the counts and every step's end.
+    fn switched(
+        f: &mut impl FnMut(&[f64; 2]) -> [f64; 2],
+        sw: &mut dyn FnMut(&[f64; 2]) -> f64,
+        t1: f64,
+        tol: &Tolerances,
+        h0: f64,
+    ) -> ([f64; 2], Stats, Vec<f64>) {
         let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
-        let tol = Tolerances {
-            rtol: 1e-4,
-            atol: 1e-6,
-            h_max: f64::INFINITY,
-            h_held_max: f64::INFINITY,
-        };
-        let mut f = |s: &[f64; 2]| [1.0, (s[0] - 0.3).max(0.0)];
-        let mut sw = |s: &[f64; 2]| s[0] - 0.3;
         let mut ends = vec![];
         let lim = Limits {
             bounds: &free,
             raw: None,
-            switch: Some(&mut sw),
+            switch: Some(sw),
         };
-        let (x, _) = integrate(&[0.0, 0.0], (0.0, 1.0), lim, &tol, 0.5, &mut f, &mut |d| {
+        let (x, st) = integrate(&[0.0, 0.0], (0.0, t1), lim, tol, h0, f, &mut |d| {
             ends.push(d.t0 + d.h);
             true
         });
+        (x, st, ends)
+    }
+
+    /// Tolerances without step limits.
+    fn unlimited(rtol: f64, atol: f64) -> Tolerances {
+        Tolerances {
+            rtol,
+            atol,
+            h_max: f64::INFINITY,
+            h_held_max: f64::INFINITY,
+        }
+    }
+
+    #[test]
+    fn a_kink_marked_by_a_switch_is_a_step_end() {
+        let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
+        let tol = unlimited(1e-4, 1e-6);
+        let mut f = |s: &[f64; 2]| [1.0, (s[0] - 0.3).max(0.0)];
+        let (x, _, ends) = switched(&mut f, &mut |s| s[0] - 0.3, 1.0, &tol, 0.5);
         assert!((x[1] - 0.245).abs() < 1e-12, "{}", x[1]);
         assert!(ends.iter().any(|t| (t - 0.3).abs() < 1e-11), "{ends:?}");
         let (y, _) = integrate(
@@ -1023,25 +1039,9 @@ mod tests {
     #[test]
     fn a_kink_costs_a_try_or_two() {
         use std::f64::consts::PI;
-        let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
-        let tol = Tolerances {
-            rtol: 1e-8,
-            atol: 1e-10,
-            h_max: f64::INFINITY,
-            h_held_max: f64::INFINITY,
-        };
+        let tol = unlimited(1e-8, 1e-10);
         let mut f = |s: &[f64; 2]| [1.0, 50.0 * (2.0 * PI * s[0]).sin().max(0.0)];
-        let mut sw = |s: &[f64; 2]| (2.0 * PI * s[0]).sin();
-        let mut ends = vec![];
-        let lim = Limits {
-            bounds: &free,
-            raw: None,
-            switch: Some(&mut sw),
-        };
-        let (x, st) = integrate(&[0.0, 0.0], (0.0, 5.0), lim, &tol, 0.01, &mut f, &mut |d| {
-            ends.push(d.t0 + d.h);
-            true
-        });
+        let (x, st, ends) = switched(&mut f, &mut |s| (2.0 * PI * s[0]).sin(), 5.0, &tol, 0.01);
         let exact = 50.0 * 5.0 / PI;
         assert!(
             (x[1] - exact).abs() < 1e-6 * exact,
