@@ -28,9 +28,10 @@
 //!
 //! Runs are tried at a length that doubles after a success and halves after a failure
 //! (at least [`MIN_RUN`] instants); a failed run longer than that is tried again at once
-//! from the same instant at half its length (the probes already measured are reused). An
-//! instant outside such a run (the next [`MIN_RUN`] after a failed run of [`MIN_RUN`], or
-//! one of a span too short for a run) is measured on its own and
+//! from the same instant at half its length (the probes already measured are reused), and
+//! a span too short for [`MIN_RUN`] is tried whole from [`SHORT_RUN`] instants. An instant
+//! outside such a run (one of a failed shortest run, or of a span shorter than
+//! [`SHORT_RUN`]) is measured on its own and
 //! skipped when it keeps the memberships exactly, `|z − z_ref| < m(z_ref)`, else evaluated.
 //! A skipped instant's memberships are the relay's, so the latest one becomes the reference
 //! (a rebase) before a run is tried and when a single instant fails against the older
@@ -98,9 +99,9 @@ pub struct ClockedRelay {
     deadline: f64,
     run: u64,
     one_by_one: u64,
-    /// The measurements of a failed run's later probes, `(instant, (V, I))`: the instants
-    /// looked at one by one next include them, and the measurement of an instant is the
-    /// same whenever it is taken (within one `advance`).
+    /// The probes' measurements not yet used, `(instant, (V, I))`: a failed run's serve the
+    /// next try and the instants looked at one by one, and the measurement of an instant is
+    /// the same whenever it is taken (within one `advance`).
     probed: Vec<(u64, (Complex64, Complex64))>,
     stats: ClockStats,
 }
@@ -236,8 +237,7 @@ impl ClockedRelay {
         self.probed.clear();
     }
 
-    /// The measurement at instant `next` (from a failed run's probes when one was taken
-    /// there).
+    /// The measurement at instant `next` (from the probes when one was taken there).
     fn measurement(
         &mut self,
         measure: &mut impl FnMut(f64) -> (Complex64, Complex64),

@@ -648,15 +648,16 @@ pub fn integrate<S: State>(
             None
         };
         // The states that leave there, through their upper and their lower bound.
-        let (mut up, mut down) = (x.mask_like(), x.mask_like());
-        if let Some(th) = exit {
+        let exited = exit.map(|th| {
+            let (mut up, mut down) = (x.mask_like(), x.mask_like());
             let y = dense.at(t + hh * th);
             let (ys, hd) = (y.as_slice(), held.as_ref());
             for (i, (u, d)) in up.as_mut().iter_mut().zip(down.as_mut()).enumerate() {
                 *u = !hd[i] && ys[i] > b[i].1;
                 *d = !hd[i] && ys[i] < b[i].0;
             }
-        }
+            (up, down)
+        });
         let short = hh <= tol.h_held_max;
         let mut release = if held.as_ref().iter().any(|h| *h) {
             // The held states' outward rates at the 16 probes: a release between two probes
@@ -764,14 +765,13 @@ pub fn integrate<S: State>(
                 // At a located exit the states that left are on their bounds (the step
                 // recomputed to end there may stop short of one, by the dense output's
                 // error): they are set on them.
-                let at_exit = exit == Some(th);
+                let left = exited.as_ref().filter(|_| exit == Some(th));
                 let mut reached = x.mask_like();
                 {
                     let (rs, hd) = (reached.as_mut(), held.as_ref());
-                    let (up, down) = (up.as_ref(), down.as_ref());
                     for (i, (v, (lo, hi))) in yc.as_mut_slice().iter_mut().zip(b).enumerate() {
-                        let on_hi = *v >= *hi || (at_exit && up[i]);
-                        let on_lo = *v <= *lo || (at_exit && down[i]);
+                        let on_hi = *v >= *hi || left.is_some_and(|(u, _)| u.as_ref()[i]);
+                        let on_lo = *v <= *lo || left.is_some_and(|(_, d)| d.as_ref()[i]);
                         rs[i] = !hd[i] && (on_hi || on_lo);
                         if on_hi {
                             *v = *hi;
@@ -969,10 +969,6 @@ mod tests {
         );
     }
 
-    /// A kink of `f` (y' = (x − 0.3)⁺ with x = t) marked by a switching function is a step
-    /// end, located on the dense output: each piece is a polynomial DOPRI5 integrates
-    /// exactly, so y(1) = 0.7²/2 to rounding even at a loose tolerance (without the switch
-    /// a step straddles the kink).
     /// Free states `[x, y]` from 0 over `(0, t1)` with a switching function: the end
     /// state, the counts and every step's end.
     fn switched(
@@ -1006,6 +1002,10 @@ mod tests {
         }
     }
 
+    /// A kink of `f` (y' = (x − 0.3)⁺ with x = t) marked by a switching function is a step
+    /// end, located on the dense output: each piece is a polynomial DOPRI5 integrates
+    /// exactly, so y(1) = 0.7²/2 to rounding even at a loose tolerance (without the switch
+    /// a step straddles the kink).
     #[test]
     fn a_kink_marked_by_a_switch_is_a_step_end() {
         let free = [(f64::NEG_INFINITY, f64::INFINITY); 2];
@@ -1106,12 +1106,7 @@ mod tests {
     fn a_state_stopped_a_rounding_short_of_its_bound_is_held() {
         let b = [(f64::NEG_INFINITY, 0.5), (f64::NEG_INFINITY, f64::INFINITY)];
         let mut f = |s: &[f64; 2]| [1.0 + 0.3 * (5.0 * s[1]).sin(), 1.0];
-        let tol = Tolerances {
-            rtol: 1e-8,
-            atol: 1e-10,
-            h_max: f64::INFINITY,
-            h_held_max: f64::INFINITY,
-        };
+        let tol = unlimited(1e-8, 1e-10);
         let mut worst: (f64, f64) = (0.0, 0.0);
         for j in 0..400 {
             let x0 = -0.45 + 0.9 * j as f64 / 400.0;

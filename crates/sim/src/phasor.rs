@@ -412,9 +412,7 @@ impl StepView<'_> {
         let (_, v_b, i_line) = self.net.solve(x[0], x[3]);
         (v_b, i_line)
     }
-}
 
-impl StepView<'_> {
     /// The step kept past the observer's call (an observer that looks at several steps at
     /// once: the relay's runs of instants may then span steps).
     pub fn to_owned(&self) -> OwnedStep {
@@ -643,9 +641,8 @@ pub fn run_phasor_adaptive(
                 extremum_points(&mut online, d, from, t1, i_abs);
                 // (At a segment's end the point at `te` comes after the integration.)
                 slip_point(&mut online, d, t1, x1[0], i_abs);
-                let (q1, _, _) = n.solve(x1[0], x1[3]);
                 if t1 < te - 1e-12 {
-                    online.point(t1, x1[0], x1[1], Some(q1.i.norm()));
+                    online.point(t1, x1[0], x1[1], Some(i_abs(&x1)));
                 }
                 let is_last = last_segment && t1 >= te - 1e-12;
                 let go_on = on_step(&StepView {

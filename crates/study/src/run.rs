@@ -366,6 +366,8 @@ fn advance_relays(
     let k0 = index(steps[0].t0).saturating_sub(1);
     memo.clear();
     if shared {
+        // (Capped for a pathologically fine clock: an instant beyond the slots is measured
+        // each time it is asked for, the same value.)
         let n = (index(last.t1) + 2).saturating_sub(k0);
         memo.resize(n.min(10_000_000), None);
     }
