@@ -26,6 +26,16 @@
 //!    the voltage at the run's last instant then refreshes its memory ([`Relay::remember`]),
 //!    as evaluating every instant would.
 //!
+//! **Resolution.** The certificate takes every point of the path to lie within `g` of some
+//! probe: true of a path the probes resolve, not of one with faster content (a 28 rad/s
+//! component probed 250 ms apart aliases into a slow path, and a 33-ms visit of a zone was
+//! skipped: the proptest's seed in `proptest-regressions/clock.txt`). The phasor engine's
+//! error control resolves the path at its steps (DOPRI5 takes `ω·h` of about 0.1–0.3 on
+//! an oscillation), so the probes are held to the steps: a run is halved until no gap
+//! between consecutive probes holds more than [`MAX_ENDS_PER_GAP`] step ends
+//! ([`ClockedRelay::advance_over_steps`]; a gap then spans at most three steps), and a run
+//! that cannot be so held leaves its instants to be looked at one by one.
+//!
 //! Runs are tried at a length that doubles after a success and halves after a failure
 //! (at least [`MIN_RUN`] instants); a failed run longer than that is tried again at once
 //! from the same instant at half its length (the probes already measured are reused), and
@@ -37,8 +47,19 @@
 //! (a rebase) before a run is tried and when a single instant fails against the older
 //! reference. An instant that is evaluated is processed exactly as
 //! [`Evaluation::EveryInstant`] would, so the event log equals the one of evaluating every
-//! instant (tested on random trajectories). The schemes that estimate rates from every
-//! sample (continuous, SCV) see every instant (their deadline is `−∞`).
+//! instant (tested on random trajectories).
+//!
+//! **Rate schemes.** The schemes that estimate rates from every sample (continuous, SCV)
+//! see every instant (their deadline is `−∞`) while they supervise: inside their region, or
+//! with anything pending (a swing being timed, a pass armed, a jump or fault just seen).
+//! Outside it with nothing pending (quiet) a step changes nothing but their rate history and
+//! PSB's reset timer, so they are skipped like the others ([`Relay::next_deadline_replaying`]).
+//! Before the first step after a skip that reads the history (an instant inside the region:
+//! [`Relay::reads_history`]), the samples of the `⌈history_s/Δ⌉ + 1` instants before it are
+//! measured again and replayed ([`Relay::replay_vi`]): the history is then exactly the one
+//! of evaluating every instant, since the rates reach no further back than
+//! [`Relay::history_s`] (tested). `measure` may therefore be asked for instants up to
+//! [`ClockedRelay::lookback_s`] before those of the span being advanced over.
 //!
 //! **Where an instant falls.** `advance(t_end, closed, ..)` processes the instants not yet
 //! processed with `t_k < t_end` (`t_k ≤ t_end` when `closed`); an instant within `1e-9·Δ`
@@ -49,6 +70,7 @@
 use num_complex::Complex64;
 
 use crate::frontend::impedance;
+use crate::impedance::magnitude;
 use crate::relay::{Relay, RelayOutcome};
 use crate::scheme::TIME_EPS_S;
 use crate::settings::RelaySettings;
@@ -67,6 +89,9 @@ pub const MIN_RUN: u64 = 16;
 /// The shortest run tried in a span too short for [`MIN_RUN`] (five probes for eight
 /// instants or more).
 pub const SHORT_RUN: u64 = 8;
+/// The most step ends a gap between consecutive probes may hold: the gap then spans at most
+/// `MAX_ENDS_PER_GAP + 1` of the engine's steps, each of which resolves the path.
+const MAX_ENDS_PER_GAP: usize = 2;
 /// The longest run tried at once.
 const MAX_RUN: u64 = 1 << 20;
 
@@ -76,6 +101,8 @@ pub struct ClockStats {
     pub evaluated: u64,
     pub skipped: u64,
     pub probes: u64,
+    /// Samples fed to a rate scheme's history again before a step that reads it.
+    pub replayed: u64,
 }
 
 /// A [`Relay`] on its own processing clock (module docs).
@@ -103,6 +130,10 @@ pub struct ClockedRelay {
     /// next try and the instants looked at one by one, and the measurement of an instant is
     /// the same whenever it is taken (within one `advance`).
     probed: Vec<(u64, (Complex64, Complex64))>,
+    /// How many instants before a step a rate scheme's history reaches (0: none).
+    history_n: u64,
+    /// The last instant skipped: the rate history misses it (`None`: complete).
+    skipped_upto: Option<u64>,
     stats: ClockStats,
 }
 
@@ -110,8 +141,16 @@ impl ClockedRelay {
     /// A relay looking at `k·interval_s`, k = 0, 1, … (`interval_s` must be positive and
     /// finite; the scenario checks it).
     pub fn new(settings: &RelaySettings, interval_s: f64, mode: Evaluation) -> ClockedRelay {
+        let relay = Relay::new(settings);
+        let h = relay.history_s();
         ClockedRelay {
-            relay: Relay::new(settings),
+            history_n: if h > 0.0 {
+                (h / interval_s).ceil() as u64 + 1
+            } else {
+                0
+            },
+            skipped_upto: None,
+            relay,
             interval: interval_s,
             mode,
             next: 0,
@@ -124,6 +163,16 @@ impl ClockedRelay {
             one_by_one: 0,
             probed: Vec::new(),
             stats: ClockStats::default(),
+        }
+    }
+
+    /// How long before the first instant not yet processed [`ClockedRelay::advance`] may
+    /// ask `measure` for (a rate scheme's history replayed; 0: never).
+    pub fn lookback_s(&self) -> f64 {
+        if self.history_n == 0 {
+            0.0
+        } else {
+            (self.history_n + 1) as f64 * self.interval
         }
     }
 
@@ -178,32 +227,57 @@ impl ClockedRelay {
     }
 
     /// Process the instants up to `t_end` (module docs), measuring `(V, I)` with `measure`,
-    /// which must give the same `(V, I)` whenever it is asked for the same time within one
-    /// call (a failed run's probes are reused for the instants looked at next).
+    /// which must give the same `(V, I)` whenever it is asked for the same time (a failed
+    /// run's probes are reused for the instants looked at next) and may be asked for
+    /// instants up to [`ClockedRelay::lookback_s`] before the first one not yet processed
+    /// (a rate scheme's skipped samples, replayed): the values those were processed with.
+    ///
+    /// The span is taken as one step of the engine: a run may put its probes anywhere in it.
+    /// Over several steps use [`ClockedRelay::advance_over_steps`].
     pub fn advance(
         &mut self,
         t_end: f64,
         closed: bool,
         measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
     ) {
+        self.advance_over_steps(&[t_end], closed, measure);
+    }
+
+    /// [`ClockedRelay::advance`] up to the last of `step_ends`, the ends of the engine's steps
+    /// the span is made of (in time order; earlier ones are ignored): the path is taken to
+    /// be resolved by each step, so no gap between consecutive probes of a run may hold more
+    /// than one step end (module docs).
+    pub fn advance_over_steps(
+        &mut self,
+        step_ends: &[f64],
+        closed: bool,
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) {
+        let Some(&t_end) = step_ends.last() else {
+            return;
+        };
+        let breaks = &step_ends[..step_ends.len() - 1];
         let Some(last) = self.last_index(t_end, closed) else {
             return;
         };
         while self.next <= last {
             if self.mode == Evaluation::EventDriven && self.z_ref.is_some() {
                 if self.deadline.is_nan() {
-                    self.deadline = self.relay.next_deadline();
+                    self.deadline = self.relay.next_deadline_replaying();
                 }
                 let fire = self.first_at_or_after(self.deadline);
                 // Candidates to skip: next ..= stop, all before the deadline.
                 if fire > self.next {
                     let stop = last.min(fire - 1);
-                    if self.one_by_one == 0 && stop + 1 - self.next >= SHORT_RUN {
-                        let b = stop.min(self.next + self.run - 1);
+                    let run = (self.one_by_one == 0 && stop + 1 - self.next >= SHORT_RUN)
+                        .then(|| self.resolved_run(stop.min(self.next + self.run - 1), breaks))
+                        .flatten();
+                    if let Some(b) = run {
                         self.rebase();
                         match self.keeps_memberships(self.next, b, measure) {
                             Ok(()) => {
                                 self.stats.skipped += b + 1 - self.next;
+                                self.skipped_upto = Some(b);
                                 self.next = b + 1;
                                 self.run = (self.run * 2).min(MAX_RUN);
                                 continue;
@@ -219,7 +293,7 @@ impl ClockedRelay {
                                 }
                                 self.one_by_one = tried;
                                 // The first probe is this instant's measurement.
-                                self.look_at(first);
+                                self.look_at(first, measure);
                                 continue;
                             }
                         }
@@ -227,14 +301,39 @@ impl ClockedRelay {
                     // Too few instants before the deadline or the span's end for a run, or
                     // just after a failed one: this instant alone, on its own measurement.
                     let vi = self.measurement(measure);
-                    self.look_at(vi);
+                    self.look_at(vi, measure);
                     continue;
                 }
             }
             let vi = self.measurement(measure);
-            self.evaluate_with(vi);
+            self.evaluate_with(vi, measure);
         }
         self.probed.clear();
+    }
+
+    /// The run `next..=b` shortened (halved) until no gap between consecutive probes holds
+    /// more than one of `breaks` (the steps resolve the path, the probes then do), if that
+    /// leaves [`SHORT_RUN`] instants.
+    fn resolved_run(&self, mut b: u64, breaks: &[f64]) -> Option<u64> {
+        let a = self.next;
+        let ends_within = |lo: u64, hi: u64| {
+            let (tl, th) = (self.time(lo), self.time(hi));
+            breaks.partition_point(|&x| x < th) - breaks.partition_point(|&x| x <= tl)
+        };
+        loop {
+            let probes = probes(a, b);
+            if probes
+                .windows(2)
+                .all(|w| ends_within(w[0], w[1]) <= MAX_ENDS_PER_GAP)
+            {
+                return Some(b);
+            }
+            let half = a + (b - a) / 2;
+            if half + 1 - a < SHORT_RUN {
+                return None;
+            }
+            b = half;
+        }
     }
 
     /// The measurement at instant `next` (from the probes when one was taken there).
@@ -254,7 +353,11 @@ impl ClockedRelay {
     /// after a rebase) — the certificate of rule 2
     /// with one probe at the instant itself, exact there (no path between probes to bound:
     /// `|z − z_ref| < m(z_ref)`, and the voltage's magnitude on its side) — else evaluated.
-    fn look_at(&mut self, (v, i): (Complex64, Complex64)) {
+    fn look_at(
+        &mut self,
+        (v, i): (Complex64, Complex64),
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) {
         let z = impedance(v, i);
         let keeps = self.instant_keeps(z, v)
             || (self.latest.is_some() && {
@@ -265,10 +368,11 @@ impl ClockedRelay {
             self.relay.remember(v);
             self.latest = Some((z, v));
             self.stats.skipped += 1;
+            self.skipped_upto = Some(self.next);
             self.one_by_one = self.one_by_one.saturating_sub(1);
             self.next += 1;
         } else {
-            self.evaluate_with((v, i));
+            self.evaluate_with((v, i), measure);
         }
     }
 
@@ -280,8 +384,7 @@ impl ClockedRelay {
             return false;
         };
         let vm = self.relay.voltage_margin(self.v_ref);
-        // (`sqrt` of the square: `norm` is `hypot`, several times slower.)
-        let mag = |c: Complex64| c.norm_sqr().sqrt();
+        let mag = magnitude;
         let side = vm == f64::INFINITY || (mag(v) - mag(self.v_ref)).abs() < vm;
         side && match (z_ref, z) {
             (None, None) => true,
@@ -309,9 +412,30 @@ impl ClockedRelay {
         self.m_ref
     }
 
-    /// Evaluate the relay at instant `next` on its measurement `(v, i)`.
-    fn evaluate_with(&mut self, (v, i): (Complex64, Complex64)) {
-        let t = self.time(self.next);
+    /// Evaluate the relay at instant `next` on its measurement `(v, i)`, first replaying
+    /// the rate history when an instant within it was skipped and the step reads it.
+    fn evaluate_with(
+        &mut self,
+        (v, i): (Complex64, Complex64),
+        measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
+    ) {
+        let k = self.next;
+        if let Some(s) = self.skipped_upto {
+            if s + self.history_n < k {
+                self.skipped_upto = None;
+            } else if self.relay.reads_history(v, i) {
+                let a = k.saturating_sub(self.history_n);
+                let interval = self.interval;
+                self.relay.replay_vi((a..k).map(|j| {
+                    let t = j as f64 * interval;
+                    let (v, i) = measure(t);
+                    (t, v, i)
+                }));
+                self.stats.replayed += k - a;
+                self.skipped_upto = None;
+            }
+        }
+        let t = self.time(k);
         self.relay.step_vi(t, v, i);
         self.z_ref = Some(impedance(v, i));
         self.m_ref = f64::NAN;
@@ -332,8 +456,7 @@ impl ClockedRelay {
         measure: &mut impl FnMut(f64) -> (Complex64, Complex64),
     ) -> Result<(), (Complex64, Complex64)> {
         let z_ref = self.z_ref.unwrap_or(None);
-        let n = b - a;
-        let probes = [a, a + n / 4, a + n / 2, a + 3 * n / 4, b];
+        let probes = probes(a, b);
         // The instants before this run are done with; a failed run's probes serve the next
         // try and the instants looked at one by one.
         self.probed.retain(|p| p.0 >= a);
@@ -392,6 +515,12 @@ impl ClockedRelay {
     }
 }
 
+/// The five probes of the run `a..=b`: its ends and three between.
+fn probes(a: u64, b: u64) -> [u64; 5] {
+    let n = b - a;
+    [a, a + n / 4, a + n / 2, a + 3 * n / 4, b]
+}
+
 /// The certificate of the module docs (rule 2): the measurements `zs` and voltages `vs` at
 /// the probes of a run, in time order, keep every membership of a relay last evaluated at
 /// `(z_ref, v_ref)`. With `g` the largest step between consecutive probes (from `z_ref` to
@@ -416,9 +545,8 @@ pub fn path_keeps(
     fn spread(r: Complex64, ps: impl Iterator<Item = Complex64>) -> (f64, f64) {
         let (mut far, mut gap, mut prev) = (0.0_f64, 0.0_f64, r);
         for p in ps {
-            // (`sqrt` of the square: `norm` is `hypot`, several times slower.)
-            far = far.max((p - r).norm_sqr().sqrt());
-            gap = gap.max((p - prev).norm_sqr().sqrt());
+            far = far.max(magnitude(p - r));
+            gap = gap.max(magnitude(p - prev));
             prev = p;
         }
         (far, gap)
@@ -426,7 +554,7 @@ pub fn path_keeps(
     // The threshold is on the voltage's magnitude, so its spread is too (a phasor that
     // turns, as the whole network's frequency drifts, keeps its side). A non-finite
     // voltage (NaN: not `<`) is evaluated.
-    let mag = |v: Complex64| Complex64::new(v.norm_sqr().sqrt(), 0.0);
+    let mag = |v: Complex64| Complex64::new(magnitude(v), 0.0);
     let (v_far, v_gap) = spread(mag(v_ref), vs.iter().map(|v| mag(*v)));
     let keeps_side = v_far + v_gap < v_margin;
     if v_margin < f64::INFINITY && !keeps_side {
@@ -470,6 +598,45 @@ mod tests {
     }
 
     impl Path {
+        /// The longest step an engine's error control would take on this path: its fastest
+        /// rotating component turns by at most 0.25 rad a step (DOPRI5 at the default
+        /// tolerances takes `ω·h` ≈ 0.1–0.3 on an oscillation).
+        fn step(&self) -> f64 {
+            let w = self
+                .a
+                .iter()
+                .filter(|c| c.0 > 0.0)
+                .map(|c| c.1)
+                .fold(self.rot, f64::max);
+            if w > 0.0 {
+                0.25 / w
+            } else {
+                f64::INFINITY
+            }
+        }
+
+        /// The ends of the steps from `t0` to `t1`: at most [`Path::step`] long, one ending
+        /// at the jump (an engine's switching event).
+        fn steps(&self, t0: f64, t1: f64) -> Vec<f64> {
+            let h = self.step();
+            let n = if h.is_finite() {
+                ((t1 - t0) / h).ceil().max(1.0) as usize
+            } else {
+                1
+            };
+            let mut v: Vec<f64> = (1..=n)
+                .map(|k| t0 + (t1 - t0) * k as f64 / n as f64)
+                .collect();
+            if let Some((tj, _)) = self.jump {
+                if tj > t0 && tj < t1 {
+                    v.push(tj);
+                    v.sort_by(f64::total_cmp);
+                }
+            }
+            *v.last_mut().expect("n ≥ 1") = t1;
+            v
+        }
+
         fn at(&self, t: f64) -> (Complex64, Complex64) {
             let mut z = self.c + self.drift * t;
             for (amp, w, ph) in self.a {
@@ -499,8 +666,10 @@ mod tests {
     ) -> (RelayOutcome, ClockStats) {
         let mut r = ClockedRelay::new(settings, 0.001, mode);
         let n = ends.len();
+        let mut t0 = 0.0;
         for (j, &te) in ends.iter().enumerate() {
-            r.advance(te, j + 1 == n, &mut |t| path.at(t));
+            r.advance_over_steps(&path.steps(t0, te), j + 1 == n, &mut |t| path.at(t));
+            t0 = te;
         }
         let st = r.stats();
         (r.finish(), st)
@@ -518,7 +687,9 @@ mod tests {
         /// Event-driven evaluation gives the event log of evaluating every instant, for
         /// every scheme, on random smooth paths through the blinders and zones (swings that
         /// slip, swings that turn back, paths that stop near a boundary, jumps), advanced
-        /// over random spans (the engine's dense steps).
+        /// over random spans (the engine's hand-overs), each made of steps that resolve the
+        /// path as an engine's error control would ([`Path::step`]; a path with content
+        /// faster than the probes' spacing is not one the certificate can hold).
         #[test]
         fn event_driven_equals_every_instant(
             cr in -1.0f64..2.5, cx in -0.2f64..1.2,

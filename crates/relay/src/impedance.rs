@@ -20,3 +20,11 @@ pub fn impedance(v: Complex64, i: Complex64) -> Option<Complex64> {
     let ok = z.re.is_finite() && z.im.is_finite() && z.norm_sqr() < MAX_IMPEDANCE * MAX_IMPEDANCE;
     ok.then_some(z)
 }
+
+/// `|z|` as `√(re² + im²)`: `Complex64::norm` is libm's overflow-safe `hypot`, several times
+/// slower, and the relay's magnitudes (per unit, rates in pu/s) are nowhere near overflow.
+/// Used where a magnitude is taken at every processing instant.
+#[inline]
+pub fn magnitude(z: Complex64) -> f64 {
+    z.norm_sqr().sqrt()
+}

@@ -73,6 +73,13 @@ impl RelayOutcome {
     }
 }
 
+/// What a step on `(v, i)` sees: the impedance, and the phasors if finite.
+#[inline]
+fn sample(v: Complex64, i: Complex64) -> (Option<Complex64>, Option<(Complex64, Complex64)>) {
+    let finite = v.re.is_finite() && v.im.is_finite() && i.re.is_finite() && i.im.is_finite();
+    (impedance(v, i), finite.then_some((v, i)))
+}
+
 /// A distance relay with power-swing blocking and out-of-step tripping.
 #[derive(Debug, Clone)]
 pub struct Relay {
@@ -120,8 +127,8 @@ impl Relay {
     /// Run the relay on the voltage and current phasors at time `t_s` (`Z = V/I`).
     #[inline]
     pub fn step_vi(&mut self, t_s: f64, v: Complex64, i: Complex64) {
-        let finite = v.re.is_finite() && v.im.is_finite() && i.re.is_finite() && i.im.is_finite();
-        self.step_with(t_s, impedance(v, i), finite.then_some((v, i)));
+        let (z, vi) = sample(v, i);
+        self.step_with(t_s, z, vi);
     }
 
     #[inline]
@@ -210,12 +217,49 @@ impl Relay {
     /// membership changes (a scheme timer or a zone delay running out; `+∞`: none, `−∞`: the
     /// scheme reads every sample). Used by the event-driven clock (`ClockedRelay`).
     pub fn next_deadline(&self) -> f64 {
-        let scheme = self.scheme.deadline();
+        self.deadline_with(self.scheme.deadline())
+    }
+
+    /// [`Relay::next_deadline`] for a caller that, before any step [`Relay::reads_history`]
+    /// at, replays the samples of the instants it skipped within [`Relay::history_s`]
+    /// ([`Relay::replay_vi`]): a rate scheme (continuous, SCV) outside its supervised region
+    /// with nothing pending then has only its reset timer as a deadline (docs/relay.md §5.1).
+    pub fn next_deadline_replaying(&self) -> f64 {
+        self.deadline_with(self.scheme.deadline_replaying())
+    }
+
+    fn deadline_with(&self, scheme: f64) -> f64 {
         // A scheme that looks at every instant (−∞) decides alone, the zones unasked.
         if scheme == f64::NEG_INFINITY {
             return scheme;
         }
         self.zones.iter().map(Zone::deadline).fold(scheme, f64::min)
+    }
+
+    /// How far before a step the scheme's rate estimates reach back, s (0: the scheme keeps
+    /// no rate history).
+    pub fn history_s(&self) -> f64 {
+        self.scheme.history_s()
+    }
+
+    /// Would a step on `(v, i)` read the scheme's rate history (inside its supervised
+    /// region, or not quiet)? Before such a step, a caller using
+    /// [`Relay::next_deadline_replaying`] that skipped instants within [`Relay::history_s`]
+    /// replays them.
+    pub fn reads_history(&self, v: Complex64, i: Complex64) -> bool {
+        let (z, _) = sample(v, i);
+        self.scheme.reads_history(&self.regions.classify(z).1)
+    }
+
+    /// Rebuild the scheme's rate history from the samples `(t, V, I)` of the instants
+    /// before the next step, in time order and covering [`Relay::history_s`]: the history is
+    /// then the one stepping at every instant would hold (the rates reach no further back);
+    /// nothing else changes.
+    pub fn replay_vi(&mut self, samples: impl Iterator<Item = (f64, Complex64, Complex64)>) {
+        self.scheme.replay(samples.map(|(t, v, i)| {
+            let (z, vi) = sample(v, i);
+            (t, z, vi)
+        }));
     }
 
     /// A lower bound on the distance from `z` to every boundary the relay tests (blinder

@@ -11,7 +11,7 @@ use gfmswing_relay::{
 use gfmswing_sim::adaptive::Tolerances;
 use gfmswing_sim::{
     analyse, emt_step_check, phasor_step_check, run_emt_until, run_phasor, run_phasor_adaptive,
-    AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, OwnedStep, SimError, Trace,
+    AdaptiveOptions, Analysis, EarlyExit, EmtSolver, Method, OwnedStep, SimError, StepView, Trace,
 };
 use gfmswing_theory::Trajectory;
 use num_complex::Complex64;
@@ -331,56 +331,112 @@ pub fn narrowed(sc: &Scenario, wider: &RunResult) -> Option<RunResult> {
     })
 }
 
-/// The phasor path's relays: one per scheme, each on its own clock
-/// (`relay.processing_interval_s`).
 /// How much simulated time the relays may lag behind the adaptive engine (the longest run
 /// of instants they can skip at once within a segment).
 const RELAY_SPAN_S: f64 = 1.0;
 
-/// Advance the clocked relays over `steps` (consecutive, of one segment): each instant is
-/// measured on the step it falls in as [`ClockedRelay::advance`] places it (an instant
-/// within `1e-9` of an interval of a step's end belongs to the next step). The schemes'
+/// Clocked relays fed by the adaptive engine's steps (the phasor path's relays: one per
+/// scheme, each on its own clock, `relay.processing_interval_s`). The steps are kept until
+/// a segment's end, the run's end or [`RELAY_SPAN_S`], so that a run of instants the relays
+/// skip may span steps (never an event); then the relays are advanced over them, and the
+/// latest steps stay for the relays' lookback (a rate scheme's skipped samples replayed,
+/// [`ClockedRelay::lookback_s`]).
+///
+/// Each instant is measured on the step it falls in as [`ClockedRelay::advance`] places it
+/// (an instant within `1e-9` of an interval of a step's end belongs to the next step). The
 /// relays share one clock, so they look at the same instants: each instant's measurement
-/// is taken once and shared (`memo`, by instant; the same values whoever asks first, so
-/// each relay's log is the one it has alone).
-fn advance_relays(
-    clocked: &mut [(SchemeKind, ClockedRelay)],
-    memo: &mut Vec<Option<(Complex64, Complex64)>>,
-    steps: &[OwnedStep],
+/// is taken once and shared (by instant; the same values whoever asks first, so each
+/// relay's log is the one it has alone).
+pub struct RelayFeed {
+    relays: Vec<ClockedRelay>,
     interval: f64,
-) {
-    let Some(last) = steps.last() else {
-        return;
-    };
-    let eps = 1e-9 * interval;
-    let at = |t: f64| {
-        let j = steps
-            .partition_point(|s| s.t1 - eps <= t)
-            .min(steps.len() - 1);
-        steps[j].view().phasors(t)
-    };
-    let shared = clocked.len() > 1;
-    // By instant index from the first the steps can hold (the relays ask for `k·interval`).
-    // (Times are non-negative: `as` truncates, rounding to nearest with the half added.)
-    let index = |t: f64| (t / interval + 0.5) as usize;
-    let k0 = index(steps[0].t0).saturating_sub(1);
-    memo.clear();
-    if shared {
-        // (Capped for a pathologically fine clock: an instant beyond the slots is measured
-        // each time it is asked for, the same value.)
-        let n = (index(last.t1) + 2).saturating_sub(k0);
-        memo.resize(n.min(10_000_000), None);
+    /// The steps not yet looked at, after `kept` steps already looked at.
+    steps: Vec<OwnedStep>,
+    kept: usize,
+    lookback: f64,
+    memo: Vec<Option<(Complex64, Complex64)>>,
+    /// The steps' ends (the relays' probes may not skip across two).
+    ends: Vec<f64>,
+}
+
+impl RelayFeed {
+    /// Relays on one clock of `interval` s (the relays' own).
+    pub fn new(relays: Vec<ClockedRelay>, interval: f64) -> RelayFeed {
+        let lookback = relays
+            .iter()
+            .map(ClockedRelay::lookback_s)
+            .fold(0.0, f64::max);
+        RelayFeed {
+            relays,
+            interval,
+            steps: Vec::new(),
+            kept: 0,
+            lookback,
+            memo: Vec::new(),
+            ends: Vec::new(),
+        }
     }
-    for (_, r) in clocked.iter_mut() {
-        r.advance(
-            last.t1,
-            last.is_last,
-            &mut |t| match memo.get_mut(index(t).wrapping_sub(k0)) {
+
+    /// The engine's next step.
+    pub fn push(&mut self, v: &StepView<'_>) {
+        self.steps.push(v.to_owned());
+        if v.ends_segment || v.is_last || v.t1 - self.steps[self.kept].t0 >= RELAY_SPAN_S {
+            self.flush();
+        }
+    }
+
+    /// The relays, advanced over every step pushed (a run stopped early ends on a step not
+    /// yet looked at).
+    pub fn finish(mut self) -> Vec<ClockedRelay> {
+        if self.steps.len() > self.kept {
+            self.flush();
+        }
+        self.relays
+    }
+
+    fn flush(&mut self) {
+        let Some(last) = self.steps.last() else {
+            return;
+        };
+        let (t_end, closed) = (last.t1, last.is_last);
+        let steps = &self.steps;
+        self.ends.clear();
+        self.ends.extend(steps.iter().map(|s| s.t1));
+        let interval = self.interval;
+        let eps = 1e-9 * interval;
+        let at = |t: f64| {
+            let j = steps
+                .partition_point(|s| s.t1 - eps <= t)
+                .min(steps.len() - 1);
+            steps[j].view().phasors(t)
+        };
+        let shared = self.relays.len() > 1;
+        // By instant index from the first the steps can hold (the relays ask for `k·interval`).
+        // (Times are non-negative: `as` truncates, rounding to nearest with the half added.)
+        let index = |t: f64| (t / interval + 0.5) as usize;
+        let k0 = index(steps[0].t0).saturating_sub(1);
+        let memo = &mut self.memo;
+        memo.clear();
+        if shared {
+            // (Capped for a pathologically fine clock: an instant beyond the slots is measured
+            // each time it is asked for, the same value.)
+            let n = (index(t_end) + 2).saturating_sub(k0);
+            memo.resize(n.min(10_000_000), None);
+        }
+        for r in &mut self.relays {
+            r.advance_over_steps(&self.ends, closed, &mut |t| match memo
+                .get_mut(index(t).wrapping_sub(k0))
+            {
                 Some(Some(m)) => *m,
                 Some(slot) => *slot.insert(at(t)),
                 None => at(t),
-            },
-        );
+            });
+        }
+        // Keep the steps a later replay may reach into (those ending after the lookback).
+        let cut = t_end - self.lookback;
+        let done = self.steps.partition_point(|s| s.t1 <= cut);
+        self.steps.drain(..done);
+        self.kept = self.steps.len();
     }
 }
 
@@ -467,7 +523,8 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             Detail::Full => (Some(sc.outputs.trace_interval_s), EarlyExit::default()),
             Detail::Lean(exit) => (None, exit),
         };
-        let mut clocked = clocked_relays(sc, Evaluation::EventDriven);
+        let clocked = clocked_relays(sc, Evaluation::EventDriven);
+        let kinds: Vec<SchemeKind> = clocked.iter().map(|(k, _)| *k).collect();
         let opts = AdaptiveOptions {
             tol,
             rows_s: rows,
@@ -475,26 +532,20 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             exit,
             max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
-        // The relays look at several steps at once, so that a run of instants they skip may
-        // span steps (never an event: the steps are kept until a segment's end, the run's
-        // end, or `RELAY_SPAN_S`).
-        let interval = sc.relay.processing_interval_s;
-        let mut memo = Vec::new();
-        let mut pending: Vec<OwnedStep> = Vec::new();
+        let mut feed = RelayFeed::new(
+            clocked.into_iter().map(|(_, r)| r).collect(),
+            sc.relay.processing_interval_s,
+        );
         let out = run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
-            pending.push(v.to_owned());
-            if v.ends_segment || v.is_last || v.t1 - pending[0].t0 >= RELAY_SPAN_S {
-                advance_relays(&mut clocked, &mut memo, &pending, interval);
-                pending.clear();
-            }
+            feed.push(v);
             true
         })
         .map_err(|e| sim_error(sc, e))?;
-        // A run stopped early ends on a step not yet looked at.
-        if !pending.is_empty() {
-            advance_relays(&mut clocked, &mut memo, &pending, interval);
-        }
-        relays = clocked.into_iter().map(|(k, r)| (k, r.finish())).collect();
+        relays = kinds
+            .into_iter()
+            .zip(feed.finish())
+            .map(|(k, r)| (k, r.finish()))
+            .collect();
         (out.trace, out.analysis)
     } else {
         let full = run_phasor(&sc.system, &sc.events, &sc.solver).map_err(|e| sim_error(sc, e))?;

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use gfmswing_relay::{ClockedRelay, Evaluation, SchemeKind};
 use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit};
-use gfmswing_study::run::run;
+use gfmswing_study::run::{run, RelayFeed};
 use gfmswing_study::scenario::Scenario;
 
 const SCHEMES: [SchemeKind; 4] = [
@@ -137,12 +137,13 @@ fn dopri5_with_the_event_driven_relay_matches_a_fine_rk4_reference_on_every_pape
 #[test]
 fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() {
     let (mut evaluated, mut instants) = (0u64, 0u64);
+    let (mut rate_evaluated, mut rate_instants, mut replayed) = (0u64, 0u64, 0u64);
     for f in paper_cases() {
         let name = f.file_stem().unwrap().to_string_lossy().into_owned();
         let sc = load(&f, &[("fidelity", "phasor")]);
         let tol = gfmswing_study::run::tolerances(&sc);
         let dt = sc.relay.processing_interval_s;
-        let mut pairs: Vec<(ClockedRelay, ClockedRelay)> = SCHEMES
+        let (driven, mut every): (Vec<ClockedRelay>, Vec<ClockedRelay>) = SCHEMES
             .iter()
             .map(|&k| {
                 let s = sc.relay.with_scheme(k);
@@ -151,7 +152,10 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
                     ClockedRelay::new(&s, dt, Evaluation::EveryInstant),
                 )
             })
-            .collect();
+            .unzip();
+        // The event-driven relays as a run feeds them (the steps kept for a rate scheme's
+        // replay); the reference on each step alone (it never looks back).
+        let mut feed = RelayFeed::new(driven, dt);
         let opts = AdaptiveOptions {
             tol,
             rows_s: None,
@@ -160,20 +164,23 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
             max_steps: gfmswing_sim::adaptive::MAX_STEPS,
         };
         run_phasor_adaptive(&sc.system, &sc.events, &sc.solver, &opts, &mut |v| {
-            for (a, b) in &mut pairs {
-                a.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
+            feed.push(v);
+            for b in &mut every {
                 b.advance(v.t1, v.is_last, &mut |t| v.phasors(t));
             }
             true
         })
         .unwrap();
-        for ((a, b), k) in pairs.into_iter().zip(SCHEMES) {
+        for ((a, b), k) in feed.finish().into_iter().zip(every).zip(SCHEMES) {
             let (sa, sb) = (a.stats(), b.stats());
             assert_eq!(sa.evaluated + sa.skipped, sb.evaluated, "{name}: instants");
-            // The rate schemes read every instant; the others are event-driven.
             if matches!(k, SchemeKind::ThreeStep | SchemeKind::Concentric) {
                 evaluated += sa.evaluated;
                 instants += sb.evaluated;
+            } else {
+                rate_evaluated += sa.evaluated;
+                rate_instants += sb.evaluated;
+                replayed += sa.replayed;
             }
             let (ea, eb) = (a.finish(), b.finish());
             assert_eq!(ea.events, eb.events, "{name} {}", k.name());
@@ -187,6 +194,13 @@ fn the_event_driven_relay_equals_evaluating_every_instant_on_every_paper_case() 
     // or a timer runs out (2.3 % on the paper cases; 27 % before single instants were
     // tested and the reference rebased, docs/relay.md §5.1).
     assert!(evaluated * 20 < instants, "{evaluated} of {instants}");
+    println!(
+        "rate schemes (continuous, scv): {rate_evaluated} of {rate_instants} instants evaluated, {replayed} samples replayed"
+    );
+    assert!(
+        rate_evaluated * 2 < rate_instants,
+        "{rate_evaluated} of {rate_instants}"
+    );
 }
 
 /// Issue 17 item 4 on a representative subset of the report's six sweeps (every 60th of

@@ -30,6 +30,7 @@
 use num_complex::Complex64;
 
 use crate::event::{log, Element, EventKind, RelayEvent};
+use crate::impedance::magnitude;
 use crate::settings::{RelaySettings, TripOn};
 
 use super::{pass_step, Blocking, Obs, Pass, Rate, SchemeOutput, TIME_EPS_S};
@@ -54,6 +55,8 @@ pub struct Continuous {
     blocking: Blocking,
     entry_side: i8,
     pass: Option<Pass>,
+    /// The last step was inside the polygon.
+    was_inside: bool,
 }
 
 /// How one step's rate looks.
@@ -85,7 +88,47 @@ impl Continuous {
             blocking: Blocking::default(),
             entry_side: 0,
             pass: None,
+            was_inside: false,
         }
+    }
+
+    /// Quiet: the last step was outside the polygon with no jump pending, no swing being
+    /// timed and no pass armed. A step outside the polygon then changes nothing but the rate
+    /// history (rules 1–4 read the rates inside it only) and PSB's reset timer.
+    fn quiet(&self) -> bool {
+        !self.was_inside && !self.jump_seen && self.ok_since.is_none() && self.pass.is_none()
+    }
+
+    /// When quiet, the reset timer's expiry (`+∞`: none); else `−∞` (every instant).
+    pub(crate) fn deadline_replaying(&self) -> f64 {
+        self.blocking.deadline_if(self.quiet(), self.reset_delay_s)
+    }
+
+    /// Would a step with these memberships read the rate history?
+    pub(crate) fn reads_history(&self, now: &[bool; 3]) -> bool {
+        !self.quiet() || now[self.polygon]
+    }
+
+    /// How far back the rates at a step reach: the window of `ż` and the window of `ż₋`
+    /// before it (a rounding's worth more each, as [`Rate::push`] keeps).
+    pub(crate) fn history_s(&self) -> f64 {
+        self.z_rate.span() + self.past.span() + 2.0 * TIME_EPS_S
+    }
+
+    /// Forget the rate history (before a replay).
+    pub(crate) fn clear_history(&mut self) {
+        self.z_rate.clear();
+        self.past.clear();
+    }
+
+    #[cfg(test)]
+    pub(crate) fn history_buffers(&self) -> (&Rate<Complex64>, &Rate<Complex64>) {
+        (&self.z_rate, &self.past)
+    }
+
+    /// Feed one sample to the rate history only, as a step does.
+    pub(crate) fn feed(&mut self, t: f64, z: Option<Complex64>) {
+        self.motion(t, z);
     }
 
     fn motion(&mut self, t: f64, z: Option<Complex64>) -> Motion {
@@ -102,7 +145,7 @@ impl Continuous {
             return Motion::Unknown;
         }
         let prev = self.past.oldest().unwrap_or(r);
-        let (m, mp) = (r.norm(), prev.norm());
+        let (m, mp) = (magnitude(r), magnitude(prev));
         let moving = |x: f64| x >= self.min_rate && x <= self.max_rate;
         if m > self.max_rate || (moving(m) && moving(mp) && m > self.ratio * mp) {
             return Motion::Jump;
@@ -118,6 +161,7 @@ impl Continuous {
     pub(crate) fn step(&mut self, o: &Obs, events: &mut Vec<RelayEvent>) -> SchemeOutput {
         let t = o.t;
         let inside = o.now[self.polygon];
+        self.was_inside = inside;
         if o.entered(self.polygon) {
             self.entry_side = o.side();
         }

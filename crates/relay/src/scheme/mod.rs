@@ -282,6 +282,70 @@ impl SwingScheme {
             SwingScheme::Continuous(_) | SwingScheme::ScvRate(_) => f64::NEG_INFINITY,
         }
     }
+
+    /// [`SwingScheme::deadline`] for a caller that replays the rate history
+    /// ([`SwingScheme::replay`]) before every step that [`SwingScheme::reads_history`]: a
+    /// rate scheme outside its supervised region with nothing pending (quiet) changes nothing
+    /// at a step outside it but its rate history, so only its reset timer is a deadline then
+    /// (docs/relay.md §5.1).
+    pub fn deadline_replaying(&self) -> f64 {
+        match self {
+            SwingScheme::Continuous(s) => s.deadline_replaying(),
+            SwingScheme::ScvRate(s) => s.deadline_replaying(),
+            SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => self.deadline(),
+        }
+    }
+
+    /// How far before a step the samples its rates are estimated from reach (0: no rate
+    /// history).
+    pub fn history_s(&self) -> f64 {
+        match self {
+            SwingScheme::Continuous(s) => s.history_s(),
+            SwingScheme::ScvRate(s) => s.history_s(),
+            SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => 0.0,
+        }
+    }
+
+    /// Would a step whose measurement has the memberships `now` read the rate history?
+    pub fn reads_history(&self, now: &[bool; 3]) -> bool {
+        match self {
+            SwingScheme::Continuous(s) => s.reads_history(now),
+            SwingScheme::ScvRate(s) => s.reads_history(now),
+            SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => false,
+        }
+    }
+
+    /// The rate history, exactly (`Debug` of the buffers: round-trip floats).
+    #[cfg(test)]
+    fn history_dump(&self) -> String {
+        match self {
+            SwingScheme::Continuous(s) => format!("{:?}", s.history_buffers()),
+            SwingScheme::ScvRate(s) => format!("{:?}", s.history_buffers()),
+            SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => String::new(),
+        }
+    }
+
+    /// Rebuild the rate history from `samples` `(t, Z, (V, I))`, in time order, covering
+    /// [`SwingScheme::history_s`] before the next step: forgotten, then fed each sample as a
+    /// step would (no other state changes).
+    pub fn replay(
+        &mut self,
+        samples: impl Iterator<Item = (f64, Option<Complex64>, Option<(Complex64, Complex64)>)>,
+    ) {
+        match self {
+            SwingScheme::Continuous(s) => {
+                s.clear_history();
+                samples.for_each(|(t, z, _)| s.feed(t, z));
+            }
+            SwingScheme::ScvRate(s) => {
+                s.clear_history();
+                samples.for_each(|(t, _, vi)| {
+                    s.feed(t, vi);
+                });
+            }
+            SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => {}
+        }
+    }
 }
 
 /// An armed pass of the trajectory: the side it entered on and the last side seen.
@@ -372,6 +436,15 @@ impl Blocking {
         }
     }
     /// When the reset delay runs out (`+∞` unless PSB is on and the trajectory is outside).
+    /// [`Blocking::deadline`] when `quiet`, else `−∞` (a rate scheme supervising: every
+    /// instant).
+    pub(crate) fn deadline_if(&self, quiet: bool, delay: f64) -> f64 {
+        if quiet {
+            self.deadline(delay)
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
     pub(crate) fn deadline(&self, delay: f64) -> f64 {
         match (self.on, self.out_since) {
             (true, Some(from)) => from + delay,
@@ -422,6 +495,10 @@ where
     }
     pub(crate) fn clear(&mut self) {
         self.buf.clear();
+    }
+    /// The window the rate is estimated over.
+    pub(crate) fn span(&self) -> f64 {
+        self.span
     }
     /// Add a sample and return the rate over the window, if the history is long enough.
     pub(crate) fn push(&mut self, t: f64, x: T) -> Option<T> {
@@ -568,6 +645,45 @@ mod tests {
         assert!((v - (3.0 + 1.0 / 0.02)).abs() < 1e-6, "{v}");
         r.clear();
         assert!(r.push(1.0, 0.0).is_none());
+    }
+
+    proptest! {
+        /// Replaying the samples the clock replays (the `⌈history_s/Δ⌉ + 1` instants before
+        /// a step, then the step's own) leaves a rate scheme's history exactly as feeding
+        /// every sample from the start does, lost measurements (history cleared) included:
+        /// the rates reach no further back than `history_s`.
+        #[test]
+        fn replaying_history_s_rebuilds_the_rate_history(
+            dt in 0.0002f64..0.005, window in 0.05f64..2.0, scv in proptest::bool::ANY,
+            walk in proptest::collection::vec((-0.05f64..0.05, -0.05f64..0.05, 0u8..40), 1..600),
+        ) {
+            let mut settings = RelaySettings {
+                scheme: if scv { SchemeKind::Scv } else { SchemeKind::Continuous },
+                ..RelaySettings::default()
+            };
+            settings.continuous.window_cycles = window;
+            settings.scv.window_cycles = window;
+            let mut z = Complex64::new(1.0, 0.3);
+            let samples: Vec<_> = walk
+                .iter()
+                .enumerate()
+                .map(|(k, &(dr, dx, lost))| {
+                    z += Complex64::new(dr, dx);
+                    let t = k as f64 * dt;
+                    // V = Z·I with I = e^{j·0.4}; no current: no measurement.
+                    let i = if lost == 0 { Complex64::default() } else { Complex64::from_polar(1.0, 0.4) };
+                    let v = z * i;
+                    (t, crate::impedance::impedance(v, i), (lost != 0).then_some((v, i)))
+                })
+                .collect();
+            let mut all = SwingScheme::new(&settings);
+            all.replay(samples.iter().copied());
+            let mut replayed = SwingScheme::new(&settings);
+            let n = (replayed.history_s() / dt).ceil() as usize + 1;
+            let from = samples.len().saturating_sub(n + 1);
+            replayed.replay(samples[from..].iter().copied());
+            prop_assert_eq!(all.history_dump(), replayed.history_dump());
+        }
     }
 
     #[test]

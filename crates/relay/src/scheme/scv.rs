@@ -80,11 +80,13 @@ pub struct ScvRate {
     pass: Option<Pass>,
     /// SCV sign at the entry into the region (0 outside or unknown).
     entry_sign: i8,
+    /// The last step was inside the region.
+    was_inside: bool,
 }
 
 /// `SCV = |V| cos φ = Re(V I*)/|I|`, if the current is measurable.
 pub fn swing_centre_voltage(v: num_complex::Complex64, i: num_complex::Complex64) -> Option<f64> {
-    let n = i.norm();
+    let n = crate::impedance::magnitude(i);
     let scv = (v * i.conj()).re / n;
     (n > 1e-6 && scv.is_finite()).then_some(scv)
 }
@@ -112,6 +114,63 @@ impl ScvRate {
             blocking: Blocking::default(),
             pass: None,
             entry_sign: 0,
+            was_inside: false,
+        }
+    }
+
+    /// Quiet: a region is supervised and the last step was outside it (detectors and quiet
+    /// timer reset, no fault, no pass armed, no entry sign). A step outside the region then
+    /// changes nothing but the rate history (rules 2–5 read the rate inside it only) and
+    /// PSB's reset timer.
+    fn quiet(&self) -> bool {
+        self.region.is_some()
+            && !self.was_inside
+            && self.slow.since.is_none()
+            && self.fast.since.is_none()
+            && self.quiet_since.is_none()
+            && !self.faulted
+            && self.pass.is_none()
+            && self.entry_sign == 0
+    }
+
+    /// When quiet, the reset timer's expiry (`+∞`: none); else `−∞` (every instant).
+    pub(crate) fn deadline_replaying(&self) -> f64 {
+        self.blocking.deadline_if(self.quiet(), self.reset_delay_s)
+    }
+
+    /// Would a step with these memberships read the rate history?
+    pub(crate) fn reads_history(&self, now: &[bool; 3]) -> bool {
+        !self.quiet() || self.region.is_some_and(|k| now[k])
+    }
+
+    /// How far back the rate at a step reaches: its window (a rounding's worth more, as
+    /// [`Rate::push`] keeps).
+    pub(crate) fn history_s(&self) -> f64 {
+        self.rate.span() + TIME_EPS_S
+    }
+
+    /// Forget the rate history (before a replay).
+    pub(crate) fn clear_history(&mut self) {
+        self.rate.clear();
+    }
+
+    #[cfg(test)]
+    pub(crate) fn history_buffers(&self) -> &Rate<f64> {
+        &self.rate
+    }
+
+    /// Feed one sample to the rate history only, as a step does; the rate, if known.
+    pub(crate) fn feed(
+        &mut self,
+        t: f64,
+        vi: Option<(num_complex::Complex64, num_complex::Complex64)>,
+    ) -> Option<f64> {
+        match vi.and_then(|(v, i)| swing_centre_voltage(v, i)) {
+            Some(x) => self.rate.push(t, x),
+            None => {
+                self.rate.clear();
+                None
+            }
         }
     }
 
@@ -122,13 +181,8 @@ impl ScvRate {
             Some(k) => o.now[k],
             None => o.z.is_some(),
         };
-        let d = match scv {
-            Some(x) => self.rate.push(t, x),
-            None => {
-                self.rate.clear();
-                None
-            }
-        };
+        self.was_inside = inside;
+        let d = self.feed(t, o.vi);
         let s = scv.map_or(0, side);
         match d.filter(|_| inside) {
             Some(d) if d.abs() > self.max_rate => {
