@@ -316,24 +316,31 @@ impl ClockedRelay {
     /// leaves [`SHORT_RUN`] instants.
     fn resolved_run(&self, mut b: u64, breaks: &[f64]) -> Option<u64> {
         let a = self.next;
-        let ends_within = |lo: u64, hi: u64| {
-            let (tl, th) = (self.time(lo), self.time(hi));
-            breaks.partition_point(|&x| x < th) - breaks.partition_point(|&x| x <= tl)
+        // The step ends after instant `a`, in order: each gap's are counted in one pass.
+        let first = breaks.partition_point(|&x| x <= self.time(a));
+        let resolved = |b: u64| {
+            let mut j = first;
+            probes(a, b).windows(2).all(|w| {
+                let (lo, hi) = (self.time(w[0]), self.time(w[1]));
+                let mut n = 0;
+                while j < breaks.len() && breaks[j] < hi {
+                    n += usize::from(breaks[j] > lo);
+                    j += 1;
+                    if n > MAX_ENDS_PER_GAP {
+                        return false;
+                    }
+                }
+                true
+            })
         };
-        loop {
-            let probes = probes(a, b);
-            if probes
-                .windows(2)
-                .all(|w| ends_within(w[0], w[1]) <= MAX_ENDS_PER_GAP)
-            {
-                return Some(b);
-            }
+        while !resolved(b) {
             let half = a + (b - a) / 2;
             if half + 1 - a < SHORT_RUN {
                 return None;
             }
             b = half;
         }
+        Some(b)
     }
 
     /// The measurement at instant `next` (from the probes when one was taken there).
