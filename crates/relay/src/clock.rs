@@ -30,11 +30,12 @@
 //! probe: true of a path the probes resolve, not of one with faster content (a 28 rad/s
 //! component probed 250 ms apart aliases into a slow path, and a 33-ms visit of a zone was
 //! skipped: the proptest's seed in `proptest-regressions/clock.txt`). The phasor engine's
-//! error control resolves the path at its steps (DOPRI5 takes `ω·h` of about 0.1–0.3 on
-//! an oscillation), so the probes are held to the steps: a run is halved until no gap
-//! between consecutive probes holds more than [`MAX_ENDS_PER_GAP`] step ends
-//! ([`ClockedRelay::advance_over_steps`]; a gap then spans at most three steps), and a run
-//! that cannot be so held leaves its instants to be looked at one by one.
+//! error control resolves the path at its steps (DOPRI5 at the default tolerances takes
+//! `ω·h` ≈ 0.1 on an oscillation), so the probes are held to the steps: a run is halved
+//! until no gap between consecutive probes holds more than [`MAX_ENDS_PER_GAP`] step ends
+//! ([`ClockedRelay::advance_over_steps`]; a gap then spans at most five steps, about half a
+//! radian of the fastest oscillation), and a run that cannot be so held leaves its instants
+//! to be looked at one by one.
 //!
 //! Runs are tried at a length that doubles after a success and halves after a failure
 //! (at least [`MIN_RUN`] instants); a failed run longer than that is tried again at once
@@ -91,7 +92,7 @@ pub const MIN_RUN: u64 = 16;
 pub const SHORT_RUN: u64 = 8;
 /// The most step ends a gap between consecutive probes may hold: the gap then spans at most
 /// `MAX_ENDS_PER_GAP + 1` of the engine's steps, each of which resolves the path.
-const MAX_ENDS_PER_GAP: usize = 2;
+const MAX_ENDS_PER_GAP: usize = 4;
 /// The longest run tried at once.
 const MAX_RUN: u64 = 1 << 20;
 
@@ -333,7 +334,12 @@ impl ClockedRelay {
                 true
             })
         };
-        while !resolved(b) {
+        // A resolved run holds at most `MAX_ENDS_PER_GAP` ends inside each of its four gaps
+        // and one at each of its three inner probes: a run reaching the next end is not.
+        let cap = breaks
+            .get(first + 4 * MAX_ENDS_PER_GAP + 3)
+            .map_or(f64::INFINITY, |&x| x);
+        while !(self.time(b) <= cap && resolved(b)) {
             let half = a + (b - a) / 2;
             if half + 1 - a < SHORT_RUN {
                 return None;
