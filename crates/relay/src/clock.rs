@@ -92,7 +92,7 @@ pub const MIN_RUN: u64 = 16;
 pub const SHORT_RUN: u64 = 8;
 /// The most step ends a gap between consecutive probes may hold: the gap then spans at most
 /// `MAX_ENDS_PER_GAP + 1` of the engine's steps, each of which resolves the path.
-const MAX_ENDS_PER_GAP: usize = 4;
+pub const MAX_ENDS_PER_GAP: usize = 4;
 /// The longest run tried at once.
 const MAX_RUN: u64 = 1 << 20;
 

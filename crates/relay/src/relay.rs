@@ -215,7 +215,9 @@ impl Relay {
 
     /// The earliest time at which a step could change the relay's state while no
     /// membership changes (a scheme timer or a zone delay running out; `+∞`: none, `−∞`: the
-    /// scheme reads every sample). Used by the event-driven clock (`ClockedRelay`).
+    /// scheme reads every sample). Used by the network relays' event-driven observer; the
+    /// clock (`ClockedRelay`), which can replay a rate scheme's samples, uses
+    /// [`Relay::next_deadline_replaying`].
     pub fn next_deadline(&self) -> f64 {
         self.deadline_with(self.scheme.deadline())
     }

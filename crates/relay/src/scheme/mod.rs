@@ -274,7 +274,8 @@ impl SwingScheme {
     /// The earliest time at which a step could change the scheme's state although no
     /// membership and no side changes (a running timer's expiry; `+∞`: none). The schemes
     /// that estimate rates from every sample (continuous, SCV) return `−∞`: they must see
-    /// every processing instant (docs/relay.md §2.5).
+    /// every processing instant (docs/relay.md §2.5), unless the caller replays their
+    /// samples ([`SwingScheme::deadline_replaying`]).
     pub fn deadline(&self) -> f64 {
         match self {
             SwingScheme::ThreeStepBlinder(s) => s.deadline(),
