@@ -337,7 +337,7 @@ const RELAY_SPAN_S: f64 = 1.0;
 
 /// Clocked relays fed by the adaptive engine's steps (the phasor path's relays: one per
 /// scheme, each on its own clock, `relay.processing_interval_s`). The steps are kept until
-/// a segment's end, the run's end or [`RELAY_SPAN_S`], so that a run of instants the relays
+/// a segment's end, the run's end or `RELAY_SPAN_S` (1 s), so that a run of instants the relays
 /// skip may span steps (never an event); then the relays are advanced over them, and the
 /// latest steps stay for the relays' lookback (a rate scheme's skipped samples replayed,
 /// [`ClockedRelay::lookback_s`]).
