@@ -123,7 +123,8 @@ pub struct ClockedRelay {
     /// The measurement and voltage at the latest instant skipped since, whose memberships
     /// are certified to be `z_ref`'s: the next test may start from it (a rebase).
     latest: Option<(Option<Complex64>, Complex64)>,
-    /// [`Relay::next_deadline`] since the last evaluated instant (`NaN`: not yet asked).
+    /// [`Relay::next_deadline_replaying`] since the last evaluated instant (`NaN`: not yet
+    /// asked).
     deadline: f64,
     run: u64,
     one_by_one: u64,
@@ -247,7 +248,7 @@ impl ClockedRelay {
     /// [`ClockedRelay::advance`] up to the last of `step_ends`, the ends of the engine's steps
     /// the span is made of (in time order; earlier ones are ignored): the path is taken to
     /// be resolved by each step, so no gap between consecutive probes of a run may hold more
-    /// than one step end (module docs).
+    /// than [`MAX_ENDS_PER_GAP`] step ends (module docs).
     pub fn advance_over_steps(
         &mut self,
         step_ends: &[f64],
@@ -313,8 +314,8 @@ impl ClockedRelay {
     }
 
     /// The run `next..=b` shortened (halved) until no gap between consecutive probes holds
-    /// more than one of `breaks` (the steps resolve the path, the probes then do), if that
-    /// leaves [`SHORT_RUN`] instants.
+    /// more than [`MAX_ENDS_PER_GAP`] of `breaks` (the steps resolve the path, the probes then
+    /// do), if that leaves [`SHORT_RUN`] instants.
     fn resolved_run(&self, mut b: u64, breaks: &[f64]) -> Option<u64> {
         let a = self.next;
         // The step ends after instant `a`, in order: each gap's are counted in one pass.

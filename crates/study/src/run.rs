@@ -456,7 +456,9 @@ fn clocked_relays(sc: &Scenario, mode: Evaluation) -> Vec<(SchemeKind, ClockedRe
 /// A relay on its own clock fed by a trace (the fixed-step engine's rows): at each
 /// processing instant the voltage and current are interpolated linearly between the rows
 /// around it (at an event instant, the row after switching; instants on rows, as when the
-/// interval is a multiple of the step, read the rows themselves).
+/// interval is a multiple of the step, read the rows themselves). Every instant is evaluated:
+/// the rows are read forwards only, so the clock's lookback (a rate scheme's replay, which
+/// only an event-driven clock asks for) would not be served.
 pub fn relay_on_trace(settings: &RelaySettings, interval_s: f64, tr: &Trace) -> RelayOutcome {
     let mut relay = ClockedRelay::new(settings, interval_s, Evaluation::EveryInstant);
     let Some(&t_end) = tr.t.last() else {
