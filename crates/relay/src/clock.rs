@@ -335,12 +335,7 @@ impl ClockedRelay {
                 true
             })
         };
-        // A resolved run holds at most `MAX_ENDS_PER_GAP` ends inside each of its four gaps
-        // and one at each of its three inner probes: a run reaching the next end is not.
-        let cap = breaks
-            .get(first + 4 * MAX_ENDS_PER_GAP + 3)
-            .map_or(f64::INFINITY, |&x| x);
-        while !(self.time(b) <= cap && resolved(b)) {
+        while !resolved(b) {
             let half = a + (b - a) / 2;
             if half + 1 - a < SHORT_RUN {
                 return None;
@@ -398,11 +393,10 @@ impl ClockedRelay {
             return false;
         };
         let vm = self.relay.voltage_margin(self.v_ref);
-        let mag = magnitude;
-        let side = vm == f64::INFINITY || (mag(v) - mag(self.v_ref)).abs() < vm;
+        let side = vm == f64::INFINITY || (magnitude(v) - magnitude(self.v_ref)).abs() < vm;
         side && match (z_ref, z) {
             (None, None) => true,
-            (Some(zr), Some(z)) => mag(z - zr) < self.margin_ref(zr),
+            (Some(zr), Some(z)) => magnitude(z - zr) < self.margin_ref(zr),
             _ => false,
         }
     }
@@ -614,7 +608,7 @@ mod tests {
     impl Path {
         /// The longest step an engine's error control would take on this path: its fastest
         /// rotating component turns by at most 0.25 rad a step (DOPRI5 at the default
-        /// tolerances takes `ω·h` ≈ 0.1–0.3 on an oscillation).
+        /// tolerances takes `ω·h` ≈ 0.1 on an oscillation: these steps are 2.5 times coarser).
         fn step(&self) -> f64 {
             let w = self
                 .a

@@ -341,7 +341,7 @@ impl SwingScheme {
             SwingScheme::ScvRate(s) => {
                 s.clear_history();
                 samples.for_each(|(t, _, vi)| {
-                    s.feed(t, vi);
+                    s.feed(t, vi.and_then(|(v, i)| scv::swing_centre_voltage(v, i)));
                 });
             }
             SwingScheme::ThreeStepBlinder(_) | SwingScheme::Concentric(_) => {}
@@ -436,7 +436,6 @@ impl Blocking {
             log(events, t, Element::Psb, EventKind::Off);
         }
     }
-    /// When the reset delay runs out (`+∞` unless PSB is on and the trajectory is outside).
     /// [`Blocking::deadline`] when `quiet`, else `−∞` (a rate scheme supervising: every
     /// instant).
     pub(crate) fn deadline_if(&self, quiet: bool, delay: f64) -> f64 {
@@ -446,6 +445,7 @@ impl Blocking {
             f64::NEG_INFINITY
         }
     }
+    /// When the reset delay runs out (`+∞` unless PSB is on and the trajectory is outside).
     pub(crate) fn deadline(&self, delay: f64) -> f64 {
         match (self.on, self.out_since) {
             (true, Some(from)) => from + delay,

@@ -159,13 +159,10 @@ impl ScvRate {
         &self.rate
     }
 
-    /// Feed one sample to the rate history only, as a step does; the rate, if known.
-    pub(crate) fn feed(
-        &mut self,
-        t: f64,
-        vi: Option<(num_complex::Complex64, num_complex::Complex64)>,
-    ) -> Option<f64> {
-        match vi.and_then(|(v, i)| swing_centre_voltage(v, i)) {
+    /// Feed one sample's SCV to the rate history only, as a step does (`None`: no SCV, the
+    /// history restarts); the rate, if known.
+    pub(crate) fn feed(&mut self, t: f64, scv: Option<f64>) -> Option<f64> {
+        match scv {
             Some(x) => self.rate.push(t, x),
             None => {
                 self.rate.clear();
@@ -182,7 +179,7 @@ impl ScvRate {
             None => o.z.is_some(),
         };
         self.was_inside = inside;
-        let d = self.feed(t, o.vi);
+        let d = self.feed(t, scv);
         let s = scv.map_or(0, side);
         match d.filter(|_| inside) {
             Some(d) if d.abs() > self.max_rate => {
