@@ -359,27 +359,60 @@ enum Probed {
     Outward { certain: bool },
 }
 
+/// The rates `f` the step has already computed at its two ends, which the probes at θ = 0
+/// and θ = 1 read instead of evaluating `f` again: at the start state (the dense output's
+/// value at θ = 0 exactly) and, with it, at the end state `y1` (the argument of the last
+/// stage, FSAL), which the probe at θ = 1 takes for the dense output's `y0 + (y1 − y0)`
+/// there (the same point to a rounding). Not used where the probes' rates are not the
+/// stages' (`Limits::raw` given).
+struct EndRates<'a, S: State> {
+    start: &'a S,
+    end: (&'a S, &'a S),
+}
+
+/// The release probes of one accepted step: its dense output, the rates `f` the probes
+/// read, and those already known at the step's ends.
+struct Probes<'a, S: State> {
+    dense: &'a DenseStep<S>,
+    f: &'a mut dyn FnMut(&S) -> S,
+    ends: Option<EndRates<'a, S>>,
+}
+
+impl<S: State> Probes<'_, S> {
+    /// The state and the rate at θ = j/16: read off [`EndRates`] at the ends, else `f` at
+    /// the dense output.
+    fn at(&mut self, j: usize) -> (S, S) {
+        let (t, hh) = (self.dense.t0, self.dense.h);
+        match (&self.ends, j) {
+            (Some(k), 0) => (self.dense.at(t), k.start.clone()),
+            (Some(k), 16) => (k.end.0.clone(), k.end.1.clone()),
+            _ => {
+                let y = self.dense.at(t + hh * j as f64 / 16.0);
+                let d = (self.f)(&y);
+                (y, d)
+            }
+        }
+    }
+}
+
 /// The held states' outward rates `g` (f on an upper bound, −f on a lower one) at
 /// θ = j/16 for the probes `js` (increasing).
 fn held_rates_at_probes<S: State>(
-    dense: &DenseStep<S>,
-    (t, hh): (f64, f64),
+    p: &mut Probes<'_, S>,
     held: &S::Mask,
     b: &[(f64, f64)],
-    f: &mut dyn FnMut(&S) -> S,
     js: impl Iterator<Item = usize>,
 ) -> Probed {
     let held = held.as_ref();
     // Per state: the smallest outward rate, the largest change between probes, the last.
-    let mut lo = dense.r[0].zeros_like();
+    let mut lo = p.dense.r[0].zeros_like();
     lo.as_mut_slice().fill(f64::INFINITY);
     let mut jump = lo.zeros_like();
     let mut prev = lo.zeros_like();
     prev.as_mut_slice().fill(f64::NAN);
     let (lo, jump, prev) = (lo.as_mut_slice(), jump.as_mut_slice(), prev.as_mut_slice());
     for j in js {
-        let y = dense.at(t + hh * j as f64 / 16.0);
-        let d = f(&y);
+        let (y, d) = p.at(j);
         let (ys, ds) = (y.as_slice(), d.as_slice());
         for i in (0..held.len()).filter(|i| held[*i]) {
             let g = if ys[i] >= b[i].1 { ds[i] } else { -ds[i] };
@@ -422,11 +455,9 @@ fn released<S: State>(
 /// or `short` (the step is no longer than `h_held_max`) — and `Err(())` when the step must
 /// be retried shorter (a rate not clearly larger than its change between probes).
 fn held_release<S: State>(
-    dense: &DenseStep<S>,
-    step: (f64, f64),
+    p: &mut Probes<'_, S>,
     held: &S::Mask,
     b: &[(f64, f64)],
-    f: &mut dyn FnMut(&S) -> S,
     from: usize,
     short: bool,
 ) -> Result<Option<f64>, ()> {
@@ -438,18 +469,18 @@ fn held_release<S: State>(
     // the adaptive-VI sweeps for the same results; the two ends alone let a release
     // through that the sixteen see.)
     let coarse = std::iter::once(from).chain([8, 16].into_iter().filter(|j| *j > from));
-    if let Probed::Outward { certain: true } = held_rates_at_probes(dense, step, held, b, f, coarse)
-    {
+    if let Probed::Outward { certain: true } = held_rates_at_probes(p, held, b, coarse) {
         return Ok(None);
     }
-    match held_rates_at_probes(dense, step, held, b, f, from..=16) {
+    match held_rates_at_probes(p, held, b, from..=16) {
         Probed::Turns(0) => Ok(Some(0.0)),
         Probed::Turns(j) => {
             // Inward at probe j, outward at j − 1: bisect between them.
             let (mut lo, mut hi) = ((j - 1) as f64 / 16.0, j as f64 / 16.0);
             while hi - lo > 1e-13 {
                 let m = 0.5 * (lo + hi);
-                if released(dense, step, m, held, b, f)
+                let step = (p.dense.t0, p.dense.h);
+                if released(p.dense, step, m, held, b, p.f)
                     .as_ref()
                     .iter()
                     .any(|r| *r)
@@ -568,6 +599,10 @@ pub fn integrate<S: State>(
     let mut h = h_init.min(t1 - t0).max(1e-14);
     let fx = f(&x);
     let mut held = holding(&x, &fx, b);
+    // `f` at the step's start and at the last stage (the step's end), the held states'
+    // rates not zeroed: the release probes' values there ([`EndRates`]).
+    let mut f_start = fx.clone();
+    let mut f_end = fx.clone();
     let mut k1 = fx;
     zero_held(&mut k1, &held);
     st.evaluations += 1;
@@ -586,7 +621,12 @@ pub fn integrate<S: State>(
         h = h.min(tol.h_max);
         let last = t + h >= t1;
         let hh = if last { t1 - t } else { h };
-        let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| held_rates(f, &held, y));
+        let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| {
+            let mut d = f(y);
+            f_end.clone_from(&d);
+            zero_held(&mut d, &held);
+            d
+        });
         st.evaluations += 6;
         let e = error_norm(err.as_slice(), x.as_slice(), y1.as_slice(), tol);
         if e.is_nan() || e > 1.0 {
@@ -664,10 +704,22 @@ pub fn integrate<S: State>(
             // that both point outward needs the rate to fall by more than it is; when some
             // rate is not clearly larger than its change between probes, the step is
             // retried shorter (docs/equations.md §8.5), down to `h_held_max`.
-            let found = match raw.as_deref_mut() {
-                Some(g) => held_release(&dense, (t, hh), &held, b, g, 0, short),
-                None => held_release(&dense, (t, hh), &held, b, f, 0, short),
+            let mut probes = match raw.as_deref_mut() {
+                Some(g) => Probes {
+                    dense: &dense,
+                    f: g,
+                    ends: None,
+                },
+                None => Probes {
+                    dense: &dense,
+                    f,
+                    ends: Some(EndRates {
+                        start: &f_start,
+                        end: (&y1, &f_end),
+                    }),
+                },
             };
+            let found = held_release(&mut probes, &held, b, 0, short);
             match found {
                 Ok(r) => r,
                 Err(()) => {
@@ -706,10 +758,22 @@ pub fn integrate<S: State>(
                 h = hh;
                 continue;
             }
-            let again = match raw.as_deref_mut() {
-                Some(g) => held_release(&dense, (t, hh), &held, b, g, 1, short),
-                None => held_release(&dense, (t, hh), &held, b, f, 1, short),
+            let mut probes = match raw.as_deref_mut() {
+                Some(g) => Probes {
+                    dense: &dense,
+                    f: g,
+                    ends: None,
+                },
+                None => Probes {
+                    dense: &dense,
+                    f,
+                    ends: Some(EndRates {
+                        start: &f_start,
+                        end: (&y1, &f_end),
+                    }),
+                },
             };
+            let again = held_release(&mut probes, &held, b, 1, short);
             release = match again {
                 Ok(r) => r,
                 Err(()) => {
@@ -791,6 +855,7 @@ pub fn integrate<S: State>(
                 // Held from here: the states that reached their bound (pushed outward) and
                 // those still held; the released ones are free.
                 let fx = f(&x);
+                f_start.clone_from(&fx);
                 let push = holding(&x, &fx, b);
                 {
                     let (hd, fr, rs, ps) = (
@@ -825,6 +890,7 @@ pub fn integrate<S: State>(
                 }
                 let [.., k7] = k;
                 k1 = k7;
+                std::mem::swap(&mut f_start, &mut f_end);
                 let outside = x
                     .as_slice()
                     .iter()
@@ -836,6 +902,7 @@ pub fn integrate<S: State>(
                     }
                     let fx = f(&x);
                     st.evaluations += 1;
+                    f_start.clone_from(&fx);
                     held = holding(&x, &fx, b);
                     k1 = fx;
                     zero_held(&mut k1, &held);
@@ -1226,6 +1293,64 @@ mod tests {
         assert!(st.underflow.is_none(), "{st:?}");
         assert!((x[1] - 2.0).abs() < 1e-9, "y(2) = {}", x[1]);
         assert!((x[0] - 0.5).abs() < 1e-9, "x stays on its bound: {}", x[0]);
+    }
+
+    /// The release probes at a step's ends read `f` off the stages ([`EndRates`]) instead
+    /// of evaluating it: the same runs, step for step, as those whose probes all evaluate
+    /// it (`Limits::raw` set to `f` itself, where nothing is read off). x' = cos ωτ − 0.2 +
+    /// 0.3·sin 7y under −0.5 ≤ x ≤ 0.5, y' = x + 1, for slow to fast ω: the state is held
+    /// on either bound and released again and again, with held rates that change from step
+    /// to step.
+    #[test]
+    fn the_release_probes_read_the_step_ends_rates_off_the_stages() {
+        let b = [
+            (-0.5, 0.5),
+            (f64::NEG_INFINITY, f64::INFINITY),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ];
+        let tol = Tolerances {
+            rtol: 1e-9,
+            atol: 1e-11,
+            h_max: 0.5,
+            h_held_max: 0.01,
+        };
+        for w in [0.7, 3.0, 11.0, 40.0] {
+            let rhs = |s: &[f64; 3]| {
+                [
+                    (w * s[1]).cos() - 0.2 + 0.3 * (7.0 * s[2]).sin(),
+                    1.0,
+                    s[0] + 1.0,
+                ]
+            };
+            let run = |evaluate_all: bool| {
+                let (mut f, mut g) = (rhs, rhs);
+                let mut steps = Vec::new();
+                let lim = Limits {
+                    bounds: &b,
+                    raw: if evaluate_all { Some(&mut g) } else { None },
+                    switch: None,
+                };
+                let (x, st) = integrate(
+                    &[0.0, 0.0, 0.0],
+                    (0.0, 12.0),
+                    lim,
+                    &tol,
+                    0.01,
+                    &mut f,
+                    &mut |d| {
+                        steps.push((d.t0, d.h, d.at(d.t0 + d.h)));
+                        true
+                    },
+                );
+                (x, st.events, steps)
+            };
+            let (read, evaluated) = (run(false), run(true));
+            assert!(read.1 >= 8, "ω = {w}: {} events", read.1);
+            assert_eq!(read.2.len(), evaluated.2.len(), "ω = {w}: steps");
+            let first = read.2.iter().zip(&evaluated.2).position(|(a, e)| a != e);
+            assert!(first.is_none(), "ω = {w}: step {first:?} differs");
+            assert_eq!(read.0, evaluated.0, "ω = {w}");
+        }
     }
 
     /// A run-time sized state (`Vec`, the networks' engine) takes exactly the steps of the
