@@ -297,9 +297,10 @@ impl CurrentLimiter {
     }
     /// The unlimited current magnitude `|E_ref − V_th|/|Z_th|` at which the limiter starts
     /// to act — `I_th` for the VIs and the hybrid's VI, `I_max` for circular saturation —
-    /// where the network solution has a kink (the adaptive engine locates its crossing).
-    /// `None` without a limiter and for the d/q-priority saturations, whose kinks depend on
-    /// the current's angle (left to the error control).
+    /// where the network solution has a kink. For the adaptive VI this is the lowest it can
+    /// be, its PI's integrator high enough ([`CurrentLimiter::onset_current`] gives it at
+    /// any integrator state). `None` without a limiter and for the d/q-priority
+    /// saturations, whose kinks depend on the current's angle (left to the error control).
     pub fn activation_current(&self) -> Option<f64> {
         match *self {
             CurrentLimiter::VariableVi { i_th, .. }
@@ -309,6 +310,27 @@ impl CurrentLimiter {
             CurrentLimiter::None | CurrentLimiter::SatD { .. } | CurrentLimiter::SatQ { .. } => {
                 None
             }
+        }
+    }
+
+    /// [`CurrentLimiter::activation_current`] with the adaptive PI's integrator at `x`,
+    /// where the adaptive engines locate the kink. The adaptive VI's resistance
+    /// `k(I)(I − I_th)⁺`, with `k ∝ clamp(kp (I − I_max) + x, 0, ΔV_max)`, is positive at the
+    /// unlimited current `I_u` only when `I_u` exceeds both `I_th` and `I_max − x/kp`: held
+    /// at `x = 0` (the PI at rest) it starts at `I_max`, not at `I_th`. Other limiters
+    /// ignore `x`.
+    pub fn onset_current(&self, x: f64) -> Option<f64> {
+        match *self {
+            CurrentLimiter::AdaptiveVi {
+                i_th, i_max, pi, ..
+            } => Some(if pi.kp > 0.0 {
+                i_th.max(i_max - x / pi.kp)
+            } else if x > 0.0 {
+                i_th
+            } else {
+                f64::INFINITY
+            }),
+            _ => self.activation_current(),
         }
     }
 

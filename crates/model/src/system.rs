@@ -258,11 +258,11 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// `|E_ref − V_th(δ)|/|Z_th|` minus the limiter's activation current
-    /// ([`CurrentLimiter::activation_current`]): its sign says whether the limiter acts.
-    /// `None` where there is no such threshold.
-    pub fn activation_margin(&self, delta: f64) -> Option<f64> {
-        let i_act = self.limiter.activation_current()?;
+    /// `|E_ref − V_th(δ)|/|Z_th|` minus the limiter's activation current with the adaptive
+    /// PI at `x_pi` ([`CurrentLimiter::onset_current`]): its sign says whether the limiter
+    /// acts. `None` where there is no such threshold.
+    pub fn activation_margin(&self, delta: f64, x_pi: f64) -> Option<f64> {
+        let i_act = self.limiter.onset_current(x_pi)?;
         let de = self.e_ref - self.k_v * polar(1.0, delta).conj();
         let z = self.z_th.norm();
         (z > 0.0).then(|| de.norm() / z - i_act)
@@ -603,7 +603,8 @@ mod tests {
     /// `Prepared::activation_margin` changes sign exactly where the limiter starts to act:
     /// below it the solution is the unlimited one (no VI, |I| = |ΔE|/|Z|), above it the VI
     /// is in force or the circular saturation holds |I| at I_max (checked over δ, healthy
-    /// and faulted networks).
+    /// and faulted networks, and for the adaptive VI at PI states below and above
+    /// kp (I_max − I_th) = 0.04, where its onset moves from I_max down to I_th).
     #[test]
     fn the_activation_margin_marks_where_the_limiter_acts() {
         for kind in ["variable", "adaptive", "hybrid", "sat_circular"] {
@@ -619,27 +620,29 @@ mod tests {
                     });
                 }
                 let net = sys.prepare(&c);
-                let (mut below, mut above) = (0, 0);
-                for k in 0..720 {
-                    let d = -std::f64::consts::PI + k as f64 * std::f64::consts::PI / 360.0;
-                    let m = net.activation_margin(d).unwrap();
-                    if m.abs() < 1e-6 {
-                        continue;
+                for x in [0.0, 0.01, 0.03, 0.5] {
+                    let (mut below, mut above) = (0, 0);
+                    for k in 0..720 {
+                        let d = -std::f64::consts::PI + k as f64 * std::f64::consts::PI / 360.0;
+                        let m = net.activation_margin(d, x).unwrap();
+                        if m.abs() < 1e-6 {
+                            continue;
+                        }
+                        let (q, _, _) = net.solve(d, x);
+                        let th = sys.thevenin_at(d, &c);
+                        let i_u = ((sys.e_ref() - th.v) / th.z).norm();
+                        let acts = q.z_vi.norm() > 0.0 || q.i.norm() < i_u - 1e-9;
+                        assert_eq!(acts, m > 0.0, "{kind} fault {fault} x {x} δ {d}: {m}");
+                        if m > 0.0 {
+                            above += 1;
+                        } else {
+                            below += 1;
+                        }
                     }
-                    let (q, _, _) = net.solve(d, 0.5);
-                    let th = sys.thevenin_at(d, &c);
-                    let i_u = ((sys.e_ref() - th.v) / th.z).norm();
-                    let acts = q.z_vi.norm() > 0.0 || q.i.norm() < i_u - 1e-9;
-                    assert_eq!(acts, m > 0.0, "{kind} fault {fault} δ {d}: margin {m}");
-                    if m > 0.0 {
-                        above += 1;
-                    } else {
-                        below += 1;
-                    }
+                    // On the healthy network both sides occur (a fault makes the current
+                    // large at every δ).
+                    assert!(fault || (above > 0 && below > 0), "{kind}: {above} {below}");
                 }
-                // On the healthy network both sides occur (a fault makes the current large
-                // at every δ).
-                assert!(fault || (above > 0 && below > 0), "{kind}: {above} {below}");
             }
         }
     }

@@ -1062,12 +1062,13 @@ impl Plant {
         dx
     }
 
-    /// The limiters' activation margins (unlimited current minus the activation current,
-    /// own base) multiplied: a sign change marks a kink of the rates (one GFM at a time).
+    /// The limiters' activation margins (unlimited current minus the activation current
+    /// with the adaptive PI at its state, own base) multiplied: a sign change marks a kink
+    /// of the rates (one GFM at a time).
     fn activation(&self, red: &Reduced, inp: &Inputs, x: &[f64], op: &Op) -> Option<f64> {
         let mut prod: Option<f64> = None;
         for (g, d) in self.gfm.iter().enumerate() {
-            let Some(act) = d.limiter.activation_current() else {
+            let Some(act) = d.limiter.onset_current(x[d.s + 3]) else {
                 continue;
             };
             if !inp.on[g] {

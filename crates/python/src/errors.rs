@@ -200,7 +200,8 @@ fn simulation_error(py: Python<'_>, e: &SimError, message: String) -> PyErr {
     let t_s = match e {
         SimError::Diverged { t_s, .. }
         | SimError::Unstable { t_s, .. }
-        | SimError::TooManySteps { t_s, .. } => Some(*t_s),
+        | SimError::TooManySteps { t_s, .. }
+        | SimError::StepUnderflow { t_s } => Some(*t_s),
         SimError::NoEquilibrium { .. }
         | SimError::Unsupported { .. }
         | SimError::BadSolver { .. } => None,

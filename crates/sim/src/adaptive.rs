@@ -202,6 +202,8 @@ pub struct DenseStep<S: State> {
     pub t0: f64,
     pub h: f64,
     r: [S; 5],
+    /// The step's end state ([`DenseStep::end`]).
+    y1: S,
 }
 
 impl<S: State> DenseStep<S> {
@@ -217,7 +219,12 @@ impl<S: State> DenseStep<S> {
             r[3].as_mut_slice()[i] = ydiff - h * k[6].as_slice()[i] - bspl;
             r[4].as_mut_slice()[i] = h * (0..7).map(|j| D[j] * k[j].as_slice()[i]).sum::<f64>();
         }
-        DenseStep { t0, h, r }
+        DenseStep {
+            t0,
+            h,
+            r,
+            y1: y1.clone(),
+        }
     }
 
     /// An enclosure `(lo, hi)` of state `i` over the whole step, as [`DenseStep::at`]
@@ -239,6 +246,14 @@ impl<S: State> DenseStep<S> {
         let reach = a1 + 0.25 * a2 + (4.0 / 27.0) * a3 + 0.0625 * a4;
         let slack = 1e-13 * (a0.abs() + a1 + a2 + a3 + a4);
         (a0 - reach - slack, a0 + reach + slack)
+    }
+
+    /// The step's end state, bit for bit: the state the next step starts from, and the
+    /// one its last stage's rates were computed at (FSAL). (`at(t0 + h)` evaluates the
+    /// polynomial, `y0 + (y1 − y0)`, which may be a rounding off it.)
+    #[inline]
+    pub fn end(&self) -> &S {
+        &self.y1
     }
 
     /// The state at `t` (clamped into the step).
@@ -360,11 +375,9 @@ enum Probed {
 }
 
 /// The rates `f` the step has already computed at its two ends, which the probes at θ = 0
-/// and θ = 1 read instead of evaluating `f` again: at the start state (the dense output's
-/// value at θ = 0 exactly) and, with it, at the end state `y1` (the argument of the last
-/// stage, FSAL), which the probe at θ = 1 takes for the dense output's `y0 + (y1 − y0)`
-/// there (the same point to a rounding). Not used where the probes' rates are not the
-/// stages' (`Limits::raw` given).
+/// and θ = 1 read instead of evaluating `f` again: at the start state and at the end state
+/// `y1` (the argument of the last stage, FSAL), the dense output's values there. Not used
+/// where the probes' rates are not the stages' (`Limits::raw` given).
 struct EndRates<'a, S: State> {
     start: &'a S,
     end: (&'a S, &'a S),
@@ -645,7 +658,14 @@ pub fn integrate<S: State>(
                 .as_deref_mut()
                 .and_then(|sw| kink_in_rejected(sw, side, (t, hh), &x, &y1, &k))
             {
-                h = hk;
+                if hk > 1e-9 * (t1 - t0).max(hh) {
+                    h = hk;
+                } else {
+                    // The kink at the very start (a held state released where the limiter
+                    // starts to act): the step starts on it, whose side the next accepted
+                    // step's end tells; the error alone shortens the retry.
+                    side = 0;
+                }
             }
             if h < 1e-12 * (1.0 + t.abs()) {
                 st.underflow = Some(t);

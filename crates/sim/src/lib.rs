@@ -59,6 +59,12 @@ pub enum SimError {
         needed: f64,
         budget: usize,
     },
+    /// The adaptive step size fell below `1e-12·(1 + |t|)` s (`adaptive::Stats::underflow`):
+    /// no step controls the error there; no result.
+    #[error(
+        "the adaptive integration stopped at t = {t_s} s: its step fell below 1e-12·(1 + t) s, where no step controls the error (rates not finite, or a discontinuity the error control cannot pass); no result"
+    )]
+    StepUnderflow { t_s: f64 },
     #[error("not supported: {what}")]
     Unsupported { what: &'static str },
     #[error("solver setting {field} = {value} is invalid: {why}")]

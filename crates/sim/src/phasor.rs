@@ -171,7 +171,20 @@ fn rates_with(
     x: &[f64; 4],
     limited: bool,
 ) -> [f64; 4] {
+    rates_and_current(sys, net, c, x, limited).0
+}
+
+/// [`rates_with`] and the current's magnitude `|I|` at `x`, from the same network solve.
+#[inline]
+fn rates_and_current(
+    sys: &System,
+    net: &Prepared,
+    c: &Conditions,
+    x: &[f64; 4],
+    limited: bool,
+) -> ([f64; 4], f64) {
     let (q, _, _) = net.solve(x[0], x[3]);
+    let i_mag = gfmswing_model::limiter::mag(q.i);
     let p = q.p();
     let s = SwingState {
         delta: x[0],
@@ -185,23 +198,13 @@ fn rates_with(
         Source::Sg(sg) => sg.rates(&s, p, c.p0_pu, omega_n, 0.0),
     };
     let dx_pi = match sys.active_limiter() {
-        CurrentLimiter::AdaptiveVi { i_max, pi, .. } if !limited => {
-            pi.ki * (gfmswing_model::limiter::mag(q.i) - i_max)
-        }
+        CurrentLimiter::AdaptiveVi { i_max, pi, .. } if !limited => pi.ki * (i_mag - i_max),
         CurrentLimiter::AdaptiveVi { i_max, pi, .. } => {
-            pi_clamped(
-                x[3],
-                gfmswing_model::limiter::mag(q.i) - i_max,
-                pi.kp,
-                pi.ki,
-                0.0,
-                pi.dv_max,
-            )
-            .1
+            pi_clamped(x[3], i_mag - i_max, pi.kp, pi.ki, 0.0, pi.dv_max).1
         }
         _ => 0.0,
     };
-    [r.delta, r.dw, r.p_meas, dx_pi]
+    ([r.delta, r.dw, r.p_meas, dx_pi], i_mag)
 }
 
 fn record(
@@ -571,10 +574,20 @@ pub fn run_phasor_adaptive(
         let last_segment = si + 1 == ends.len();
         let mut failure: Option<SimError> = None;
         let mut stop = false;
+        // The current's magnitude at the states the rates were last computed at (four, in
+        // turn): the analysis's point at a step's end reads the last stage's, computed at
+        // that very state (FSAL), instead of solving the network there again.
+        let seen = std::cell::RefCell::new(([[f64::NAN; 4]; 4], [0.0; 4], 0_usize));
         // The current's magnitude at a state (the analysis's located points carry it).
-        let i_abs = &|s: &[f64; 4]| n.solve(s[0], s[3]).0.i.norm();
+        let i_abs = &|s: &[f64; 4]| {
+            let known = {
+                let (states, mags, _) = &*seen.borrow();
+                states.iter().position(|v| v == s).map(|k| mags[k])
+            };
+            known.unwrap_or_else(|| gfmswing_model::limiter::mag(n.solve(s[0], s[3]).0.i))
+        };
         // The limiter's activation (a kink of the network solution) is located.
-        let mut kink = |s: &[f64; 4]| n.activation_margin(s[0]).unwrap_or(f64::NAN);
+        let mut kink = |s: &[f64; 4]| n.activation_margin(s[0], s[3]).unwrap_or(f64::NAN);
         // The rates without the limited integrators' clamps: the integrator holds a state on
         // its bound itself, and a clamp in `f` would put a kink in every step whose stages
         // pass a bound (Δω nearing Δω_max was retried a dozen times at ever shorter steps).
@@ -582,7 +595,7 @@ pub fn run_phasor_adaptive(
             bounds: &b,
             raw: None,
             switch: n
-                .activation_margin(x[0])
+                .activation_margin(x[0], x[3])
                 .is_some()
                 .then_some(&mut kink as crate::adaptive::Switch<[f64; 4]>),
         };
@@ -592,7 +605,13 @@ pub fn run_phasor_adaptive(
             lim,
             tol,
             h,
-            &mut |s: &[f64; 4]| rates_with(sys, &n, &c, s, false),
+            &mut |s: &[f64; 4]| {
+                let (r, i_mag) = rates_and_current(sys, &n, &c, s, false);
+                let (states, mags, next) = &mut *seen.borrow_mut();
+                (states[*next], mags[*next]) = (*s, i_mag);
+                *next = (*next + 1) % 4;
+                r
+            },
             &mut |d| {
                 let (t0, t1) = (d.t0, d.t0 + d.h);
                 steps += 1;
@@ -606,7 +625,7 @@ pub fn run_phasor_adaptive(
                     });
                     return false;
                 }
-                let (x0, x1) = (d.at(t0), d.at(t1));
+                let (x0, x1) = (d.at(t0), *d.end());
                 if let Some(max) = max_step(d.h) {
                     if (x1[0] - x0[0]).abs() > max {
                         failure = Some(unstable_step(sys, (t0, t1), (x0[0], x1[0]), max));
@@ -701,6 +720,10 @@ pub fn run_phasor_adaptive(
                 t_s: te,
                 state: xe.to_vec(),
             });
+        }
+        // The integration stopped short of `te`: its state is not the state at `te`.
+        if let Some(t_s) = st.underflow {
+            return Err(SimError::StepUnderflow { t_s });
         }
         if stop {
             let ts = st.stopped_at.unwrap_or(te);

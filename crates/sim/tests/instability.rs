@@ -212,3 +212,37 @@ fn a_stiff_run_stops_when_its_pace_projects_past_its_budget() {
         other => panic!("expected TooManySteps, got {:?}", other.map(|r| r.stats)),
     }
 }
+
+/// An integration whose step underflows (no step meets a zero tolerance: every try is
+/// rejected, the step shrinks by 5× a try) ends with `SimError::StepUnderflow` at the
+/// instant it stopped, never with the last accepted state reported as the state at the end
+/// of the run (before, the engine took it for the end state and gave a result).
+#[test]
+fn an_underflowing_step_ends_the_run_with_an_error() {
+    use gfmswing_sim::adaptive::Tolerances;
+    use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit, SettleCriteria};
+    let sys = system("[limiter]\nkind = 'adaptive'\n");
+    let sol = Solver {
+        step_s: 0.001,
+        t_end_s: 20.0,
+    };
+    let opts = AdaptiveOptions {
+        tol: Tolerances {
+            rtol: 0.0,
+            atol: 0.0,
+            h_max: 1.0,
+            h_held_max: 0.016,
+        },
+        rows_s: None,
+        settle: SettleCriteria::default(),
+        exit: EarlyExit::default(),
+        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
+    };
+    match run_phasor_adaptive(&sys, &case_a_jump(), &sol, &opts, &mut |_| true) {
+        Err(e @ SimError::StepUnderflow { t_s }) => {
+            assert!((0.0..20.0).contains(&t_s), "stopped at {t_s} s");
+            assert!(e.to_string().contains("no result"), "{e}");
+        }
+        other => panic!("expected StepUnderflow, got {:?}", other.map(|r| r.stats)),
+    }
+}
