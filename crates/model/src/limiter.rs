@@ -352,16 +352,22 @@ impl CurrentLimiter {
     /// current is held at exactly `I_max` whenever the unlimited current would exceed it
     /// (eq. 24), and no VI acts otherwise.
     pub fn settled(&self, e_ref: Complex64, th: Thevenin) -> QsPoint {
+        self.settled_behind(e_ref, th.v, &Behind::new(th.z))
+    }
+
+    /// [`CurrentLimiter::settled`] behind an impedance prepared once ([`Behind`]).
+    pub fn settled_behind(&self, e_ref: Complex64, v_th: Complex64, zb: &Behind) -> QsPoint {
+        let th = Thevenin { v: v_th, z: zb.z };
         let de = e_ref - th.v;
         match *self {
-            CurrentLimiter::None => unlimited(e_ref, de, th.z),
+            CurrentLimiter::None => unlimited(e_ref, de, zb),
             CurrentLimiter::VariableVi {
                 i_th, alpha, k_vi, ..
-            } => solve_vi_loop(e_ref, de, th.z, alpha, i_th, |_| (k_vi, 0.0)),
+            } => solve_vi_loop(e_ref, de, zb, alpha, i_th, || 1.0, |_| (k_vi, 0.0)),
             CurrentLimiter::AdaptiveVi { i_max, alpha, .. } => {
-                let i_u = mag(de) / mag(th.z);
+                let i_u = mag(de) / zb.zn;
                 if i_u <= i_max {
-                    return unlimited(e_ref, de, th.z);
+                    return unlimited(e_ref, de, zb);
                 }
                 // |Z + t w| = |ΔE| / I_max with w = 1 + jα, t ≥ 0: the smallest root.
                 let w = Complex64::new(1.0, alpha);
@@ -379,10 +385,10 @@ impl CurrentLimiter {
                 }
             }
             CurrentLimiter::SatCircular { i_max } => {
-                sat_circular(e_ref, th, th.z, i_max).unwrap_or_else(|| unlimited(e_ref, de, th.z))
+                sat_circular(e_ref, th, th.z, i_max).unwrap_or_else(|| unlimited(e_ref, de, zb))
             }
-            CurrentLimiter::SatD { i_max } => sat_priority(e_ref, th, i_max, false),
-            CurrentLimiter::SatQ { i_max } => sat_priority(e_ref, th, i_max, true),
+            CurrentLimiter::SatD { i_max } => sat_priority(e_ref, th, zb, i_max, false),
+            CurrentLimiter::SatQ { i_max } => sat_priority(e_ref, th, zb, i_max, true),
             CurrentLimiter::Hybrid {
                 i_th,
                 alpha,
@@ -390,7 +396,7 @@ impl CurrentLimiter {
                 i_sat,
                 ..
             } => {
-                let p = solve_vi_loop(e_ref, de, th.z, alpha, i_th, |_| (k_vi, 0.0));
+                let p = solve_vi_loop(e_ref, de, zb, alpha, i_th, || 1.0, |_| (k_vi, 0.0));
                 if mag(p.i) <= i_sat {
                     return p;
                 }
@@ -404,7 +410,18 @@ impl CurrentLimiter {
     /// `clamp(kp (I − I_max) + x, 0, dv_max)`, an algebraic loop in I solved exactly).
     /// Other limiters ignore `x`.
     pub fn with_pi_state(&self, e_ref: Complex64, th: Thevenin, x: f64) -> QsPoint {
-        let de = e_ref - th.v;
+        self.with_pi_state_behind(e_ref, th.v, &Behind::new(th.z), x)
+    }
+
+    /// [`CurrentLimiter::with_pi_state`] behind an impedance prepared once ([`Behind`]).
+    pub fn with_pi_state_behind(
+        &self,
+        e_ref: Complex64,
+        v_th: Complex64,
+        zb: &Behind,
+        x: f64,
+    ) -> QsPoint {
+        let de = e_ref - v_th;
         match *self {
             CurrentLimiter::AdaptiveVi {
                 i_th,
@@ -412,17 +429,17 @@ impl CurrentLimiter {
                 alpha,
                 pi,
             } => {
-                let scale = 1.0 / ((i_max - i_th) * i_max * (1.0 + alpha * alpha).sqrt());
-                solve_vi_loop(e_ref, de, th.z, alpha, i_th, |i| {
+                let scale = || 1.0 / ((i_max - i_th) * i_max * (1.0 + alpha * alpha).sqrt());
+                solve_vi_loop(e_ref, de, zb, alpha, i_th, scale, |i| {
                     let raw = pi.kp * (i - i_max) + x;
                     if raw <= 0.0 || raw >= pi.dv_max {
-                        (raw.clamp(0.0, pi.dv_max) * scale, 0.0)
+                        (raw.clamp(0.0, pi.dv_max), 0.0)
                     } else {
-                        (raw * scale, pi.kp * scale)
+                        (raw, pi.kp)
                     }
                 })
             }
-            _ => self.settled(e_ref, th),
+            _ => self.settled_behind(e_ref, v_th, zb),
         }
     }
 
@@ -489,14 +506,14 @@ fn sat_circular(e_ref: Complex64, th: Thevenin, z_base: Complex64, lim: f64) -> 
 ///
 /// When several are consistent the one nearest the statically clipped unlimited current
 /// `sat(ΔE/Z_th)` is taken (M42).
-fn sat_priority(e_ref: Complex64, th: Thevenin, lim: f64, q_first: bool) -> QsPoint {
+fn sat_priority(e_ref: Complex64, th: Thevenin, zb: &Behind, lim: f64, q_first: bool) -> QsPoint {
     let de0 = e_ref - th.v;
-    let zn = mag(th.z);
+    let zn = zb.zn;
     if zn > 0.0 && mag(de0) <= lim * zn {
-        return unlimited(e_ref, de0, th.z);
+        return unlimited(e_ref, de0, zb);
     }
     if mag(de0) == 0.0 {
-        return unlimited(e_ref, de0, th.z);
+        return unlimited(e_ref, de0, zb);
     }
     // Rotated coordinates: x' = r·x with r = −j for q-priority.
     let r = if q_first {
@@ -549,16 +566,44 @@ fn sat_priority(e_ref: Complex64, th: Thevenin, lim: f64, q_first: bool) -> QsPo
     saturated_point(e_ref, th, i * r.conj())
 }
 
-fn unlimited(e_ref: Complex64, de: Complex64, z: Complex64) -> QsPoint {
+/// A Thevenin impedance `Z` with what every solve behind it takes of it computed once:
+/// `|Z|` and `1/Z` (the unlimited current `ΔE·(1/Z)` then costs no division). The phasor
+/// engine keeps one per set of conditions (`Prepared`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Behind {
+    pub z: Complex64,
+    zn: f64,
+    inv: Complex64,
+}
+
+impl Behind {
+    pub fn new(z: Complex64) -> Behind {
+        Behind {
+            z,
+            zn: mag(z),
+            inv: z.inv(),
+        }
+    }
+
+    /// `|Z|`.
+    #[inline]
+    pub fn magnitude(&self) -> f64 {
+        self.zn
+    }
+}
+
+fn unlimited(e_ref: Complex64, de: Complex64, zb: &Behind) -> QsPoint {
     QsPoint {
-        i: de / z,
+        i: de * zb.inv,
         z_vi: Complex64::new(0.0, 0.0),
         v_pcc: e_ref,
     }
 }
 
 /// Solve `I·|Z + c(I)·w| = |ΔE|` for the current magnitude, where `c(I) = k(I)·(I − I_th)⁺`
-/// and `k(I)`, `k'(I)` come from `gain`; then the phasor `I = ΔE / (Z + c w)` (eq. 10).
+/// and `k(I)`, `k'(I)` are `gain`'s times `scale` (the adaptive VI's `1/((I_max − I_th)
+/// I_max √(1+α²))`, computed only where a VI acts); then the phasor `I = ΔE / (Z + c w)`
+/// (eq. 10).
 ///
 /// `h(I) = I |Z + c w| − |ΔE|` is increasing when `Re(Z w*) ≥ 0` and k is non-decreasing,
 /// so a Newton iteration safeguarded by the bracket `[0, |ΔE|/|Z|]` converges to the unique
@@ -567,22 +612,32 @@ fn unlimited(e_ref: Complex64, de: Complex64, z: Complex64) -> QsPoint {
 fn solve_vi_loop(
     e_ref: Complex64,
     de: Complex64,
-    z: Complex64,
+    zb: &Behind,
     alpha: f64,
     i_th: f64,
+    scale: impl FnOnce() -> f64,
     gain: impl Fn(f64) -> (f64, f64),
 ) -> QsPoint {
-    let w = Complex64::new(1.0, alpha);
-    let wn = mag(w);
+    let (z, zn) = (zb.z, zb.zn);
     let dem = mag(de);
-    let zn = mag(z);
     // With Z = 0 (a bolted fault at the terminals) only the VI limits the current.
     let i_u = if zn > 0.0 { dem / zn } else { f64::INFINITY };
     if i_u <= i_th || dem == 0.0 {
-        return unlimited(e_ref, de, z);
+        return unlimited(e_ref, de, zb);
     }
+    // No VI at the unlimited current itself (the adaptive PI's ΔV clamped at 0 there): that
+    // is the root, `h(I_u) = 0`, where Newton's step lands on the bracket's end and the
+    // safeguard would bisect towards it for ~46 iterations. The loop's answer is the same
+    // (its `I` ends below `I_u`, where c = 0 too).
+    if i_u.is_finite() && gain(i_u).0 == 0.0 {
+        return unlimited(e_ref, de, zb);
+    }
+    let w = Complex64::new(1.0, alpha);
+    let wn = mag(w);
+    let s = scale();
     let c_of = |i: f64| {
         let (k, dk) = gain(i);
+        let (k, dk) = (k * s, dk * s);
         let over = i - i_th;
         if over > 0.0 {
             (k * over, k + dk * over)
@@ -590,16 +645,9 @@ fn solve_vi_loop(
             (0.0, 0.0)
         }
     };
-    // No VI at the unlimited current itself (the adaptive PI's ΔV clamped at 0 there): that
-    // is the root, `h(I_u) = 0`, where Newton's step lands on the bracket's end and the
-    // safeguard would bisect towards it for ~46 iterations. The loop's answer is the same
-    // (its `I` ends below `I_u`, where c = 0 too).
-    if i_u.is_finite() && c_of(i_u).0 == 0.0 {
-        return unlimited(e_ref, de, z);
-    }
     let (mut lo, mut hi) = (i_th, if i_u.is_finite() { i_u } else { 1e6 });
-    // Initial guess: the aligned-angle quadratic with the gain at I_th.
-    let (k0, _) = gain(hi);
+    // Initial guess: the aligned-angle quadratic with the gain at I_u.
+    let k0 = gain(hi).0 * s;
     let kp = k0 * wn;
     let mut i = if kp > 0.0 {
         let b = zn - kp * i_th;
@@ -609,6 +657,22 @@ fn solve_vi_loop(
     };
     if !(i > lo && i < hi) {
         i = 0.5 * (lo + hi);
+    }
+    // The aligned-angle model `I (|Z| + |w| c(I)) = |ΔE|` (exact where the VI's angle is
+    // arg Z, the default), by Newton from that guess with the gain where the current is
+    // (no square root an iteration; the guess above takes the gain at I_u): the loop below
+    // then has only the angle left to correct for.
+    for _ in 0..8 {
+        let (c, dc) = c_of(i);
+        let g = i * (zn + wn * c) - dem;
+        if g.abs() <= 1e-15 * dem {
+            break;
+        }
+        let next = i - g / (zn + wn * (c + i * dc));
+        if !(next > lo && next < hi && next.is_finite()) {
+            break;
+        }
+        i = next;
     }
     for _ in 0..60 {
         let (c, dc) = c_of(i);
@@ -748,6 +812,51 @@ mod tests {
         assert!(checked > 300 && worst < 1e-12, "{checked} points, {worst}");
     }
 
+    /// The adaptive VI's algebraic loop (eq. 1–2 with ΔV = clamp(kp (I − I_max) + x, 0,
+    /// ΔV_max), eq. 7's k_VI) at its fixed point: the VI returned is the one the PI's ΔV
+    /// gives at the current returned, and that current closes KVL — for VI angles off and on
+    /// arg Z (off it the aligned-angle start is not the root), for PI states with ΔV clamped
+    /// at 0, free and clamped at ΔV_max, on healthy and faulted networks.
+    #[test]
+    fn adaptive_vi_solution_is_self_consistent_for_any_alpha_and_pi_state() {
+        let n = Network::table_one(LineReading::ZoneConsistent);
+        let e = Complex64::new(1.0, 0.0);
+        let pi = AdaptivePi {
+            kp: 0.2,
+            ki: 40.0,
+            dv_max: 1.0,
+        };
+        let (mut worst, mut acting) = (0.0_f64, 0);
+        for alpha in [0.0, 0.5, 3.0, table_alpha(), 30.0] {
+            let lim = CurrentLimiter::AdaptiveVi {
+                i_th: 1.0,
+                i_max: 1.2,
+                alpha,
+                pi,
+            };
+            let mut ths: Vec<Thevenin> = (100..=260)
+                .step_by(4)
+                .map(|d| n.thevenin_healthy((d as f64).to_radians()))
+                .collect();
+            ths.extend(
+                (0..36).map(|d| n.thevenin_faulted((d as f64 * 10.0).to_radians(), 0.3, 0.02)),
+            );
+            for th in &ths {
+                for x in [0.0, 0.01, 0.03, 0.2, 0.6, 0.99, 1.0] {
+                    let p = lim.with_pi_state(e, *th, x);
+                    let i = mag(p.i);
+                    let dv = lim.delta_v(i, x);
+                    let z_vi = vi_impedance(k_vi(dv, 1.2, 1.0, alpha), alpha, i, 1.0);
+                    let kvl = mag(e - th.v - (th.z + z_vi) * p.i);
+                    worst = worst.max(mag(p.z_vi - z_vi)).max(kvl);
+                    acting += usize::from(mag(z_vi) > 0.0);
+                }
+            }
+        }
+        eprintln!("adaptive VI fixed point: {acting} points with a VI, worst {worst:.1e}");
+        assert!(acting > 1000 && worst < 1e-12, "{acting} points, {worst}");
+    }
+
     #[test]
     fn adaptive_settled_current_is_i_max_when_limited() {
         let n = Network::table_one(LineReading::ZoneConsistent);
@@ -818,7 +927,7 @@ mod tests {
             let i_u = mag(e - th.v) / mag(th.z);
             if i_u > 1.0 && i_u < 1.2 {
                 let p = lim.with_pi_state(e, th, 0.0);
-                assert_eq!(p, unlimited(e, e - th.v, th.z));
+                assert_eq!(p, unlimited(e, e - th.v, &Behind::new(th.z)));
                 // Above zero the VI acts, and I stays below the unlimited current.
                 let q = lim.with_pi_state(e, th, 0.05);
                 assert!(q.z_vi.re > 0.0 && mag(q.i) < i_u);

@@ -6,7 +6,7 @@ use num_complex::Complex64;
 use crate::apcl::{Apcl, ClassicalSg};
 use crate::events::{Conditions, Fault, FaultSite};
 use crate::limiter::{k_vi, AdaptivePi, CurrentLimiter, LimiterKind, Strategy};
-use crate::limiter::{polar, QsPoint};
+use crate::limiter::{polar, Behind, QsPoint};
 use crate::network::{polar_deg, LineReading, Network, Thevenin};
 
 /// What drives the PCC.
@@ -144,6 +144,7 @@ impl System {
             z_out: self.source_impedance() + self.network.z_tr,
             e_ref: self.e_ref(),
             limiter: self.active_limiter(),
+            behind: Behind::new(th0.z),
             line_from_pcc: pcc_fault.then_some((
                 c.v_grid_pu,
                 self.source_impedance(),
@@ -252,6 +253,8 @@ pub struct Prepared {
     pub z_out: Complex64,
     pub e_ref: Complex64,
     pub limiter: CurrentLimiter,
+    /// `z_th` prepared for the limiter's solves.
+    pub behind: Behind,
     /// During a PCC fault the relay's current is the line's, not the source's:
     /// `(|V_g|, Z_src, Z_Σ, Z_tr)` to compute it from the PCC voltage.
     pub line_from_pcc: Option<(f64, Complex64, Complex64, Complex64)>,
@@ -264,8 +267,8 @@ impl Prepared {
     pub fn activation_margin(&self, delta: f64, x_pi: f64) -> Option<f64> {
         let i_act = self.limiter.onset_current(x_pi)?;
         let de = self.e_ref - self.k_v * polar(1.0, delta).conj();
-        let z = self.z_th.norm();
-        (z > 0.0).then(|| de.norm() / z - i_act)
+        let z = self.behind.magnitude();
+        (z > 0.0).then(|| crate::limiter::mag(de) / z - i_act)
     }
 
     /// Operating point, bus-B voltage and the current through bus B at δ with the adaptive
@@ -276,11 +279,9 @@ impl Prepared {
         // instructions against glibc's ≈ 120, on the phasor engine's and the relay's every
         // solve.
         let rot = polar(1.0, delta).conj();
-        let th = Thevenin {
-            v: self.k_v * rot,
-            z: self.z_th,
-        };
-        let q = self.limiter.with_pi_state(self.e_ref, th, x_pi);
+        let q = self
+            .limiter
+            .with_pi_state_behind(self.e_ref, self.k_v * rot, &self.behind, x_pi);
         match self.line_from_pcc {
             None => (q, q.v_pcc - self.z_out * q.i, q.i),
             Some((vg, z_src, z_sigma, z_tr)) => {
