@@ -363,7 +363,7 @@ impl CurrentLimiter {
             CurrentLimiter::None => unlimited(e_ref, de, zb),
             CurrentLimiter::VariableVi {
                 i_th, alpha, k_vi, ..
-            } => solve_vi_loop(e_ref, de, zb, alpha, i_th, || 1.0, |_| (k_vi, 0.0)),
+            } => solve_vi_loop(e_ref, de, zb, alpha, (i_th, i_th), || 1.0, |_| (k_vi, 0.0)),
             CurrentLimiter::AdaptiveVi { i_max, alpha, .. } => {
                 let i_u = mag(de) / zb.zn;
                 if i_u <= i_max {
@@ -396,7 +396,7 @@ impl CurrentLimiter {
                 i_sat,
                 ..
             } => {
-                let p = solve_vi_loop(e_ref, de, zb, alpha, i_th, || 1.0, |_| (k_vi, 0.0));
+                let p = solve_vi_loop(e_ref, de, zb, alpha, (i_th, i_th), || 1.0, |_| (k_vi, 0.0));
                 if mag(p.i) <= i_sat {
                     return p;
                 }
@@ -430,7 +430,8 @@ impl CurrentLimiter {
                 pi,
             } => {
                 let scale = || 1.0 / ((i_max - i_th) * i_max * (1.0 + alpha * alpha).sqrt());
-                solve_vi_loop(e_ref, de, zb, alpha, i_th, scale, |i| {
+                let onset = self.onset_current(x).unwrap_or(i_th);
+                solve_vi_loop(e_ref, de, zb, alpha, (i_th, onset), scale, |i| {
                     let raw = pi.kp * (i - i_max) + x;
                     if raw <= 0.0 || raw >= pi.dv_max {
                         (raw.clamp(0.0, pi.dv_max), 0.0)
@@ -614,11 +615,18 @@ fn solve_vi_loop(
     de: Complex64,
     zb: &Behind,
     alpha: f64,
-    i_th: f64,
+    (i_th, onset): (f64, f64),
     scale: impl FnOnce() -> f64,
     gain: impl Fn(f64) -> (f64, f64),
 ) -> QsPoint {
     let (z, zn) = (zb.z, zb.zn);
+    // At an unlimited current up to the VI's onset (`I_th`, or the adaptive VI's
+    // [`CurrentLimiter::onset_current`]) no VI acts: the unlimited point, told apart
+    // without a square root or a division (|ΔE|² against (onset·|Z|)²), as most solves are.
+    let reach = onset * zn;
+    if zn > 0.0 && de.norm_sqr() <= reach * reach {
+        return unlimited(e_ref, de, zb);
+    }
     let dem = mag(de);
     // With Z = 0 (a bolted fault at the terminals) only the VI limits the current.
     let i_u = if zn > 0.0 { dem / zn } else { f64::INFINITY };

@@ -807,21 +807,10 @@ fn extremum_points(
         let tq = from + (to - from) * j as f64 / PROBES as f64;
         let wq = d.at(tq)[1];
         if wp * wq < 0.0 {
-            let (mut lo, mut hi) = (tp, tq);
-            for _ in 0..50 {
-                let m = 0.5 * (lo + hi);
-                if d.at(m)[1] * wp > 0.0 {
-                    lo = m;
-                } else {
-                    hi = m;
-                }
-                if hi - lo < 1e-12 {
-                    break;
-                }
-            }
-            let xm = d.at(0.5 * (lo + hi));
-            slip_point(online, d, 0.5 * (lo + hi), xm[0], i_abs);
-            online.point(0.5 * (lo + hi), xm[0], xm[1], Some(i_abs(&xm)));
+            let tm = d.zero_of(1, (tp, tq));
+            let xm = d.at(tm);
+            slip_point(online, d, tm, xm[0], i_abs);
+            online.point(tm, xm[0], xm[1], Some(i_abs(&xm)));
         }
         tp = tq;
         wp = wq;
