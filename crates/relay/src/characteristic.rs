@@ -100,10 +100,51 @@ pub enum Characteristic {
         x_rev: f64,
         angle_rad: f64,
         reading: ReachReading,
+        /// `angle_rad`'s trigonometry, computed once ([`Characteristic::quad`]).
+        trig: QuadTrig,
     },
 }
 
+/// What a quadrilateral's tests take of its angle θ, computed once instead of at every
+/// evaluation: `tan θ` (eq. R2's cot θ as a division by it), `|sin θ|` (the blinders'
+/// distance, [`Characteristic::boundary_distance`]) and `e^{−jθ}` (eq. R3 along the angle)
+/// — the values [`blinder_resistance`] and [`reach_coordinate`] compute, bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadTrig {
+    tan: f64,
+    sin_abs: f64,
+    rot: Complex64,
+}
+
+impl QuadTrig {
+    pub fn of(angle_rad: f64) -> QuadTrig {
+        QuadTrig {
+            tan: angle_rad.tan(),
+            sin_abs: angle_rad.sin().abs(),
+            rot: Complex64::from_polar(1.0, -angle_rad),
+        }
+    }
+}
+
 impl Characteristic {
+    /// A quadrilateral (see [`Characteristic::Quad`]).
+    pub fn quad(
+        (r_left, r_right): (f64, f64),
+        (x_rev, x_fwd): (f64, f64),
+        angle_rad: f64,
+        reading: ReachReading,
+    ) -> Characteristic {
+        Characteristic::Quad {
+            r_right,
+            r_left,
+            x_fwd,
+            x_rev,
+            angle_rad,
+            reading,
+            trig: QuadTrig::of(angle_rad),
+        }
+    }
+
     /// Mho from magnitude and characteristic angle in degrees.
     pub fn mho(reach_pu: f64, angle_deg: f64) -> Characteristic {
         Characteristic::Mho {
@@ -151,9 +192,9 @@ impl Characteristic {
                 ((z - reach / 2.0).norm_sqr().sqrt() - reach.norm_sqr().sqrt() / 2.0).abs()
             }
             Characteristic::Quad { .. } => {
-                let (rb, s, [r_left, r_right, x_rev, x_fwd], angle_rad) = self.quad_reading(z);
+                let (rb, s, [r_left, r_right, x_rev, x_fwd], sin_abs) = self.quad_reading(z);
                 // r_b = R − X·cot θ: a line r_b = c lies |r_b − c|·sin θ from z.
-                let d_r = (rb - r_left).abs().min((rb - r_right).abs()) * angle_rad.sin().abs();
+                let d_r = (rb - r_left).abs().min((rb - r_right).abs()) * sin_abs;
                 // The reach coordinate is X (lines X = c) or the projection on the angle.
                 let d_s = (s - x_rev).abs().min((s - x_fwd).abs());
                 d_r.min(d_s)
@@ -161,8 +202,9 @@ impl Characteristic {
         }
     }
 
-    /// A quadrilateral's reading of `z`: `(r_b, s, [r_left, r_right, x_rev, x_fwd], θ)`
-    /// (eq. R2–R4); for a mho, NaN coordinates.
+    /// A quadrilateral's reading of `z`: `(r_b, s, [r_left, r_right, x_rev, x_fwd],
+    /// |sin θ|)` (eq. R2–R4); for a mho, NaN coordinates.
+    #[inline]
     fn quad_reading(&self, z: Complex64) -> (f64, f64, [f64; 4], f64) {
         match *self {
             Characteristic::Quad {
@@ -170,13 +212,17 @@ impl Characteristic {
                 r_left,
                 x_fwd,
                 x_rev,
-                angle_rad,
                 reading,
+                trig,
+                ..
             } => (
-                blinder_resistance(z, angle_rad),
-                reach_coordinate(z, angle_rad, reading),
+                z.re - z.im / trig.tan,
+                match reading {
+                    ReachReading::Reactance => z.im,
+                    ReachReading::AlongAngle => (z * trig.rot).re,
+                },
                 [r_left, r_right, x_rev, x_fwd],
-                angle_rad,
+                trig.sin_abs,
             ),
             Characteristic::Mho { .. } => (f64::NAN, f64::NAN, [f64::NAN; 4], f64::NAN),
         }
@@ -221,6 +267,7 @@ impl Characteristic {
                 x_rev,
                 angle_rad,
                 reading,
+                ..
             } => [
                 corner(r_right, x_rev, angle_rad, reading),
                 corner(r_right, x_fwd, angle_rad, reading),
@@ -286,7 +333,7 @@ mod tests {
         ) {
             let reading = if along { ReachReading::AlongAngle } else { ReachReading::Reactance };
             let a = ang.to_radians();
-            let q = Characteristic::Quad { r_right: rr, r_left: rl, x_fwd: f, x_rev: b, angle_rad: a, reading };
+            let q = Characteristic::quad((rl, rr), (b, f), a, reading);
             let c = q.corners();
             let want = [(rr, b), (rr, f), (rl, f), (rl, b)];
             for (z, (w_rb, w_s)) in c.iter().zip(want) {

@@ -773,14 +773,12 @@ impl RelaySettings {
 
     /// The quadrilateral of one blinder set.
     pub fn blinder(&self, b: &BlinderSettings) -> Characteristic {
-        Characteristic::Quad {
-            r_right: b.right_pu,
-            r_left: b.left_pu,
-            x_fwd: b.forward_pu,
-            x_rev: b.reverse_pu,
-            angle_rad: self.blinder_angle_deg.to_radians(),
-            reading: self.reach_reading,
-        }
+        Characteristic::quad(
+            (b.left_pu, b.right_pu),
+            (b.reverse_pu, b.forward_pu),
+            self.blinder_angle_deg.to_radians(),
+            self.reach_reading,
+        )
     }
     pub fn outer_char(&self) -> Characteristic {
         self.blinder(&self.outer)
