@@ -446,7 +446,29 @@ struct Probes<'a, S: State> {
     ends: Option<EndRates<'a, S>>,
 }
 
-impl<S: State> Probes<'_, S> {
+impl<'a, S: State> Probes<'a, S> {
+    /// The probes read `raw` where it is given (the ends' rates then not known), else `f`
+    /// with the ends' rates known.
+    fn of<'g: 'a, 'h: 'a>(
+        dense: &'a DenseStep<S>,
+        raw: Option<&'a mut (dyn FnMut(&S) -> S + 'g)>,
+        f: &'a mut (dyn FnMut(&S) -> S + 'h),
+        ends: EndRates<'a, S>,
+    ) -> Probes<'a, S> {
+        match raw {
+            Some(g) => Probes {
+                dense,
+                f: g,
+                ends: None,
+            },
+            None => Probes {
+                dense,
+                f,
+                ends: Some(ends),
+            },
+        }
+    }
+
     /// The state and the rate at θ = j/16: read off [`EndRates`] at the ends, else `f` at
     /// the dense output.
     fn at(&mut self, j: usize) -> (S, S) {
@@ -779,21 +801,11 @@ pub fn integrate<S: State>(
             // that both point outward needs the rate to fall by more than it is; when some
             // rate is not clearly larger than its change between probes, the step is
             // retried shorter (docs/equations.md §8.5), down to `h_held_max`.
-            let mut probes = match raw.as_deref_mut() {
-                Some(g) => Probes {
-                    dense: &dense,
-                    f: g,
-                    ends: None,
-                },
-                None => Probes {
-                    dense: &dense,
-                    f,
-                    ends: Some(EndRates {
-                        start: &f_start,
-                        end: (&y1, &f_end),
-                    }),
-                },
+            let ends = EndRates {
+                start: &f_start,
+                end: (&y1, &f_end),
             };
+            let mut probes = Probes::of(&dense, raw.as_deref_mut(), f, ends);
             let found = held_release(&mut probes, &held, b, 0, short);
             match found {
                 Ok(r) => r,
@@ -833,21 +845,11 @@ pub fn integrate<S: State>(
                 h = hh;
                 continue;
             }
-            let mut probes = match raw.as_deref_mut() {
-                Some(g) => Probes {
-                    dense: &dense,
-                    f: g,
-                    ends: None,
-                },
-                None => Probes {
-                    dense: &dense,
-                    f,
-                    ends: Some(EndRates {
-                        start: &f_start,
-                        end: (&y1, &f_end),
-                    }),
-                },
+            let ends = EndRates {
+                start: &f_start,
+                end: (&y1, &f_end),
             };
+            let mut probes = Probes::of(&dense, raw.as_deref_mut(), f, ends);
             let again = held_release(&mut probes, &held, b, 1, short);
             release = match again {
                 Ok(r) => r,
@@ -1006,17 +1008,31 @@ mod tests {
         [x[1], -x[0]]
     }
 
-    /// The enclosure of a step's dense output holds every value `at` computes in the step,
-    /// and is not much wider than the values' own spread.
-    #[test]
-    fn the_dense_enclosure_holds_every_probe() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = || {
+    /// rtol 1e-9, atol 1e-11, steps up to 0.5 and held steps checked below 0.01.
+    fn held_tolerances() -> Tolerances {
+        Tolerances {
+            rtol: 1e-9,
+            atol: 1e-11,
+            h_max: 0.5,
+            h_held_max: 0.01,
+        }
+    }
+
+    /// Uniform numbers in [−1, 1) from a xorshift generator seeded with `seed`.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        }
+    }
+
+    /// The enclosure of a step's dense output holds every value `at` computes in the step,
+    /// and is not much wider than the values' own spread.
+    #[test]
+    fn the_dense_enclosure_holds_every_probe() {
+        let mut rnd = uniform(0x9e37_79b9_7f4a_7c15);
         for _ in 0..2000 {
             let (a, w, c) = (rnd() * 3.0, 1.0 + 5.0 * rnd().abs(), rnd());
             let mut f = |x: &[f64; 2]| [x[1], -w * w * x[0] + c * x[0].powi(2)];
@@ -1045,13 +1061,7 @@ mod tests {
     /// stall it on the bisection's pace or leave it off the zero).
     #[test]
     fn zero_of_finds_the_dense_outputs_zero() {
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x2545_f491_4f6c_dd1d);
         let mut found = 0;
         for _ in 0..2000 {
             let (w, c) = (1.0 + 20.0 * rnd().abs(), rnd());
@@ -1430,12 +1440,7 @@ mod tests {
             (f64::NEG_INFINITY, f64::INFINITY),
             (f64::NEG_INFINITY, f64::INFINITY),
         ];
-        let tol = Tolerances {
-            rtol: 1e-9,
-            atol: 1e-11,
-            h_max: 0.5,
-            h_held_max: 0.01,
-        };
+        let tol = held_tolerances();
         for w in [0.7, 3.0, 11.0, 40.0] {
             let rhs = |s: &[f64; 3]| {
                 [
@@ -1484,12 +1489,7 @@ mod tests {
             (f64::NEG_INFINITY, f64::INFINITY),
             (f64::NEG_INFINITY, f64::INFINITY),
         ];
-        let tol = Tolerances {
-            rtol: 1e-9,
-            atol: 1e-11,
-            h_max: 0.5,
-            h_held_max: 0.01,
-        };
+        let tol = held_tolerances();
         let rhs = |s: &[f64]| [1.0 - s[1], 1.0, s[0] + (s[0] - 0.2).max(0.0)];
         let mut steps_a = Vec::new();
         let (xa, sa) = {

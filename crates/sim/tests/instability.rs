@@ -13,6 +13,23 @@ fn system(text: &str) -> System {
     System::from_resolved(&r).unwrap()
 }
 
+/// The adaptive engine's options for a lean run (no rows, no early exit, the study's step
+/// budget) at `rtol`, `atol` and longest step `h_max`.
+fn lean_options(rtol: f64, atol: f64, h_max: f64) -> gfmswing_sim::AdaptiveOptions {
+    gfmswing_sim::AdaptiveOptions {
+        tol: gfmswing_sim::adaptive::Tolerances {
+            rtol,
+            atol,
+            h_max,
+            h_held_max: 0.016,
+        },
+        rows_s: None,
+        settle: gfmswing_sim::SettleCriteria::default(),
+        exit: gfmswing_sim::EarlyExit::default(),
+        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
+    }
+}
+
 /// Case A's phase jump at 1 s (the disturbance comes after the instability).
 fn case_a_jump() -> [Event; 1] {
     [Event::PhaseJump {
@@ -152,25 +169,13 @@ fn defaults_pass_the_step_check() {
 /// finishes.
 #[test]
 fn a_stiff_run_stops_when_its_pace_projects_past_its_budget() {
-    use gfmswing_sim::adaptive::Tolerances;
-    use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit, SettleCriteria};
+    use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions};
     let sys = system("[controls]\nh_s = 0.000001\n");
     let sol = Solver {
         step_s: 0.001,
         t_end_s: 20.0,
     };
-    let opts = AdaptiveOptions {
-        tol: Tolerances {
-            rtol: 1e-6,
-            atol: 1e-8,
-            h_max: 0.05,
-            h_held_max: 0.016,
-        },
-        rows_s: None,
-        settle: SettleCriteria::default(),
-        exit: EarlyExit::default(),
-        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
-    };
+    let opts = lean_options(1e-6, 1e-8, 0.05);
     let h_limit = 3.31 / 1e7;
     match run_phasor_adaptive(&sys, &case_a_jump(), &sol, &opts, &mut |_| true) {
         Err(SimError::TooManySteps {
@@ -219,25 +224,13 @@ fn a_stiff_run_stops_when_its_pace_projects_past_its_budget() {
 /// of the run (before, the engine took it for the end state and gave a result).
 #[test]
 fn an_underflowing_step_ends_the_run_with_an_error() {
-    use gfmswing_sim::adaptive::Tolerances;
-    use gfmswing_sim::{run_phasor_adaptive, AdaptiveOptions, EarlyExit, SettleCriteria};
+    use gfmswing_sim::run_phasor_adaptive;
     let sys = system("[limiter]\nkind = 'adaptive'\n");
     let sol = Solver {
         step_s: 0.001,
         t_end_s: 20.0,
     };
-    let opts = AdaptiveOptions {
-        tol: Tolerances {
-            rtol: 0.0,
-            atol: 0.0,
-            h_max: 1.0,
-            h_held_max: 0.016,
-        },
-        rows_s: None,
-        settle: SettleCriteria::default(),
-        exit: EarlyExit::default(),
-        max_steps: gfmswing_sim::adaptive::MAX_STEPS,
-    };
+    let opts = lean_options(0.0, 0.0, 1.0);
     match run_phasor_adaptive(&sys, &case_a_jump(), &sol, &opts, &mut |_| true) {
         Err(e @ SimError::StepUnderflow { t_s }) => {
             assert!((0.0..20.0).contains(&t_s), "stopped at {t_s} s");
