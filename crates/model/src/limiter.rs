@@ -328,7 +328,8 @@ impl CurrentLimiter {
             } else if x > 0.0 {
                 i_th
             } else {
-                f64::INFINITY
+                // Never (finite, so that a margin times 0 is 0 and not NaN).
+                f64::MAX
             }),
             _ => self.activation_current(),
         }

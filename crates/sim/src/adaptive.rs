@@ -248,9 +248,10 @@ impl<S: State> DenseStep<S> {
         (a0 - reach - slack, a0 + reach + slack)
     }
 
-    /// The step's end state, bit for bit: the state the next step starts from, and the
-    /// one its last stage's rates were computed at (FSAL). (`at(t0 + h)` evaluates the
-    /// polynomial, `y0 + (y1 − y0)`, which may be a rounding off it.)
+    /// The step's end state, bit for bit: the last stage's argument, whose rates that stage
+    /// computed (FSAL), and the state the next step starts from unless the integrator
+    /// clamps a state onto its bound there. (`at(t0 + h)` evaluates the polynomial,
+    /// `y0 + (y1 − y0)`, which may be a rounding off it.)
     #[inline]
     pub fn end(&self) -> &S {
         &self.y1
@@ -735,13 +736,12 @@ pub fn integrate<S: State>(
                 .as_deref_mut()
                 .and_then(|sw| kink_in_rejected(sw, side, (t, hh), &x, &y1, &k))
             {
+                // A kink at the very start (a held state released where the limiter starts
+                // to act) is no retry length: the error alone shortens the retry, and the
+                // accepted step then finds the crossing at its start (too short to be an
+                // event) and takes its end's side; a crossing later in it is still located.
                 if hk > 1e-9 * (t1 - t0).max(hh) {
                     h = hk;
-                } else {
-                    // The kink at the very start (a held state released where the limiter
-                    // starts to act): the step starts on it, whose side the next accepted
-                    // step's end tells; the error alone shortens the retry.
-                    side = 0;
                 }
             }
             if h < 1e-12 * (1.0 + t.abs()) {
