@@ -216,11 +216,8 @@ impl Characteristic {
                 trig,
                 ..
             } => (
-                z.re - z.im / trig.tan,
-                match reading {
-                    ReachReading::Reactance => z.im,
-                    ReachReading::AlongAngle => (z * trig.rot).re,
-                },
+                r_b(z, trig.tan),
+                reach_along(z, trig.rot, reading),
                 [r_left, r_right, x_rev, x_fwd],
                 trig.sin_abs,
             ),
@@ -282,14 +279,26 @@ impl Characteristic {
 /// `r_b(Z) = R − X·cot(θ_b)` (eq. R2). A point lies between blinders at `R_L` and `R_R` when
 /// `R_L ≤ r_b ≤ R_R`; its sign tells which side of the blinder axis it is on.
 pub fn blinder_resistance(z: Complex64, angle_rad: f64) -> f64 {
-    z.re - z.im / angle_rad.tan()
+    r_b(z, angle_rad.tan())
+}
+
+/// [`blinder_resistance`] with `tan θ_b` given.
+#[inline]
+fn r_b(z: Complex64, tan: f64) -> f64 {
+    z.re - z.im / tan
 }
 
 /// The coordinate the forward/reverse reach is compared with (eq. R3).
 pub fn reach_coordinate(z: Complex64, angle_rad: f64, reading: ReachReading) -> f64 {
+    reach_along(z, Complex64::from_polar(1.0, -angle_rad), reading)
+}
+
+/// [`reach_coordinate`] with `e^{−jθ}` given.
+#[inline]
+fn reach_along(z: Complex64, rot: Complex64, reading: ReachReading) -> f64 {
     match reading {
         ReachReading::Reactance => z.im,
-        ReachReading::AlongAngle => (z * Complex64::from_polar(1.0, -angle_rad)).re,
+        ReachReading::AlongAngle => (z * rot).re,
     }
 }
 

@@ -271,7 +271,7 @@ impl<S: State> DenseStep<S> {
             r4.as_slice()[i],
         );
         let th1 = 1.0 - th;
-        let y = r0 + th * (r1 + th1 * (r2 + th * (r3 + th1 * r4)));
+        let y = r0 + dense_increment([r1, r2, r3, r4], th);
         let dy =
             r1 + (th1 - th) * r2 + th * (2.0 - 3.0 * th) * r3 + 2.0 * th * th1 * (th1 - th) * r4;
         (y, dy)
@@ -315,16 +315,22 @@ impl<S: State> DenseStep<S> {
     /// The state at `t` (clamped into the step).
     pub fn at(&self, t: f64) -> S {
         let th = ((t - self.t0) / self.h).clamp(0.0, 1.0);
-        let th1 = 1.0 - th;
         let mut y = self.r[0].clone();
         let [_, r1, r2, r3, r4] = &self.r;
         for (i, yi) in y.as_mut_slice().iter_mut().enumerate() {
-            *yi += th
-                * (r1.as_slice()[i]
-                    + th1 * (r2.as_slice()[i] + th * (r3.as_slice()[i] + th1 * r4.as_slice()[i])));
+            let r = [r1, r2, r3, r4].map(|r| r.as_slice()[i]);
+            *yi += dense_increment(r, th);
         }
         y
     }
+}
+
+/// `y(θ) − y0 = θ r1 + θ(1−θ) r2 + θ²(1−θ) r3 + θ²(1−θ)² r4` (Hairer's continuous
+/// extension), nested: what [`DenseStep::at`] adds to the start state.
+#[inline]
+fn dense_increment([r1, r2, r3, r4]: [f64; 4], th: f64) -> f64 {
+    let th1 = 1.0 - th;
+    th * (r1 + th1 * (r2 + th * (r3 + th1 * r4)))
 }
 
 /// The scaled RMS norm of an error estimate.
@@ -432,11 +438,11 @@ enum Probed {
 
 /// The rates `f` the step has already computed at its two ends, which the probes at θ = 0
 /// and θ = 1 read instead of evaluating `f` again: at the start state and at the end state
-/// `y1` (the argument of the last stage, FSAL), the dense output's values there. Not used
-/// where the probes' rates are not the stages' (`Limits::raw` given).
+/// ([`DenseStep::end`], the argument of the last stage, FSAL). Not used where the probes'
+/// rates are not the stages' (`Limits::raw` given).
 struct EndRates<'a, S: State> {
     start: &'a S,
-    end: (&'a S, &'a S),
+    end: &'a S,
 }
 
 /// The release probes of one accepted step: its dense output, the rates `f` the probes
@@ -476,7 +482,7 @@ impl<'a, S: State> Probes<'a, S> {
         let (t, hh) = (self.dense.t0, self.dense.h);
         match (&self.ends, j) {
             (Some(k), 0) => (self.dense.at(t), k.start.clone()),
-            (Some(k), 16) => (k.end.0.clone(), k.end.1.clone()),
+            (Some(k), 16) => (self.dense.end().clone(), k.end.clone()),
             _ => {
                 let y = self.dense.at(t + hh * j as f64 / 16.0);
                 let d = (self.f)(&y);
@@ -712,6 +718,8 @@ pub fn integrate<S: State>(
         h = h.min(tol.h_max);
         let last = t + h >= t1;
         let hh = if last { t1 - t } else { h };
+        // What is too short to be an event (or a retry's length) in this step.
+        let tiny = 1e-9 * (t1 - t0).max(hh);
         let (y1, err, k) = dopri5_step(&x, &k1, hh, &mut |y| {
             let mut d = f(y);
             f_end.clone_from(&d);
@@ -740,7 +748,7 @@ pub fn integrate<S: State>(
                 // to act) is no retry length: the error alone shortens the retry, and the
                 // accepted step then finds the crossing at its start (too short to be an
                 // event) and takes its end's side; a crossing later in it is still located.
-                if hk > 1e-9 * (t1 - t0).max(hh) {
+                if hk > tiny {
                     h = hk;
                 }
             }
@@ -803,7 +811,7 @@ pub fn integrate<S: State>(
             // retried shorter (docs/equations.md §8.5), down to `h_held_max`.
             let ends = EndRates {
                 start: &f_start,
-                end: (&y1, &f_end),
+                end: &f_end,
             };
             let mut probes = Probes::of(&dense, raw.as_deref_mut(), f, ends);
             let found = held_release(&mut probes, &held, b, 0, short);
@@ -818,7 +826,6 @@ pub fn integrate<S: State>(
         } else {
             None
         };
-        let tiny = 1e-9 * (t1 - t0).max(hh);
         if let Some(r) = release.filter(|r| *r * hh <= tiny && exit.is_none_or(|a| *r <= a)) {
             // A held state released at the very start of the step: free it and redo the
             // step (the mode was wrong for the whole step). The release is looked at again
@@ -847,7 +854,7 @@ pub fn integrate<S: State>(
             }
             let ends = EndRates {
                 start: &f_start,
-                end: (&y1, &f_end),
+                end: &f_end,
             };
             let mut probes = Probes::of(&dense, raw.as_deref_mut(), f, ends);
             let again = held_release(&mut probes, &held, b, 1, short);
