@@ -122,6 +122,7 @@ pub struct EmtState {
 }
 
 impl EmtState {
+    #[inline]
     pub fn to_array(&self) -> [f64; N] {
         let s = self;
         [
@@ -145,6 +146,7 @@ impl EmtState {
             s.i_b.im,
         ]
     }
+    #[inline]
     pub fn from_array(a: &[f64; N]) -> EmtState {
         let c = |k: usize| Complex64::new(a[k], a[k + 1]);
         EmtState {
@@ -235,9 +237,30 @@ impl EmtModel {
             _ => None,
         };
         let p = &self.p;
+        // The limiter's state-independent terms: k_VI's denominator (eq. 7) for the adaptive
+        // VI, the constant ΔV of the variable VI and the hybrid's VI.
+        let vi = match self.sys.source {
+            Source::Gfm { limiter, .. } => match limiter {
+                CurrentLimiter::AdaptiveVi {
+                    i_th, i_max, alpha, ..
+                } => crate::limiter::k_vi_denominator(i_max, i_th, alpha),
+                CurrentLimiter::VariableVi { .. } | CurrentLimiter::Hybrid { .. } => {
+                    limiter.delta_v(0.0, 0.0)
+                }
+                _ => 0.0,
+            },
+            Source::Sg(_) => 0.0,
+        };
         EmtPrepared {
             m: *self,
             net: *net,
+            gfm: matches!(self.sys.source, Source::Gfm { .. }),
+            e_ref: self.sys.e_ref(),
+            vi,
+            sat: match self.sys.source {
+                Source::Gfm { limiter, .. } => limiter.saturation(),
+                Source::Sg(_) => None,
+            },
             theta_g: net.v_grid.arg(),
             wn,
             z_out,
@@ -315,6 +338,15 @@ impl EmtModel {
 pub struct EmtPrepared {
     m: EmtModel,
     net: EmtNet,
+    /// The source is the GFM inverter.
+    gfm: bool,
+    /// `E_ref` (or the SG's E′) as a phasor.
+    e_ref: Complex64,
+    /// The adaptive VI's `(I_max − I_th) I_max √(1+α²)` (eq. 7), or the variable VI's
+    /// (and the hybrid's) constant ΔV.
+    vi: f64,
+    /// The saturation of the current reference, if any.
+    sat: Option<(crate::limiter::SatShape, f64)>,
     /// `arg(v_grid)`.
     theta_g: f64,
     wn: f64,
@@ -335,16 +367,29 @@ pub struct EmtPrepared {
 impl EmtPrepared {
     /// [`EmtModel::rates`] under the prepared conditions.
     pub fn rates(&self, s: &EmtState) -> (EmtState, EmtOutputs) {
+        self.eval::<true>(s)
+    }
+
+    /// The derivatives alone (an integrator's stages): [`EmtPrepared::rates`]' first part,
+    /// bit for bit, without the outputs only a recorder reads.
+    #[inline]
+    pub fn derivatives(&self, s: &EmtState) -> EmtState {
+        self.eval::<false>(s).0
+    }
+
+    /// The derivatives, and with `OUT` every output (without it, those the derivatives
+    /// need: `p`, `z_vi`, `dv`).
+    #[inline]
+    fn eval<const OUT: bool>(&self, s: &EmtState) -> (EmtState, EmtOutputs) {
         let (m, net, wn) = (&self.m, &self.net, self.wn);
         let theta = s.swing.delta + self.theta_g;
         let rot = polar(1.0, theta); // GFM frame → global (libm's sincos: below 1 ulp, faster than glibc's)
         let mut d = EmtState::default();
         let mut out = EmtOutputs::default();
-        let gfm = matches!(m.sys.source, Source::Gfm { .. });
         let z_out = self.z_out;
 
         // Source terminal voltage (global frame): E′e^{jθ} for the SG, the PCC state for the GFM.
-        let v_src = if gfm { s.v_o } else { rot * m.sys.e_ref() };
+        let v_src = if self.gfm { s.v_o } else { rot * self.e_ref };
 
         // Network (M26–M28). `i_a` is the current leaving the source terminal towards the
         // grid through bus B; during a line fault `i_b` is the current beyond the fault.
@@ -358,8 +403,10 @@ impl EmtPrepared {
                 let z = self.z;
                 d.i_a = (v_src - net.v_grid - z * s.i_a) * self.k_z;
                 d.i_b = d.i_a;
-                out.v_b = v_src - z_out * s.i_a - d.i_a * self.k_out;
-                out.i_b = s.i_a;
+                if OUT {
+                    out.v_b = v_src - z_out * s.i_a - d.i_a * self.k_out;
+                    out.i_b = s.i_a;
+                }
                 if let Some(Fault { r_f_pu, .. }) = net.fault {
                     if r_f_pu > 0.0 {
                         i_node_fault = s.v_o / r_f_pu;
@@ -374,8 +421,10 @@ impl EmtPrepared {
                 let v_f = (s.i_a - s.i_b) * r_f_pu;
                 d.i_a = (v_src - v_f - za * s.i_a) * k_a;
                 d.i_b = (v_f - net.v_grid - zb * s.i_b) * k_b;
-                out.v_b = v_src - z_out * s.i_a - d.i_a * self.k_out;
-                out.i_b = s.i_a;
+                if OUT {
+                    out.v_b = v_src - z_out * s.i_a - d.i_a * self.k_out;
+                    out.i_b = s.i_a;
+                }
             }
         }
         out.p = (v_src * s.i_a.conj()).re;
@@ -390,7 +439,9 @@ impl EmtPrepared {
             dw: r.dw,
             p_meas: r.p_meas,
         };
-        out.i_src = s.i_a;
+        if OUT {
+            out.i_src = s.i_a;
+        }
 
         if let Source::Gfm { limiter, .. } = m.sys.source {
             let p = &m.p;
@@ -404,7 +455,9 @@ impl EmtPrepared {
             } else {
                 s.i_a + i_node_fault
             };
-            out.i_src = i_out;
+            if OUT {
+                out.i_src = i_out;
+            }
             let (i_o, v_o, i_f) = (i_out * back, s.v_o * back, s.i_f * back);
             // Virtual impedance from the measured output current (eq. 1–6, M6).
             let i_mag = mag(i_o);
@@ -425,11 +478,7 @@ impl EmtPrepared {
                 }
                 | CurrentLimiter::Hybrid {
                     i_th, alpha, k_vi, ..
-                } => (
-                    crate::vi_impedance(k_vi, alpha, i_mag, i_th),
-                    limiter.delta_v(i_mag, 0.0),
-                    0.0,
-                ),
+                } => (crate::vi_impedance(k_vi, alpha, i_mag, i_th), self.vi, 0.0),
                 CurrentLimiter::AdaptiveVi {
                     i_th,
                     i_max,
@@ -437,7 +486,8 @@ impl EmtPrepared {
                     pi,
                 } => {
                     let (dv, dx) = pi_clamped(s.x_pi, i_mag - i_max, pi.kp, pi.ki, 0.0, pi.dv_max);
-                    let k = crate::k_vi(dv, i_max, i_th, alpha);
+                    // k_VI (eq. 7) with its prepared denominator.
+                    let k = dv / self.vi;
                     (crate::vi_impedance(k, alpha, i_mag, i_th), dv, dx)
                 }
             };
@@ -458,21 +508,21 @@ impl EmtPrepared {
                 };
                 v_drop += di_out * back * (z_vi.im / wn);
             }
-            let v_ref = m.sys.e_ref() - v_drop;
+            let v_ref = self.e_ref - v_drop;
             let w = 1.0 + s.swing.dw;
             // Voltage PI with decoupling and optional current feed-forward (M22), its output
             // saturated (M40) with back-calculation anti-windup (M45).
             let ev = v_ref - v_o;
             let i_u = ev * p.kpv + s.xi * p.kiv + J * w * p.cf_pu * v_o + i_o * p.kffi;
-            let i_ref = match limiter.saturation() {
+            let i_ref = match self.sat {
                 Some((shape, lim)) => shape.clip(i_u, lim),
                 None => i_u,
             };
             d.xi = if i_ref != i_u {
                 let k_aw = self.k_aw;
                 // The equivalent series impedance the saturation adds (M44).
-                if i_mag > 0.0 {
-                    out.z_vi = (m.sys.e_ref() - v_o) / i_o;
+                if OUT && i_mag > 0.0 {
+                    out.z_vi = (self.e_ref - v_o) / i_o;
                 }
                 ev - (i_u - i_ref) * k_aw
             } else {

@@ -207,7 +207,14 @@ impl SatShape {
 /// `k_VI = ΔV / ((I_max − I_th) I_max √(1+α²))` (paper eq. 7).
 #[inline]
 pub fn k_vi(dv: f64, i_max: f64, i_th: f64, alpha: f64) -> f64 {
-    dv / ((i_max - i_th) * i_max * (1.0 + alpha * alpha).sqrt())
+    dv / k_vi_denominator(i_max, i_th, alpha)
+}
+
+/// The denominator of [`k_vi`], `(I_max − I_th) I_max √(1+α²)`: the voltage drop of
+/// `k_VI = 1` at `I_max` (eq. 7).
+#[inline]
+pub fn k_vi_denominator(i_max: f64, i_th: f64, alpha: f64) -> f64 {
+    (i_max - i_th) * i_max * (1.0 + alpha * alpha).sqrt()
 }
 
 /// `Z_VI = k_VI (I − I_th)(1 + jα)` for `I > I_th`, else 0 (paper eq. 1–2).

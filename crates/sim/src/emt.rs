@@ -2,13 +2,13 @@
 //! a fixed step that divides the relay's sampling period, event times inserted exactly,
 //! limited states located, consistent switching at fault clearing.
 
-use gfmswing_model::emt::{EmtModel, EmtNet, EmtParams, EmtState, N};
+use gfmswing_model::emt::{EmtModel, EmtNet, EmtParams, EmtPrepared, EmtState, N};
 use gfmswing_model::{conditions_at, Conditions, CurrentLimiter, Event, Source, System};
 use num_complex::Complex64;
 
 use crate::analysis::band;
 use crate::integrate::rk4_located;
-use crate::phasor::{check_delta_step, check_step, time_grid, EarlyExit};
+use crate::phasor::{check_delta_step, check_step, EarlyExit, TimeGrid};
 use crate::trace::Trace;
 use crate::SimError;
 
@@ -40,8 +40,8 @@ fn net_of(c: &Conditions, theta_g: f64) -> EmtNet {
     }
 }
 
-fn record(tr: &mut Trace, m: &EmtModel, s: &EmtState, net: &EmtNet, t: f64, theta_g: f64) {
-    let (_, out) = m.rates(s, net);
+fn record(tr: &mut Trace, m: &EmtPrepared, s: &EmtState, net: &EmtNet, t: f64, theta_g: f64) {
+    let (_, out) = m.rates(s);
     let back = Complex64::from_polar(1.0, -(s.swing.delta + theta_g));
     tr.t.push(t);
     tr.delta.push(s.swing.delta);
@@ -140,7 +140,7 @@ fn run_emt_with(
         .equilibrium(&c0)
         .ok_or(SimError::NoEquilibrium { p0_pu: c0.p0_pu })?;
     let mut s = model.initial_state(d0, x0);
-    let grid = time_grid(solver.step_s, solver.t_end_s, events);
+    let mut grid = TimeGrid::new(solver.step_s, solver.t_end_s, events).peekable();
     let mut breaks: Vec<f64> = events.iter().flat_map(|e| e.breakpoints()).collect();
     breaks.sort_by(f64::total_cmp);
     let b = bounds(sys);
@@ -158,17 +158,17 @@ fn run_emt_with(
     }
     let mut net = net_of(&cond, theta_g);
     let mut prepared = model.prepare(&net);
-    record(&mut tr, &model, &s, &net, 0.0, theta_g);
+    record(&mut tr, &prepared, &s, &net, 0.0, theta_g);
     // The run starts at the steady state: when the first step moves no state beyond
     // rounding (`at_rest`), the state is held until the first event (the conditions
     // between events do not depend on time, so the steps would only add rounding).
     // `held_row`: the last row was recorded at the held state.
     let (mut held, mut held_row) = (false, false);
-    for w in grid.windows(2) {
-        let (t0, t1) = (w[0], w[1]);
+    let mut t0 = grid.next().unwrap_or(0.0);
+    while let Some(t1) = grid.next() {
         if !held {
             let x = rk4_located(&s.to_array(), t1 - t0, &b, &mut |a: &[f64; N]| {
-                prepared.rates(&EmtState::from_array(a)).0.to_array()
+                prepared.derivatives(&EmtState::from_array(a)).to_array()
             });
             if x.iter().any(|v| !v.is_finite()) {
                 return Err(SimError::Diverged {
@@ -183,14 +183,11 @@ fn run_emt_with(
         let k = (t1 / solver.step_s).round();
         let on_grid = (t1 - k * solver.step_s).abs() < 1e-9;
         let is_break = breaks.binary_search_by(|v| v.total_cmp(&t1)).is_ok();
-        if (on_grid && (k as usize).is_multiple_of(every))
-            || is_break
-            || w[1] == *grid.last().unwrap_or(&t1)
-        {
+        if (on_grid && (k as usize).is_multiple_of(every)) || is_break || grid.peek().is_none() {
             if held && held_row {
                 tr.repeat_last(t1);
             } else {
-                record(&mut tr, &model, &s, &net, t1, theta_g);
+                record(&mut tr, &prepared, &s, &net, t1, theta_g);
             }
             held_row = held;
             if exit.at_first_slip && slipped_at_last_row(&tr) {
@@ -212,11 +209,12 @@ fn run_emt_with(
             cond = new;
             net = net_of(&cond, theta_g);
             prepared = model.prepare(&net);
-            record(&mut tr, &model, &s, &net, t1, theta_g);
+            record(&mut tr, &prepared, &s, &net, t1, theta_g);
             if exit.at_first_slip && slipped_at_last_row(&tr) {
                 return Ok(tr);
             }
         }
+        t0 = t1;
     }
     Ok(tr)
 }

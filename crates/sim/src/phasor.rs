@@ -96,34 +96,100 @@ gfmswing_params::declare! {
 
 /// The time grid: `k·h` for k = 0…, plus every event breakpoint inside (0, t_end), sorted.
 pub fn time_grid(step: f64, t_end: f64, events: &[Event]) -> Vec<f64> {
-    let n = (t_end / step).floor() as usize;
-    let mut g: Vec<f64> = (0..=n).map(|k| k as f64 * step).collect();
-    if g.last()
-        .is_some_and(|&t| t_end - t > 1e-12 * t_end.max(1.0))
-    {
-        g.push(t_end);
+    TimeGrid::new(step, t_end, events).collect()
+}
+
+/// [`time_grid`]'s points one at a time (an engine of fixed steps walks them without
+/// holding a run's 10⁵–10⁶ of them): the multiples `k·h ≤ t_end` (and `t_end` itself when it
+/// is not one of them) merged with the sorted breakpoints inside (0, t_end); points closer
+/// than 1e-9 s are one, with a breakpoint's exact value.
+pub struct TimeGrid<'a> {
+    step: f64,
+    /// The multiples are `k·step` for `k ≤ n`, then `tail` (`t_end`, if it is not one).
+    n: usize,
+    k: usize,
+    tail: Option<f64>,
+    breaks: Vec<f64>,
+    b: usize,
+    events: &'a [Event],
+    /// The point read ahead: yielded once the next one is not within 1e-9 s of it.
+    pending: Option<f64>,
+}
+
+impl<'a> TimeGrid<'a> {
+    pub fn new(step: f64, t_end: f64, events: &'a [Event]) -> TimeGrid<'a> {
+        let n = (t_end / step).floor() as usize;
+        let last = n as f64 * step;
+        let tail = (t_end - last > 1e-12 * t_end.max(1.0)).then_some(t_end);
+        let mut breaks: Vec<f64> = events
+            .iter()
+            .flat_map(|e| e.breakpoints())
+            .filter(|b| *b > 0.0 && *b < t_end)
+            .collect();
+        breaks.sort_by(f64::total_cmp);
+        let mut g = TimeGrid {
+            step,
+            n,
+            k: 0,
+            tail,
+            breaks,
+            b: 0,
+            events,
+            pending: None,
+        };
+        g.pending = g.raw();
+        g
     }
-    for e in events {
-        for b in e.breakpoints() {
-            if b > 0.0 && b < t_end {
-                g.push(b);
+
+    /// The next point of the union, unmerged (the smaller of the next multiple and the next
+    /// breakpoint).
+    fn raw(&mut self) -> Option<f64> {
+        let multiple = if self.k <= self.n {
+            Some(self.k as f64 * self.step)
+        } else {
+            self.tail
+        };
+        let brk = self.breaks.get(self.b).copied();
+        match (multiple, brk) {
+            (Some(m), Some(b)) if b.total_cmp(&m).is_lt() => {
+                self.b += 1;
+                Some(b)
             }
+            (Some(m), _) => {
+                if self.k <= self.n {
+                    self.k += 1;
+                } else {
+                    self.tail = None;
+                }
+                Some(m)
+            }
+            (None, Some(b)) => {
+                self.b += 1;
+                Some(b)
+            }
+            (None, None) => None,
         }
     }
-    g.sort_by(f64::total_cmp);
-    // Merge points closer than 1e-9 s, keeping the breakpoint's exact value.
-    let mut out: Vec<f64> = Vec::with_capacity(g.len());
-    for t in g {
-        match out.last_mut() {
-            Some(last) if (t - *last).abs() < 1e-9 => {
-                if events.iter().any(|e| e.breakpoints().contains(&t)) {
-                    *last = t;
+}
+
+impl Iterator for TimeGrid<'_> {
+    type Item = f64;
+    fn next(&mut self) -> Option<f64> {
+        let mut last = self.pending?;
+        loop {
+            match self.raw() {
+                Some(t) if (t - last).abs() < 1e-9 => {
+                    if self.events.iter().any(|e| e.breakpoints().contains(&t)) {
+                        last = t;
+                    }
+                }
+                next => {
+                    self.pending = next;
+                    return Some(last);
                 }
             }
-            _ => out.push(t),
         }
     }
-    out
 }
 
 /// Bounds of the limited-integrator states: Δω in ±Δω_max (M7, GFM only) and the adaptive
@@ -885,6 +951,42 @@ mod tests {
     fn system(text: &str) -> System {
         let r = Resolved::from_toml(&gfmswing_model::system::schema(), "test.toml", text).unwrap();
         System::from_resolved(&r).unwrap()
+    }
+
+    #[test]
+    fn time_grid_merges_breakpoints_into_the_multiples_in_order() {
+        let ev = [
+            Event::P0Step {
+                t_s: 0.5 + 1e-10,
+                dp_pu: 0.1,
+            },
+            Event::PhaseJump {
+                t_s: 0.3,
+                jump_rad: 0.1,
+            },
+            Event::P0Step {
+                t_s: 0.0,
+                dp_pu: 0.1,
+            },
+            Event::GridVoltageStep {
+                t_s: 2.0,
+                dv_pu: 0.1,
+            },
+            Event::P0Step {
+                t_s: 1.1,
+                dp_pu: 0.1,
+            },
+        ];
+        // 0.5 + 1e-10 is one point with the multiple 0.5, keeping the breakpoint's value;
+        // 0 and t_end are not breakpoints inside (0, t_end); 2.0 lies beyond; t_end = 1.1
+        // ends the grid although it is no multiple of 0.25.
+        let want = [0.0, 0.25, 0.3, 0.5 + 1e-10, 0.75, 1.0, 1.1];
+        assert_eq!(time_grid(0.25, 1.1, &ev), want);
+        assert_eq!(TimeGrid::new(0.25, 1.1, &ev).count(), want.len());
+        // t_end a multiple: no second point at the end.
+        assert_eq!(time_grid(0.25, 1.0, &[]), [0.0, 0.25, 0.5, 0.75, 1.0]);
+        // A run shorter than one step.
+        assert_eq!(time_grid(0.25, 0.1, &[]), [0.0, 0.1]);
     }
 
     #[test]
