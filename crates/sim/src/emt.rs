@@ -6,9 +6,9 @@ use gfmswing_model::emt::{EmtModel, EmtNet, EmtParams, EmtPrepared, EmtState, N}
 use gfmswing_model::{conditions_at, Conditions, CurrentLimiter, Event, Source, System};
 use num_complex::Complex64;
 
-use crate::analysis::band;
+use crate::analysis::{band, SettleCriteria};
 use crate::integrate::rk4_located;
-use crate::phasor::{check_delta_step, check_step, EarlyExit, TimeGrid};
+use crate::phasor::{check_delta_step, check_step, quiet_after, EarlyExit, TimeGrid};
 use crate::trace::Trace;
 use crate::SimError;
 
@@ -90,21 +90,71 @@ pub fn run_emt(
     events: &[Event],
     solver: &EmtSolver,
 ) -> Result<Trace, SimError> {
-    run_emt_with(sys, params, events, solver, true, EarlyExit::default())
+    let settle = SettleCriteria::default();
+    run_emt_with(
+        sys,
+        params,
+        events,
+        solver,
+        true,
+        EarlyExit::default(),
+        &settle,
+    )
 }
 
 /// [`run_emt`] that may stop early: with `exit.at_first_slip`, at the first row whose δ is
 /// in another band (180° + k·360°) than the row before — where the trace's analysis counts
-/// its first pole slip, so the run is unstable whatever follows. (`exit.when_settled` is
-/// the adaptive phasor engine's and is not applied here.)
+/// its first pole slip, so the run is unstable whatever follows. With `exit.when_settled`,
+/// once the rows after the last event have met `settle` over a whole window ([`Calm`]), the
+/// state is held to `t_end`: the remaining rows repeat it (the relay's waveforms go on as
+/// that steady state) and the trace's analysis finds the run settled, as the full run's
+/// would unless the settled state drifted off again (docs/equations.md §9 "Early exit").
 pub fn run_emt_until(
     sys: &System,
     params: &EmtParams,
     events: &[Event],
     solver: &EmtSolver,
     exit: EarlyExit,
+    settle: &SettleCriteria,
 ) -> Result<Trace, SimError> {
-    run_emt_with(sys, params, events, solver, true, exit)
+    run_emt_with(sys, params, events, solver, true, exit, settle)
+}
+
+/// The settling test of `EarlyExit::when_settled` on an EMT run's rows after its last
+/// event: the rows since `since` all have |Δω| below `dw_tol_pu` and δ in `[lo, hi]`, a
+/// range narrower than `delta_tol_deg` — the test `analysis::analyse` applies to the run's
+/// final window, so a run held once `since` is a window back is settled by its analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Calm {
+    since: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl Calm {
+    /// Take the row (t, δ, Δω) into the calm stretch it extends (or starts, or breaks);
+    /// whether the stretch now covers a whole settling window.
+    fn row(calm: &mut Option<Calm>, t: f64, delta: f64, dw: f64, crit: &SettleCriteria) -> bool {
+        if dw.abs() >= crit.dw_tol_pu || !delta.is_finite() {
+            *calm = None;
+            return false;
+        }
+        match calm {
+            Some(c) if (c.hi.max(delta) - c.lo.min(delta)).to_degrees() < crit.delta_tol_deg => {
+                c.lo = c.lo.min(delta);
+                c.hi = c.hi.max(delta);
+                t - c.since >= crit.window_s
+            }
+            _ => {
+                *calm = Some(Calm {
+                    since: t,
+                    lo: delta,
+                    hi: delta,
+                });
+                false
+            }
+        }
+    }
 }
 
 /// [`run_emt_until`], holding a state at rest (`hold`) or stepping it on (the reference the
@@ -116,6 +166,7 @@ fn run_emt_with(
     solver: &EmtSolver,
     hold: bool,
     exit: EarlyExit,
+    settle: &SettleCriteria,
 ) -> Result<Trace, SimError> {
     check_step(solver.step_s, solver.t_end_s)?;
     let model = EmtModel {
@@ -143,6 +194,8 @@ fn run_emt_with(
     let mut grid = TimeGrid::new(solver.step_s, solver.t_end_s, events).peekable();
     let mut breaks: Vec<f64> = events.iter().flat_map(|e| e.breakpoints()).collect();
     breaks.sort_by(f64::total_cmp);
+    let t_quiet = quiet_after(events, solver.t_end_s);
+    let mut calm: Option<Calm> = None;
     let b = bounds(sys);
     let every = solver.record_every.max(1);
     let mut tr = Trace {
@@ -192,6 +245,13 @@ fn run_emt_with(
             held_row = held;
             if exit.at_first_slip && slipped_at_last_row(&tr) {
                 return Ok(tr);
+            }
+            // Settled after the last event: the state is held from this row on.
+            if exit.when_settled && !held && t1 > t_quiet {
+                let (delta, dw) = (s.swing.delta, s.swing.dw);
+                if Calm::row(&mut calm, t1, delta, dw, settle) {
+                    (held, held_row) = (true, true);
+                }
             }
         }
         if is_break {
@@ -284,8 +344,11 @@ mod tests {
         ] {
             let sys = system(text);
             let p = EmtParams::default();
-            let held = run_emt_with(&sys, &p, &ev, &sol, true, EarlyExit::default()).unwrap();
-            let stepped = run_emt_with(&sys, &p, &ev, &sol, false, EarlyExit::default()).unwrap();
+            let crit = SettleCriteria::default();
+            let held =
+                run_emt_with(&sys, &p, &ev, &sol, true, EarlyExit::default(), &crit).unwrap();
+            let stepped =
+                run_emt_with(&sys, &p, &ev, &sol, false, EarlyExit::default(), &crit).unwrap();
             assert_eq!(held.t, stepped.t, "{text}: the same rows");
             let d = |a: &[Complex64], b: &[Complex64]| {
                 a.iter()
@@ -321,10 +384,78 @@ mod tests {
                 t_s: 0.0,
                 jump_rad: -0.4,
             }];
-            let held = run_emt_with(&sys, &p, &at0, &sol, true, EarlyExit::default()).unwrap();
-            let stepped = run_emt_with(&sys, &p, &at0, &sol, false, EarlyExit::default()).unwrap();
+            let held =
+                run_emt_with(&sys, &p, &at0, &sol, true, EarlyExit::default(), &crit).unwrap();
+            let stepped =
+                run_emt_with(&sys, &p, &at0, &sol, false, EarlyExit::default(), &crit).unwrap();
             assert!(held == stepped, "{text}: disturbed at the start");
         }
+    }
+
+    /// Once settled: the trace is the full run's, row for row, up to the row that closes a
+    /// whole settling window after the last event, and repeats that row to `t_end`; the
+    /// analysis finds both runs stable with final δ within the settling tolerance. A run too
+    /// short for a window after its event is the full run bit for bit.
+    #[test]
+    fn when_settled_the_run_holds_the_state_once_a_whole_window_is_calm() {
+        let ev = [Event::PhaseJump {
+            t_s: 0.1,
+            jump_rad: -0.3,
+        }];
+        let sol = EmtSolver {
+            step_s: 1e-4,
+            t_end_s: 12.0,
+            record_every: 10,
+        };
+        let sys = system("");
+        let p = EmtParams::default();
+        let crit = SettleCriteria::default();
+        let exit = EarlyExit {
+            at_first_slip: true,
+            when_settled: true,
+        };
+        let full = run_emt(&sys, &p, &ev, &sol).unwrap();
+        let cut = run_emt_until(&sys, &p, &ev, &sol, exit, &crit).unwrap();
+        assert_eq!(cut.t, full.t, "held to t_end on the same rows");
+        let n = cut.len();
+        let k = (1..n)
+            .rev()
+            .find(|&k| cut.delta[k - 1] != cut.delta[n - 1] || cut.dw[k - 1] != cut.dw[n - 1])
+            .unwrap();
+        let held_from = cut.t[k];
+        assert!(
+            held_from >= 0.1 + crit.window_s && held_from < 10.0,
+            "held from {held_from} s"
+        );
+        assert_eq!(cut.delta[..=k], full.delta[..=k]);
+        assert_eq!(cut.v_b[..=k], full.v_b[..=k]);
+        assert!(cut.v_b[k..].iter().all(|v| *v == cut.v_b[k]));
+        // The window before the hold is calm by the analysis' own test.
+        let w: Vec<usize> = (0..=k)
+            .filter(|&j| cut.t[j] >= held_from - crit.window_s)
+            .collect();
+        let (lo, hi) = w
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &j| {
+                (a.min(cut.delta[j]), b.max(cut.delta[j]))
+            });
+        assert!((hi - lo).to_degrees() < crit.delta_tol_deg);
+        assert!(w.iter().all(|&j| cut.dw[j].abs() < crit.dw_tol_pu));
+        let (a_full, a_cut) = (
+            crate::analyse(&full, &crit, 0.1),
+            crate::analyse(&cut, &crit, 0.1),
+        );
+        assert!(a_full.stable && a_cut.stable, "{a_full:?} {a_cut:?}");
+        assert!((a_full.final_delta_deg - a_cut.final_delta_deg).abs() < crit.delta_tol_deg);
+        assert_eq!(a_full.max_delta_deg, a_cut.max_delta_deg);
+        // No whole window after the event: never held.
+        let short = EmtSolver {
+            t_end_s: 2.0,
+            ..sol
+        };
+        let full = run_emt(&sys, &p, &ev, &short).unwrap();
+        let cut = run_emt_until(&sys, &p, &ev, &short, exit, &crit).unwrap();
+        assert!(cut == full);
     }
 
     /// At the first slip: the trace is the full run's up to the first row in another band,
@@ -350,7 +481,7 @@ mod tests {
             at_first_slip: true,
             when_settled: false,
         };
-        let cut = run_emt_until(&sys, &p, &ev, &sol, exit).unwrap();
+        let cut = run_emt_until(&sys, &p, &ev, &sol, exit, &crit).unwrap();
         let n = cut.len();
         assert!(n < full.len() && n > 2);
         assert_eq!(cut.t[..], full.t[..n]);

@@ -560,6 +560,19 @@ pub struct AdaptiveRun {
     pub stopped_at: Option<f64>,
 }
 
+/// From when a run of `t_end` has no event left (`EarlyExit::when_settled` is tested after
+/// it): its last event breakpoint inside (0, t_end), and no earlier than its first event
+/// (`t_end` when it has none — a run without events is never cut short).
+pub(crate) fn quiet_after(events: &[Event], t_end: f64) -> f64 {
+    let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
+    events
+        .iter()
+        .flat_map(|e| e.breakpoints())
+        .filter(|t| *t > 0.0 && *t < t_end)
+        .fold(0.0, f64::max)
+        .max(t_first.min(t_end))
+}
+
 /// The row times of an adaptive run: `k·interval` and `t_end` (none between with `None`),
 /// plus every event instant.
 fn row_grid(interval: Option<f64>, t_end: f64, events: &[Event]) -> Vec<f64> {
@@ -610,11 +623,7 @@ pub fn run_phasor_adaptive(
     breaks.sort_by(f64::total_cmp);
     breaks.dedup();
     let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
-    let t_quiet = breaks
-        .last()
-        .copied()
-        .unwrap_or(0.0)
-        .max(t_first.min(t_end));
+    let t_quiet = quiet_after(events, t_end);
     let mut online = crate::analysis::Online::new(settle, t_first, t_end);
     let b = bounds(sys);
     let mut theta_g = 0.0;

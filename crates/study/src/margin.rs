@@ -281,10 +281,11 @@ fn stable_at(base: &Scenario, field: &str, x: f64, c: Criterion) -> Result<bool,
     let mut r = base.resolved.clone();
     r.set_checked(field, RawValue::Float(x), Origin::Override)?;
     let sc = Scenario::from_resolved(r, Path::new(&base.file).parent())?;
-    // Both criteria fail at the first pole slip: the run may stop there (issue 17 item 7).
+    // Both criteria fail at the first pole slip and hold once settled after the last event:
+    // the run may stop at either (issue 17 item 7; docs/equations.md §8.6).
     let exit = gfmswing_sim::EarlyExit {
         at_first_slip: true,
-        when_settled: false,
+        when_settled: true,
     };
     Ok(c.holds(&run_with(&sc, Detail::Lean(exit))?.analysis))
 }

@@ -509,13 +509,12 @@ pub fn run_with(sc: &Scenario, detail: Detail) -> Result<RunResult, StudyError> 
             t_end_s: sc.solver.t_end_s,
             record_every: sc.emt_substeps,
         };
-        // Lean runs may stop at the first pole slip (`when_settled` is the adaptive
-        // engine's: the EMT runs on).
+        // Lean runs may stop at the first pole slip, or hold a settled state to the end.
         let exit = match detail {
             Detail::Full => EarlyExit::default(),
             Detail::Lean(exit) => exit,
         };
-        let tr = run_emt_until(&sc.system, &sc.emt, &sc.events, &solver, exit)
+        let tr = run_emt_until(&sc.system, &sc.emt, &sc.events, &solver, exit, &sc.settle)
             .map_err(|e| sim_error(sc, e))?;
         let a = analyse(&tr, &sc.settle, t_first);
         (tr, a)

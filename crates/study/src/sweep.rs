@@ -102,7 +102,7 @@ pub fn schema() -> Schema {
             Kind::Choice(EARLY_EXITS),
             D::Text("none"),
             "-",
-            "stop each point's run (adaptive engine) at its first pole slip, or also once settled after the last event: for stability maps — the relay columns then describe the run up to the stop (docs/sweeps.md)",
+            "stop each point's run (adaptive or EMT engine) at its first pole slip, or also once settled after the last event: for stability maps — the relay columns then describe the run up to the stop (docs/sweeps.md)",
         ),
         Param::new(
             keys::SEED,
