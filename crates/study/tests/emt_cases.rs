@@ -58,3 +58,33 @@ fn emt_default_step_is_converged() {
         assert!(dd < 0.01 && dz < 1e-3, "{name}: {dd}° {dz} pu");
     }
 }
+
+/// An EMT margin's probes stop at the first slip or hold a settled state (docs/equations.md
+/// §8.6, §9 "Early exit"); whole runs judge its bracket the same: stable at the margin, not
+/// stable one tolerance beyond.
+#[test]
+fn emt_margin_bracket_is_judged_the_same_by_whole_runs() {
+    let sc = load(
+        "case-a-none.toml",
+        &[("events.0.t_s", "1"), ("solver.t_end_s", "13")],
+    );
+    let m = gfmswing_study::margin::margin(&sc, "events.0.jump_rad", -3.1, 0.0, 0.02).unwrap();
+    let (good, bad) = (m.margin.unwrap(), m.unstable.unwrap());
+    assert!(bad < good && good - bad <= 0.02, "{m:?}");
+    let whole = |x: f64| {
+        let x = format!("{x}");
+        run(&load(
+            "case-a-none.toml",
+            &[
+                ("events.0.t_s", "1"),
+                ("solver.t_end_s", "13"),
+                ("events.0.jump_rad", &x),
+            ],
+        ))
+        .unwrap()
+        .analysis
+    };
+    let (a_good, a_bad) = (whole(good), whole(bad));
+    eprintln!("EMT Case A phase-jump margin {good} rad ({} runs)", m.runs);
+    assert!(a_good.stable && !a_bad.stable, "{a_good:?} {a_bad:?}");
+}
