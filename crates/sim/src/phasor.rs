@@ -121,12 +121,7 @@ impl<'a> TimeGrid<'a> {
         let n = (t_end / step).floor() as usize;
         let last = n as f64 * step;
         let tail = (t_end - last > 1e-12 * t_end.max(1.0)).then_some(t_end);
-        let mut breaks: Vec<f64> = events
-            .iter()
-            .flat_map(|e| e.breakpoints())
-            .filter(|b| *b > 0.0 && *b < t_end)
-            .collect();
-        breaks.sort_by(f64::total_cmp);
+        let breaks = breakpoints_inside(events, t_end);
         let mut g = TimeGrid {
             step,
             n,
@@ -190,6 +185,17 @@ impl Iterator for TimeGrid<'_> {
             }
         }
     }
+}
+
+/// Every event breakpoint inside (0, t_end), sorted (repeats kept).
+fn breakpoints_inside(events: &[Event], t_end: f64) -> Vec<f64> {
+    let mut b: Vec<f64> = events
+        .iter()
+        .flat_map(|e| e.breakpoints())
+        .filter(|t| *t > 0.0 && *t < t_end)
+        .collect();
+    b.sort_by(f64::total_cmp);
+    b
 }
 
 /// Bounds of the limited-integrator states: Δω in ±Δω_max (M7, GFM only) and the adaptive
@@ -565,12 +571,8 @@ pub struct AdaptiveRun {
 /// (`t_end` when it has none — a run without events is never cut short).
 pub(crate) fn quiet_after(events: &[Event], t_end: f64) -> f64 {
     let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
-    events
-        .iter()
-        .flat_map(|e| e.breakpoints())
-        .filter(|t| *t > 0.0 && *t < t_end)
-        .fold(0.0, f64::max)
-        .max(t_first.min(t_end))
+    let last = breakpoints_inside(events, t_end).last().copied();
+    last.unwrap_or(0.0).max(t_first.min(t_end))
 }
 
 /// The row times of an adaptive run: `k·interval` and `t_end` (none between with `None`),
@@ -615,12 +617,7 @@ pub fn run_phasor_adaptive(
     let Start {
         mut x, mut tr, c0, ..
     } = start(sys, events, &rows_solver)?;
-    let mut breaks: Vec<f64> = events
-        .iter()
-        .flat_map(|e| e.breakpoints())
-        .filter(|t| *t > 0.0 && *t < t_end)
-        .collect();
-    breaks.sort_by(f64::total_cmp);
+    let mut breaks = breakpoints_inside(events, t_end);
     breaks.dedup();
     let t_first = events.iter().map(|e| e.t_s()).fold(f64::INFINITY, f64::min);
     let t_quiet = quiet_after(events, t_end);
