@@ -651,14 +651,15 @@ fn solve_vi_loop(
     let w = Complex64::new(1.0, alpha);
     let wn = mag(w);
     let s = scale();
+    // c, dc/dI and d²c/dI² (the gain is linear in I where it is not clamped).
     let c_of = |i: f64| {
         let (k, dk) = gain(i);
         let (k, dk) = (k * s, dk * s);
         let over = i - i_th;
         if over > 0.0 {
-            (k * over, k + dk * over)
+            (k * over, k + dk * over, 2.0 * dk)
         } else {
-            (0.0, 0.0)
+            (0.0, 0.0, 0.0)
         }
     };
     let (mut lo, mut hi) = (i_th, if i_u.is_finite() { i_u } else { 1e6 });
@@ -678,20 +679,35 @@ fn solve_vi_loop(
     // arg Z, the default), by Newton from that guess with the gain where the current is
     // (no square root an iteration; the guess above takes the gain at I_u): the loop below
     // then has only the angle left to correct for.
-    for _ in 0..8 {
-        let (c, dc) = c_of(i);
+    for n in 0..8 {
+        let (c, dc, d2c) = c_of(i);
         let g = i * (zn + wn * c) - dem;
         if g.abs() <= 1e-15 * dem {
             break;
         }
-        let next = i - g / (zn + wn * (c + i * dc));
+        let dg = zn + wn * (c + i * dc);
+        // Halley's step first (the guess is a few per cent off; cubic convergence), then
+        // Newton's.
+        let step = if n == 0 {
+            let d2g = wn * (2.0 * dc + i * d2c);
+            2.0 * g * dg / (2.0 * dg * dg - g * d2g)
+        } else {
+            g / dg
+        };
+        let next = i - step;
         if !(next > lo && next < hi && next.is_finite()) {
             break;
         }
         i = next;
+        // Newton converges quadratically: after a step of at most 1e-8·I the iterate is
+        // within rounding of the model's root (the check above would pass there), and the
+        // loop below checks it on the exact model anyway.
+        if step.abs() <= 1e-8 * i {
+            break;
+        }
     }
     for _ in 0..60 {
-        let (c, dc) = c_of(i);
+        let (c, dc, _) = c_of(i);
         let zt = z + w * c;
         let zt_n = mag(zt);
         let h = i * zt_n - dem;
@@ -714,7 +730,7 @@ fn solve_vi_loop(
         }
         i = next;
     }
-    let (c, _) = c_of(i);
+    let (c, ..) = c_of(i);
     let z_vi = w * c;
     let cur = de / (z + z_vi);
     QsPoint {

@@ -285,8 +285,10 @@ impl ClockedRelay {
                                 continue;
                             }
                             Err(first) => {
+                                // Half the run tried (which the steps' resolution may
+                                // have made shorter than `run`).
                                 let tried = b + 1 - self.next;
-                                self.run = (self.run / 2).max(MIN_RUN);
+                                self.run = (tried / 2).max(MIN_RUN);
                                 if tried > MIN_RUN {
                                     // A shorter run from the same instant at once (its
                                     // probes' measurements are kept): most failed runs
@@ -774,6 +776,43 @@ mod tests {
         let zs = [1.1, 1.2, 1.3, 1.2, 1.1].map(|x| Some(Complex64::new(x, 0.0)));
         assert!(!path_keeps((Some(zr), m), m, (v[0], 0.15), &zs, &vs));
         assert!(path_keeps((Some(zr), m), m, (v[0], 0.25), &zs, &vs));
+    }
+
+    /// After 5 s at a standing load point (runs grown to 1 024 instants) a jump at a step
+    /// end, then 2-ms steps: the hold to the steps cuts each run to 32 instants, and the
+    /// first one fails (the jump). The retry is half the run tried (16), not half the run
+    /// length: halving the length from 1 024 tried the same 32 instants again, on the same
+    /// five probes, until the length came down to them (65 probes after the jump, not 25).
+    #[test]
+    fn a_failed_run_held_short_by_the_steps_is_retried_at_half_its_own_length() {
+        let path = Path {
+            c: Complex64::new(2.2, 0.4),
+            drift: Complex64::new(0.0, 0.0),
+            a: [(0.0, 1.0, 0.0), (0.0, 1.0, 0.0)],
+            jump: Some((5.0, Complex64::new(1.5, 0.0))),
+            dip: None,
+            rot: 0.0,
+        };
+        let s = settings(SchemeKind::ThreeStep);
+        let quiet: Vec<f64> = (1..=5).map(f64::from).collect();
+        let after: Vec<f64> = (1..=50).map(|k| 5.0 + 0.002 * f64::from(k)).collect();
+        let go = |mode| {
+            let mut r = ClockedRelay::new(&s, 0.001, mode);
+            r.advance_over_steps(&quiet, false, &mut |t| path.at(t));
+            let before = r.stats();
+            r.advance_over_steps(&after, true, &mut |t| path.at(t));
+            let st = r.stats();
+            (r.finish(), before, st)
+        };
+        let (every, _, _) = go(Evaluation::EveryInstant);
+        let (driven, before, st) = go(Evaluation::EventDriven);
+        assert_eq!(driven.events, every.events);
+        assert_eq!(st.evaluated + st.skipped, 5_101);
+        // From the jump on: the failed 32 and 16 (ten probes), the instant at the jump
+        // evaluated, then a few short runs over the remaining 99 instants.
+        let probes = st.probes - before.probes;
+        eprintln!("after the jump: {st:?}, {probes} probes");
+        assert!(probes <= 30, "{probes} probes after the jump: {st:?}");
     }
 
     #[test]

@@ -488,8 +488,15 @@ impl StepView<'_> {
         (v_b, i_line)
     }
 
+    /// The network the step was solved under (the same for every step of a segment).
+    #[inline]
+    pub fn net(&self) -> &Prepared {
+        self.net
+    }
+
     /// The step kept past the observer's call (an observer that looks at several steps at
-    /// once: the relay's runs of instants may then span steps).
+    /// once: the relay's runs of instants may then span steps), without its network, which
+    /// the observer keeps once per segment ([`OwnedStep::view`]).
     pub fn to_owned(&self) -> OwnedStep {
         OwnedStep {
             t0: self.t0,
@@ -498,12 +505,11 @@ impl StepView<'_> {
             is_last: self.is_last,
             held: self.held,
             dense: self.dense.cloned(),
-            net: *self.net,
         }
     }
 }
 
-/// A [`StepView`] owned ([`StepView::to_owned`]).
+/// A [`StepView`] owned ([`StepView::to_owned`]) but for its network.
 #[derive(Debug, Clone)]
 pub struct OwnedStep {
     pub t0: f64,
@@ -512,12 +518,11 @@ pub struct OwnedStep {
     pub is_last: bool,
     held: Option<[f64; 4]>,
     dense: Option<DenseStep<[f64; 4]>>,
-    net: Prepared,
 }
 
 impl OwnedStep {
-    /// The step as its observer saw it.
-    pub fn view(&self) -> StepView<'_> {
+    /// The step as its observer saw it, under its network `net` ([`StepView::net`]).
+    pub fn view<'a>(&'a self, net: &'a Prepared) -> StepView<'a> {
         StepView {
             t0: self.t0,
             t1: self.t1,
@@ -525,7 +530,7 @@ impl OwnedStep {
             is_last: self.is_last,
             held: self.held,
             dense: self.dense.as_ref(),
-            net: &self.net,
+            net,
         }
     }
 }

@@ -2,6 +2,7 @@
 //! the ground truth and judge each scheme; the summary as the files show it.
 
 use gfmswing_model::apcl::Apcl;
+use gfmswing_model::system::Prepared;
 use gfmswing_model::Event;
 use gfmswing_params::Origin;
 use gfmswing_relay::{
@@ -350,8 +351,11 @@ const RELAY_SPAN_S: f64 = 1.0;
 pub struct RelayFeed {
     relays: Vec<ClockedRelay>,
     interval: f64,
-    /// The steps not yet looked at, after `kept` steps already looked at.
-    steps: Vec<OwnedStep>,
+    /// The steps not yet looked at, after `kept` steps already looked at, each with its
+    /// network's index in `nets`.
+    steps: Vec<(OwnedStep, usize)>,
+    /// The networks of the steps, each once (a segment's steps share theirs).
+    nets: Vec<Prepared>,
     kept: usize,
     lookback: f64,
     memo: Vec<Option<(Complex64, Complex64)>>,
@@ -369,7 +373,8 @@ impl RelayFeed {
         RelayFeed {
             relays,
             interval,
-            steps: Vec::new(),
+            steps: Vec::with_capacity(64),
+            nets: Vec::new(),
             kept: 0,
             lookback,
             memo: Vec::new(),
@@ -379,8 +384,11 @@ impl RelayFeed {
 
     /// The engine's next step.
     pub fn push(&mut self, v: &StepView<'_>) {
-        self.steps.push(v.to_owned());
-        if v.ends_segment || v.is_last || v.t1 - self.steps[self.kept].t0 >= RELAY_SPAN_S {
+        if self.nets.last() != Some(v.net()) {
+            self.nets.push(*v.net());
+        }
+        self.steps.push((v.to_owned(), self.nets.len() - 1));
+        if v.ends_segment || v.is_last || v.t1 - self.steps[self.kept].0.t0 >= RELAY_SPAN_S {
             self.flush();
         }
     }
@@ -395,26 +403,28 @@ impl RelayFeed {
     }
 
     fn flush(&mut self) {
-        let Some(last) = self.steps.last() else {
+        let Some((last, _)) = self.steps.last() else {
             return;
         };
         let (t_end, closed) = (last.t1, last.is_last);
-        let steps = &self.steps;
+        let (steps, nets) = (&self.steps, &self.nets);
         self.ends.clear();
-        self.ends.extend(steps.iter().map(|s| s.t1));
+        self.ends.extend(steps.iter().map(|(s, _)| s.t1));
+        let ends = &self.ends;
         let interval = self.interval;
         let eps = 1e-9 * interval;
         let at = |t: f64| {
-            let j = steps
-                .partition_point(|s| s.t1 - eps <= t)
+            let j = ends
+                .partition_point(|t1| t1 - eps <= t)
                 .min(steps.len() - 1);
-            steps[j].view().phasors(t)
+            let (s, n) = &steps[j];
+            s.view(&nets[*n]).phasors(t)
         };
         let shared = self.relays.len() > 1;
         // By instant index from the first the steps can hold (the relays ask for `k·interval`).
         // (Times are non-negative: `as` truncates, rounding to nearest with the half added.)
         let index = |t: f64| (t / interval + 0.5) as usize;
-        let k0 = index(steps[0].t0).saturating_sub(1);
+        let k0 = index(steps[0].0.t0).saturating_sub(1);
         let memo = &mut self.memo;
         memo.clear();
         if shared {
@@ -424,7 +434,7 @@ impl RelayFeed {
             memo.resize(n.min(10_000_000), None);
         }
         for r in &mut self.relays {
-            r.advance_over_steps(&self.ends, closed, &mut |t| match memo
+            r.advance_over_steps(ends, closed, &mut |t| match memo
                 .get_mut(index(t).wrapping_sub(k0))
             {
                 Some(Some(m)) => *m,
@@ -434,7 +444,7 @@ impl RelayFeed {
         }
         // Keep the steps a later replay may reach into (those ending after the lookback).
         let cut = t_end - self.lookback;
-        let done = self.steps.partition_point(|s| s.t1 <= cut);
+        let done = self.steps.partition_point(|(s, _)| s.t1 <= cut);
         self.steps.drain(..done);
         self.kept = self.steps.len();
     }
