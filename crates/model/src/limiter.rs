@@ -676,9 +676,9 @@ fn solve_vi_loop(
         i = 0.5 * (lo + hi);
     }
     // The aligned-angle model `I (|Z| + |w| c(I)) = |ΔE|` (exact where the VI's angle is
-    // arg Z, the default), by Newton from that guess with the gain where the current is
-    // (no square root an iteration; the guess above takes the gain at I_u): the loop below
-    // then has only the angle left to correct for.
+    // arg Z, the default), by Halley's step then Newton's from that guess with the gain where
+    // the current is (no square root an iteration; the guess above takes the gain at I_u):
+    // the loop below then has only the angle left to correct for.
     for n in 0..8 {
         let (c, dc, d2c) = c_of(i);
         let g = i * (zn + wn * c) - dem;
@@ -686,8 +686,7 @@ fn solve_vi_loop(
             break;
         }
         let dg = zn + wn * (c + i * dc);
-        // Halley's step first (the guess is a few per cent off; cubic convergence), then
-        // Newton's.
+        // Halley's step first: the guess is a few per cent off (cubic convergence).
         let step = if n == 0 {
             let d2g = wn * (2.0 * dc + i * d2c);
             2.0 * g * dg / (2.0 * dg * dg - g * d2g)
